@@ -1,0 +1,51 @@
+cmake_minimum_required(VERSION 3.20)
+project(smarticles VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Multithreaded smarticle engine for pen-and-ink rendering of BlobTree implicit surfaces")
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(SMARTICLES_BUILD_TESTS "Build the Catch2 test suite" ON)
+option(SMARTICLES_BUILD_BENCH "Build the Google Benchmark suites" ON)
+set(SMARTICLES_SANITIZE "" CACHE STRING "Sanitizer build: empty, 'address' (ASan+UBSan) or 'thread' (TSan)")
+# Extra configuration string for rtcNewDevice, e.g. "threads=1" for the TSan
+# build, where Embree (not instrumented) must not build scenes on many threads.
+set(SMARTICLES_EMBREE_DEVICE_CONFIG "" CACHE STRING "Embree device configuration string")
+
+if(SMARTICLES_SANITIZE STREQUAL "address")
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined -fno-sanitize-recover=all)
+elseif(SMARTICLES_SANITIZE STREQUAL "thread")
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=thread)
+elseif(NOT SMARTICLES_SANITIZE STREQUAL "")
+  message(FATAL_ERROR "SMARTICLES_SANITIZE must be empty, 'address' or 'thread', not '${SMARTICLES_SANITIZE}'")
+endif()
+
+find_package(TBB REQUIRED)
+find_package(glm REQUIRED)
+find_package(embree 3 REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+
+# Warnings for our own targets only.
+set(SMARTICLES_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wno-unused-parameter)
+
+add_subdirectory(field)
+add_subdirectory(cli)
+
+if(SMARTICLES_BUILD_TESTS)
+  find_package(Catch2 2 REQUIRED)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(SMARTICLES_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

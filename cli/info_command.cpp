@@ -1,0 +1,76 @@
+// `smarticles info MODEL.json`: what a model holds.
+
+#include "cli/commands.hpp"
+
+#include "field/field.hpp"
+#include "field/loader.hpp"
+
+#include <fmt/format.h>
+
+#include <iostream>
+#include <map>
+#include <memory>
+
+namespace smarticles::cli {
+
+namespace {
+
+struct InfoOptions {
+    std::string model;
+    field::LoadLimits limits;
+};
+
+std::string fmt_vec(const glm::dvec3& v) { return fmt::format("[{:.6g}, {:.6g}, {:.6g}]", v.x, v.y, v.z); }
+
+int run_info(const InfoOptions& o) {
+    field::LoadResult loaded;
+    try {
+        loaded = field::load_model_file(o.model, o.limits);
+    } catch (const field::ModelError& e) {
+        std::cerr << "smarticles: error: " << o.model << ": " << e.what() << "\n";
+        return kExitInputError;
+    }
+    for (const auto& w : loaded.warnings) std::cerr << "smarticles: warning: " << o.model << ": " << w << "\n";
+    const field::Model& m = loaded.model;
+    const field::Field f(m);
+
+    std::map<std::string, std::size_t> kinds;
+    for (const auto& n : m.tree.nodes) ++kinds[field::to_string(n.kind)];
+    std::cout << "model: " << m.name << "\n";
+    std::cout << "iso: " << m.iso << "\n";
+    std::cout << "nodes: " << m.tree.nodes.size() << " (";
+    bool first = true;
+    for (const auto& [k, n] : kinds) {
+        std::cout << (first ? "" : ", ") << k << " " << n;
+        first = false;
+    }
+    std::cout << ")\n";
+    std::cout << "primitives: " << m.tree.primitive_count() << "\n";
+    std::cout << "depth: " << m.tree.depth() << "\n";
+    const field::Box& b = f.bounds();
+    if (b.empty()) std::cout << "bounds: empty\n";
+    else std::cout << "bounds: " << fmt_vec(b.lo) << " .. " << fmt_vec(b.hi) << "\n";
+    std::cout << "support: " << fmt_vec(f.support().lo) << " .. " << fmt_vec(f.support().hi) << "\n";
+    std::cout << "labels:";
+    const auto labels = m.tree.labels();
+    if (labels.empty()) std::cout << " (none)";
+    for (const auto& l : labels) std::cout << " " << l;
+    std::cout << "\n";
+    std::cout << "camera: eye " << fmt_vec(m.camera.eye) << " target " << fmt_vec(m.camera.target) << " "
+              << m.camera.width << "x" << m.camera.height << (m.camera_given ? "" : " (default)") << "\n";
+    return 0;
+}
+
+}  // namespace
+
+Action add_info_command(CLI::App& app) {
+    auto o = std::make_shared<InfoOptions>();
+    CLI::App* cmd = app.add_subcommand("info", "Print node and primitive counts, bounds, iso and labels of a model");
+    cmd->add_option("model", o->model, "Model file (BlobTree JSON)")->required();
+    cmd->add_option("--max-depth", o->limits.max_depth, "Nesting depth limit of the BlobTree")
+        ->capture_default_str();
+    cmd->add_option("--max-nodes", o->limits.max_nodes, "Node count limit of the BlobTree")->capture_default_str();
+    return [o] { return run_info(*o); };
+}
+
+}  // namespace smarticles::cli

@@ -1,0 +1,41 @@
+#pragma once
+// An Embree BVH over the support bounds of the primitives (user geometry,
+// one primitive per BlobTree leaf), queried with rtcPointQuery. Built once at
+// set-up; queries are const and may run on many threads at once.
+
+#include "field/box.hpp"
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+typedef struct RTCDeviceTy* RTCDevice;
+typedef struct RTCSceneTy* RTCScene;
+
+namespace smarticles::field::detail {
+
+class PrimitiveBvh {
+public:
+    /// @param bounds world-space support of each primitive
+    /// @param device_config string for rtcNewDevice (e.g. "threads=1")
+    /// @throw std::runtime_error when Embree reports an error at set-up
+    PrimitiveBvh(std::vector<Box> bounds, const std::string& device_config);
+    ~PrimitiveBvh();
+    PrimitiveBvh(const PrimitiveBvh&) = delete;
+    PrimitiveBvh& operator=(const PrimitiveBvh&) = delete;
+
+    /// Appends to `out` the primitives whose support overlaps `box` (unsorted).
+    void overlapping(const Box& box, std::vector<std::uint32_t>& out) const;
+    /// Appends to `out` the primitives whose support contains `p` (unsorted).
+    void containing(const glm::dvec3& p, std::vector<std::uint32_t>& out) const;
+
+    [[nodiscard]] const std::vector<Box>& bounds() const { return bounds_; }
+
+private:
+    std::vector<Box> bounds_;
+    RTCDevice device_ = nullptr;
+    RTCScene scene_ = nullptr;
+};
+
+}  // namespace smarticles::field::detail

@@ -1,0 +1,50 @@
+#pragma once
+// Warps and transforms (SPEC §2.2, BlobTree warps [WGG99]). A warp node
+// evaluates its child at the inverse-warped point q = W⁻¹(p); the gradient
+// follows by the chain rule, ∇_p f = Jᵀ ∇_q f with J = ∂q/∂p, which every
+// inverse map below returns analytically.
+//
+//   transform  p = translate + scale · Rz Ry Rx · q   (rotate_deg in x, y, z order)
+//   twist      rotation about `axis` by angle rate · q_axis
+//   taper      the two other coordinates scaled by s = 1 + rate · q_axis
+//              (clamped below at kMinTaperScale; the loader rejects models
+//              whose child bounds reach the clamp, so it never shapes a surface)
+//   bend       the `axis` line bent into a circular arc of curvature `rate`,
+//              towards the next axis cyclically (x→y, y→z, z→x); the loader
+//              rejects models whose child bounds leave the arc's valid range
+//              (|rate · q_axis| < π, 1 − rate · q_next > 0)
+
+#include "field/blob_tree.hpp"
+
+#include <glm/glm.hpp>
+
+namespace smarticles::field::detail {
+
+inline constexpr double kMinTaperScale = 0.05;
+
+/// A warp ready for evaluation.
+struct CompiledWarp {
+    NodeKind kind = NodeKind::transform;
+    int a = 2, b = 0, c = 1;  ///< axis and the two following axes, cyclically
+    double rate = 0.0;
+    glm::dmat3 inv_linear{1.0};  ///< transform: Rᵀ / scale
+    glm::dvec3 translate{0.0};
+    glm::dmat3 forward_linear{1.0};  ///< transform: scale · R
+};
+
+CompiledWarp compile_warp(NodeKind kind, const WarpParams& params);
+
+/// q = W⁻¹(p) and J = ∂q/∂p.
+void inverse_warp(const CompiledWarp& w, const glm::dvec3& p, glm::dvec3& q, glm::dmat3& jacobian);
+
+/// Forward map p = W(q) (for bounds and tests).
+glm::dvec3 forward_warp(const CompiledWarp& w, const glm::dvec3& q);
+
+/// Bounds of W(child) for a child box; exact or slightly conservative.
+Box warp_bounds(const CompiledWarp& w, const Box& child);
+
+/// Empty string when W is well defined over the child's bounds, otherwise
+/// what is wrong (for the loader's message).
+std::string warp_domain_problem(const CompiledWarp& w, const Box& child);
+
+}  // namespace smarticles::field::detail

@@ -1,0 +1,273 @@
+#include "field/evaluator.hpp"
+
+#include "field/detail/primitive_kernel.hpp"
+#include "field/detail/warp_map.hpp"
+
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+
+namespace smarticles::field {
+
+namespace {
+
+constexpr std::size_t kMaxCachedRegions = 1u << 16;
+constexpr std::int64_t kCellLimit = std::int64_t{1} << 20;  // cells per axis the key can hold
+
+}  // namespace
+
+Evaluator::Evaluator(const Field& field, Restriction restriction)
+    : field_(field), restriction_(restriction), slot_(field.counter().acquire()) {}
+
+Evaluator::~Evaluator() { field_.counter().release(slot_); }
+
+Sample Evaluator::run(const Tape& tape, const glm::dvec3& p, std::vector<Contribution>* contributions) {
+    if (tape.empty()) return {};
+    if (values_.size() < tape.max_values) values_.resize(tape.max_values);
+    if (points_.size() < tape.max_points) points_.resize(tape.max_points);
+    const auto& prims = field_.primitives();
+    const auto& warps = field_.warps();
+    const double two_iso = 2.0 * field_.iso();
+
+    ValueEntry* vs = values_.data();  // value stack, vs[top - 1] is the top
+    std::size_t top = 0;
+    PointEntry* ps = points_.data();
+    std::size_t ptop = 0;
+    ps[0].q = p;
+    ps[0].jac = glm::dmat3(1.0);
+
+    for (const Instruction& ins : tape.code) {
+        switch (ins.op) {
+        case Opcode::prim: {
+            glm::dvec3 g;
+            const double v = detail::primitive_value(prims[ins.arg], ps[ptop].q, g);
+            // ∇_p f = Jᵀ ∇_q f (g * J is the row vector gᵀ J).
+            vs[top++] = {v, ptop == 0 ? g : g * ps[ptop].jac};
+            if (contributions && v != 0.0) contributions->push_back({ins.arg, v});
+            break;
+        }
+        case Opcode::blend: {
+            ValueEntry* a = vs + top - ins.count;
+            for (std::uint32_t i = 1; i < ins.count; ++i) {
+                a[0].v += a[i].v;
+                a[0].g += a[i].g;
+            }
+            top -= ins.count - 1;
+            break;
+        }
+        case Opcode::union_:
+        case Opcode::intersection: {
+            const bool is_max = ins.op == Opcode::union_;
+            ValueEntry* a = vs + top - ins.count;
+            for (std::uint32_t i = 1; i < ins.count; ++i)
+                if (is_max ? a[i].v > a[0].v : a[i].v < a[0].v) a[0] = a[i];
+            if ((ins.flags & kHasInactive) && (is_max ? 0.0 > a[0].v : 0.0 < a[0].v)) a[0] = {0.0, glm::dvec3(0.0)};
+            top -= ins.count - 1;
+            break;
+        }
+        case Opcode::difference: {
+            // min(f0, 2·iso − f1, 2·iso − f2, ...) (SPEC §2.2, seed erratum of eq 2.7)
+            ValueEntry* a = vs + top - ins.count;
+            ValueEntry best{0.0, glm::dvec3(0.0)};
+            std::uint32_t first = 0;
+            if (!(ins.flags & kBaseInactive)) best = a[first++];
+            for (std::uint32_t i = first; i < ins.count; ++i) {
+                const double v = two_iso - a[i].v;
+                if (v < best.v) best = {v, -a[i].g};
+            }
+            if ((ins.flags & kHasInactive) && two_iso < best.v) best = {two_iso, glm::dvec3(0.0)};
+            if (ins.count == 0) {
+                vs[top++] = best;
+            } else {
+                a[0] = best;
+                top -= ins.count - 1;
+            }
+            break;
+        }
+        case Opcode::ricci: {
+            // (Σ f_i^n)^(1/n) over the positive f_i; ∇ = F^(1−n) Σ f_i^(n−1) ∇f_i.
+            const double n = field_.ricci_exponents()[ins.arg];
+            ValueEntry* a = vs + top - ins.count;
+            double sum = 0.0;
+            glm::dvec3 gsum(0.0);
+            for (std::uint32_t i = 0; i < ins.count; ++i) {
+                if (a[i].v <= 0.0) continue;
+                const double pn1 = std::pow(a[i].v, n - 1.0);
+                sum += pn1 * a[i].v;
+                gsum += pn1 * a[i].g;
+            }
+            if (sum > 0.0) {
+                const double f = std::pow(sum, 1.0 / n);
+                a[0] = {f, (f / sum) * gsum};
+            } else {
+                a[0] = {0.0, glm::dvec3(0.0)};
+            }
+            top -= ins.count - 1;
+            break;
+        }
+        case Opcode::warp_push: {
+            glm::dvec3 q;
+            glm::dmat3 j;
+            detail::inverse_warp(warps[ins.arg], ps[ptop].q, q, j);
+            ps[ptop + 1].q = q;
+            ps[ptop + 1].jac = j * ps[ptop].jac;  // ∂q/∂p = ∂q/∂q_parent · ∂q_parent/∂p
+            ++ptop;
+            break;
+        }
+        case Opcode::warp_pop:
+            --ptop;
+            break;
+        }
+    }
+    assert(top == 1 && ptop == 0);
+    return {vs[0].v, vs[0].g};
+}
+
+Region Evaluator::make_region(const Box& box) {
+    Region r;
+    r.box = box;
+    field_.primitives_overlapping(box, r.primitives);
+    std::sort(r.primitives.begin(), r.primitives.end());
+    r.tape = field_.prune(r.primitives, prune_scratch_);
+    return r;
+}
+
+const Tape& Evaluator::tape_for(const glm::dvec3& p) {
+    switch (restriction_) {
+    case Restriction::full:
+        return field_.tape();
+    case Restriction::point_query:
+        break;
+    case Restriction::region: {
+        const Box& s = field_.support();
+        if (!s.contains(p)) return empty_tape_;  // every primitive is 0 here
+        const double inv = 1.0 / field_.region_size();
+        const glm::dvec3 c = glm::floor((p - s.lo) * inv);
+        const auto i = static_cast<std::int64_t>(c.x), j = static_cast<std::int64_t>(c.y),
+                   k = static_cast<std::int64_t>(c.z);
+        if (i >= kCellLimit || j >= kCellLimit || k >= kCellLimit) break;  // beyond the key: query instead
+        const std::uint64_t key = (static_cast<std::uint64_t>(i) << 42) | (static_cast<std::uint64_t>(j) << 21) |
+                                  static_cast<std::uint64_t>(k);
+        if (key == last_key_) return last_region_->tape;
+        auto it = cache_.find(key);
+        if (it == cache_.end()) {
+            if (cache_.size() >= kMaxCachedRegions) cache_.clear();
+            const glm::dvec3 lo = s.lo + c * field_.region_size();
+            auto region = std::make_unique<Region>(make_region(Box{lo, lo + field_.region_size()}));
+            ++regions_built_;
+            it = cache_.emplace(key, std::move(region)).first;
+        }
+        last_key_ = key;
+        last_region_ = it->second.get();
+        return last_region_->tape;
+    }
+    }
+    candidates_.clear();
+    field_.primitives_containing(p, candidates_);
+    std::sort(candidates_.begin(), candidates_.end());
+    query_tape_ = field_.prune(candidates_, prune_scratch_);
+    return query_tape_;
+}
+
+void Evaluator::evaluate(std::span<const glm::dvec3> points, std::span<Sample> out) {
+    assert(out.size() >= points.size());
+    for (std::size_t i = 0; i < points.size(); ++i) out[i] = run(tape_for(points[i]), points[i], nullptr);
+    count(points.size());
+}
+
+void Evaluator::values(std::span<const glm::dvec3> points, std::span<double> out) {
+    assert(out.size() >= points.size());
+    for (std::size_t i = 0; i < points.size(); ++i) out[i] = run(tape_for(points[i]), points[i], nullptr).value;
+    count(points.size());
+}
+
+void Evaluator::evaluate(const Region& region, std::span<const glm::dvec3> points, std::span<Sample> out) {
+    assert(out.size() >= points.size());
+    for (std::size_t i = 0; i < points.size(); ++i) {
+        assert(region.box.contains(points[i]));
+        out[i] = run(region.tape, points[i], nullptr);
+    }
+    count(points.size());
+}
+
+Sample Evaluator::sample(const glm::dvec3& p) {
+    Sample s;
+    evaluate(std::span(&p, 1), std::span(&s, 1));
+    return s;
+}
+
+Curvature Evaluator::curvature(const glm::dvec3& p) {
+    Curvature c;
+    const Sample s0 = sample(p);
+    c.value = s0.value;
+    c.gradient = s0.gradient;
+    const double h = field_.hessian_step();
+    glm::dvec3 pts[6];
+    for (int j = 0; j < 3; ++j) {
+        pts[2 * j] = p;
+        pts[2 * j][j] += h;
+        pts[2 * j + 1] = p;
+        pts[2 * j + 1][j] -= h;
+    }
+    Sample g[6];
+    evaluate(pts, g);
+    for (int j = 0; j < 3; ++j) c.hessian[j] = (g[2 * j].gradient - g[2 * j + 1].gradient) / (2.0 * h);
+    c.hessian = 0.5 * (c.hessian + glm::transpose(c.hessian));
+
+    const double gl = glm::length(s0.gradient);
+    if (!(gl > 1e-12)) return c;
+    const glm::dvec3 n = s0.gradient / gl;
+    // Tangent basis of the level set.
+    const glm::dvec3 helper = std::abs(n.x) < 0.9 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0);
+    const glm::dvec3 t1 = glm::normalize(glm::cross(n, helper));
+    const glm::dvec3 t2 = glm::cross(n, t1);
+    // Shape operator in (t1, t2); with the outward normal −∇f/|∇f| the
+    // curvatures are the negated eigenvalues of tᵀ H t / |∇f|.
+    const double a = -glm::dot(t1, c.hessian * t1) / gl;
+    const double b = -glm::dot(t1, c.hessian * t2) / gl;
+    const double d = -glm::dot(t2, c.hessian * t2) / gl;
+    const double m = 0.5 * (a + d);
+    const double r = std::sqrt(0.25 * (a - d) * (a - d) + b * b);
+    c.k1 = m + r;
+    c.k2 = m - r;
+    c.mean = m;
+    c.gaussian = a * d - b * b;
+    glm::dvec2 v1;
+    if (std::abs(b) > 1e-14 * (std::abs(a) + std::abs(d) + 1e-300)) {
+        v1 = std::abs(c.k1 - a) > std::abs(c.k1 - d) ? glm::dvec2(b, c.k1 - a) : glm::dvec2(c.k1 - d, b);
+        v1 = glm::normalize(v1);
+    } else {
+        v1 = a >= d ? glm::dvec2(1, 0) : glm::dvec2(0, 1);
+    }
+    c.dir1 = glm::normalize(v1.x * t1 + v1.y * t2);
+    c.dir2 = glm::normalize(glm::cross(n, c.dir1));
+    c.valid = true;
+    return c;
+}
+
+std::vector<Contribution> Evaluator::contributions(const glm::dvec3& p) {
+    std::vector<Contribution> out;
+    run(tape_for(p), p, &out);
+    count(1);
+    std::sort(out.begin(), out.end(), [](const Contribution& x, const Contribution& y) { return x.primitive < y.primitive; });
+    return out;
+}
+
+Attribute Evaluator::attribute(const glm::dvec3& p) {
+    Attribute a;
+    double total = 0.0, best = 0.0;
+    for (const Contribution& c : contributions(p)) {
+        total += std::abs(c.value);
+        if (std::abs(c.value) > best) {
+            best = std::abs(c.value);
+            a.primitive = c.primitive;
+        }
+    }
+    if (a.primitive >= 0) {
+        a.label = field_.primitive_label(static_cast<std::uint32_t>(a.primitive));
+        a.ratio = best / total;
+    }
+    return a;
+}
+
+}  // namespace smarticles::field

@@ -1,0 +1,147 @@
+#pragma once
+// Evaluating a Field. One Evaluator per thread: it owns its stacks, its
+// per-region candidate cache and its evaluation-counter slot, and is not safe
+// to share. Batch evaluation over spans of points is the main API; the
+// single-point calls are batches of one.
+//
+// Restriction (SPEC §2.3, "Embree"): a primitive contributes nothing outside
+// its support, so evaluating only the primitives whose support contains the
+// point gives the full tree's value and gradient. Three ways to evaluate:
+//   Restriction::full         walk the whole tape
+//   Restriction::point_query  one Embree point query per point, then the
+//                             tape pruned to what it found
+//   Restriction::region       (default) the tape pruned once per cell of a
+//                             grid of edge Field::region_size(), from one
+//                             Embree box query, cached and reused while
+//                             evaluations stay in the cell
+// Curvature follows seed eq 2.16 / [Ebe99]; see Curvature for the sign.
+
+#include "field/field.hpp"
+
+#include <glm/glm.hpp>
+
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+namespace smarticles::field {
+
+/// Value and gradient of the field at a point.
+struct Sample {
+    double value = 0.0;
+    glm::dvec3 gradient{0.0};
+};
+
+/// @brief Differential geometry of the iso-surface through a point.
+///
+/// Sign convention: curvatures are taken with respect to the outward normal
+/// n = −∇f/|∇f| (fields of the model decrease outwards), so a sphere of radius
+/// r has k1 = k2 = mean = 1/r and gaussian = 1/r², and a saddle has
+/// gaussian < 0. This is the negative of eq 2.16's γ, whose sign changes are
+/// the same. The Hessian comes from central differences of the analytic
+/// gradient (step Field::hessian_step(), 6 extra evaluations), as the seed
+/// computes it.
+struct Curvature {
+    double value = 0.0;
+    glm::dvec3 gradient{0.0};
+    glm::dmat3 hessian{0.0};
+    double mean = 0.0;      ///< H = (k1 + k2) / 2
+    double gaussian = 0.0;  ///< K = k1 · k2
+    double k1 = 0.0;        ///< larger principal curvature
+    double k2 = 0.0;        ///< smaller principal curvature
+    glm::dvec3 dir1{0.0};   ///< principal direction of k1 (unit, tangent)
+    glm::dvec3 dir2{0.0};   ///< principal direction of k2 (unit, tangent)
+    bool valid = false;     ///< false where the gradient vanishes
+};
+
+/// Contribution of one primitive at a point: its kernel value there.
+struct Contribution {
+    std::uint32_t primitive;
+    double value;
+};
+
+/// The attribute at a point (§6.3.2): the label of the largest contributor.
+struct Attribute {
+    std::string label;            ///< "" when no primitive contributes or it has no label
+    std::int64_t primitive = -1;  ///< the largest contributor, -1 if none
+    double ratio = 0.0;           ///< its |contribution| / Σ |contributions|, in [0, 1]
+};
+
+enum class Restriction { full, point_query, region };
+
+/// @brief A tape pruned to the primitives whose support overlaps a box.
+/// Immutable once built; may be shared between threads (the blackboard's
+/// voxels own these).
+struct Region {
+    Box box;
+    Tape tape;
+    std::vector<std::uint32_t> primitives;  ///< sorted
+};
+
+class Evaluator {
+public:
+    explicit Evaluator(const Field& field, Restriction restriction = Restriction::region);
+    ~Evaluator();
+    Evaluator(const Evaluator&) = delete;
+    Evaluator& operator=(const Evaluator&) = delete;
+
+    /// @brief Value and gradient at each point.
+    void evaluate(std::span<const glm::dvec3> points, std::span<Sample> out);
+    /// Value only at each point.
+    void values(std::span<const glm::dvec3> points, std::span<double> out);
+    /// @brief Value and gradient at each point, all inside `region.box`.
+    void evaluate(const Region& region, std::span<const glm::dvec3> points, std::span<Sample> out);
+
+    Sample sample(const glm::dvec3& p);
+    double value(const glm::dvec3& p) { return sample(p).value; }
+
+    /// Curvature of the iso-surface through p (7 evaluations).
+    Curvature curvature(const glm::dvec3& p);
+    /// The primitives that contribute a non-zero value at p.
+    std::vector<Contribution> contributions(const glm::dvec3& p);
+    /// The attribute at p (§6.3.2).
+    Attribute attribute(const glm::dvec3& p);
+
+    /// Builds the region of a box with one Embree query.
+    Region make_region(const Box& box);
+
+    [[nodiscard]] const Field& field() const { return field_; }
+    [[nodiscard]] Restriction restriction() const { return restriction_; }
+    /// Evaluations this evaluator has counted.
+    [[nodiscard]] std::uint64_t evaluations() const { return own_count_; }
+    /// Regions built by this evaluator's cache so far.
+    [[nodiscard]] std::uint64_t regions_built() const { return regions_built_; }
+
+private:
+    const Tape& tape_for(const glm::dvec3& p);
+    Sample run(const Tape& tape, const glm::dvec3& p, std::vector<Contribution>* contributions);
+    void count(std::uint64_t n) {
+        own_count_ += n;
+        slot_->add(n);
+    }
+
+    const Field& field_;
+    Restriction restriction_;
+    EvaluationCounter::Slot* slot_;
+    std::uint64_t own_count_ = 0;
+    std::uint64_t regions_built_ = 0;
+
+    struct ValueEntry { double v; glm::dvec3 g; };
+    struct PointEntry { glm::dvec3 q; glm::dmat3 jac; };
+    std::vector<ValueEntry> values_;
+    std::vector<PointEntry> points_;
+
+    // Region cache: cell key → pruned tape, plus the last cell used.
+    std::unordered_map<std::uint64_t, std::unique_ptr<Region>> cache_;
+    std::uint64_t last_key_ = ~std::uint64_t{0};
+    const Region* last_region_ = nullptr;
+    Tape empty_tape_;
+    Tape query_tape_;
+    std::vector<std::uint32_t> candidates_;
+    std::vector<std::uint32_t> prune_scratch_;
+};
+
+}  // namespace smarticles::field

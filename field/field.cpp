@@ -1,0 +1,221 @@
+#include "field/field.hpp"
+
+#include "field/detail/primitive_bvh.hpp"
+#include "field/detail/primitive_kernel.hpp"
+#include "field/detail/warp_map.hpp"
+#include "field/loader.hpp"
+
+#include <algorithm>
+#include <stdexcept>
+#include <string>
+
+namespace smarticles::field {
+
+namespace {
+
+void validate(const BlobTree& tree) {
+    if (tree.nodes.empty()) throw std::invalid_argument("BlobTree has no nodes");
+    if (tree.root >= tree.nodes.size()) throw std::invalid_argument("BlobTree root index out of range");
+    for (std::size_t i = 0; i < tree.nodes.size(); ++i) {
+        const Node& n = tree.nodes[i];
+        for (auto c : n.children)
+            if (c >= i) throw std::invalid_argument("BlobTree node " + std::to_string(i) + ": children must precede their parent");
+        if (is_primitive(n.kind) && !n.children.empty())
+            throw std::invalid_argument("BlobTree node " + std::to_string(i) + ": a primitive has no children");
+        if (is_operator(n.kind) && n.children.empty())
+            throw std::invalid_argument("BlobTree node " + std::to_string(i) + ": an operator needs children");
+        if (is_warp(n.kind) && n.children.size() != 1)
+            throw std::invalid_argument("BlobTree node " + std::to_string(i) + ": a warp has exactly one child");
+        if (is_primitive(n.kind) && !(n.prim.radius > 0.0))
+            throw std::invalid_argument("BlobTree node " + std::to_string(i) + ": radius must be positive");
+    }
+}
+
+double median(std::vector<double> v) {
+    if (v.empty()) return 1.0;
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    return v[v.size() / 2];
+}
+
+}  // namespace
+
+Field::Field(const Model& model, FieldOptions options) : iso_(model.iso) {
+    if (!(iso_ > 0.0)) throw std::invalid_argument("iso must be positive");
+    const BlobTree& tree = model.tree;
+    validate(tree);
+
+    // Preorder flattening (iterative, so depth costs no stack).
+    std::vector<std::uint8_t> seen(tree.nodes.size(), 0);
+    std::vector<std::uint32_t> label_of_flat;
+    labels_.push_back("");
+    struct Frame { std::uint32_t tree_node, parent_flat, label; };
+    std::vector<Frame> stack{{tree.root, 0, 0}};
+    while (!stack.empty()) {
+        const Frame f = stack.back();
+        stack.pop_back();
+        if (seen[f.tree_node]++) throw std::invalid_argument("BlobTree node " + std::to_string(f.tree_node) + " has two parents");
+        const Node& n = tree.nodes[f.tree_node];
+        const auto idx = static_cast<std::uint32_t>(flat_.size());
+        std::uint32_t label = f.label;
+        if (!n.attr.empty()) {
+            auto it = std::find(labels_.begin(), labels_.end(), n.attr);
+            label = static_cast<std::uint32_t>(it - labels_.begin());
+            if (it == labels_.end()) labels_.push_back(n.attr);
+        }
+        FlatNode fn{n.kind, idx == 0 ? 0 : f.parent_flat, 0, static_cast<std::uint32_t>(n.children.size()), 0,
+                    f.tree_node};
+        if (is_primitive(n.kind)) {
+            fn.arg = static_cast<std::uint32_t>(prims_.size());
+            prims_.push_back(detail::compile_primitive(n.kind, n.prim));
+            prim_flat_.push_back(idx);
+            prim_tree_node_.push_back(f.tree_node);
+            prim_label_.push_back(label);
+        } else if (is_warp(n.kind)) {
+            fn.arg = static_cast<std::uint32_t>(warps_.size());
+            warps_.push_back(detail::compile_warp(n.kind, n.warp));
+        } else if (n.kind == NodeKind::ricci) {
+            fn.arg = static_cast<std::uint32_t>(ricci_n_.size());
+            ricci_n_.push_back(n.ricci_n);
+        }
+        flat_.push_back(fn);
+        for (auto it = n.children.rbegin(); it != n.children.rend(); ++it) stack.push_back({*it, idx, label});
+    }
+    if (flat_.size() != tree.nodes.size())
+        throw std::invalid_argument("BlobTree has nodes not reachable from the root");
+    // Subtree ends: children follow their parent in preorder, so a reverse
+    // pass propagates each end to the parent.
+    for (std::size_t i = 0; i < flat_.size(); ++i) flat_[i].end = static_cast<std::uint32_t>(i + 1);
+    for (std::size_t i = flat_.size(); i-- > 1;)
+        flat_[flat_[i].parent].end = std::max(flat_[flat_[i].parent].end, flat_[i].end);
+
+    // Maps a box from node i's frame to world space through its ancestors' warps.
+    auto to_world = [&](std::uint32_t i, Box b) {
+        while (i != 0) {
+            i = flat_[i].parent;
+            if (is_warp(flat_[i].kind)) b = detail::warp_bounds(warps_[flat_[i].arg], b);
+        }
+        return b;
+    };
+
+    std::vector<Box> world_support(prims_.size());
+    std::vector<double> extents;
+    for (std::size_t p = 0; p < prims_.size(); ++p) {
+        const Node& n = tree.nodes[prim_tree_node_[p]];
+        world_support[p] = to_world(prim_flat_[p], detail::primitive_support(n.kind, n.prim));
+        support_.extend(world_support[p]);
+        const glm::dvec3 e = world_support[p].extent();
+        extents.push_back(std::min({e.x, e.y, e.z}));
+    }
+    const std::vector<Box> local = field::node_bounds(tree);
+    node_bounds_.resize(tree.nodes.size());
+    for (std::uint32_t i = 0; i < flat_.size(); ++i) {
+        // A node's own bounds are in its parent's frame once its own warp is applied.
+        const std::uint32_t t = flat_[i].tree_node;
+        node_bounds_[t] = i == 0 ? local[t] : to_world(i, local[t]);
+    }
+    bounds_ = local[tree.root];
+
+    std::vector<std::uint32_t> all(flat_.size());
+    for (std::uint32_t i = 0; i < all.size(); ++i) all[i] = i;
+    tape_ = compile(all);
+
+    const double typical = median(extents);  // 2R for a point primitive
+    region_size_ = options.region_size > 0.0 ? options.region_size : 0.25 * typical;
+    hessian_step_ = 1e-5 * typical;
+    bvh_ = std::make_unique<detail::PrimitiveBvh>(std::move(world_support), options.embree_config);
+}
+
+Field::~Field() = default;
+
+std::size_t Field::primitive_count() const { return prims_.size(); }
+const Box& Field::primitive_support(std::uint32_t i) const { return bvh_->bounds()[i]; }
+
+void Field::primitives_overlapping(const Box& box, std::vector<std::uint32_t>& out) const { bvh_->overlapping(box, out); }
+void Field::primitives_containing(const glm::dvec3& p, std::vector<std::uint32_t>& out) const {
+    bvh_->containing(p, out);
+}
+
+Tape Field::compile(std::span<const std::uint32_t> active) const {
+    // `active` holds preorder indices, sorted, closed under taking parents.
+    Tape tape;
+    struct Open { std::uint32_t node, active_children; bool base_active; };
+    std::vector<Open> open;
+    std::uint32_t values = 0, points = 1;
+    auto close = [&](const Open& o) {
+        const FlatNode& n = flat_[o.node];
+        if (is_warp(n.kind)) {
+            tape.code.push_back({Opcode::warp_pop, 0, n.arg, 0});
+            --points;
+            return;
+        }
+        Instruction ins{Opcode::blend, 0, n.arg, o.active_children};
+        switch (n.kind) {
+        case NodeKind::blend: ins.op = Opcode::blend; break;
+        case NodeKind::union_: ins.op = Opcode::union_; break;
+        case NodeKind::intersection: ins.op = Opcode::intersection; break;
+        case NodeKind::difference: ins.op = Opcode::difference; break;
+        default: ins.op = Opcode::ricci; break;
+        }
+        if (n.kind == NodeKind::difference) {
+            const std::uint32_t active_subtrahends = o.active_children - (o.base_active ? 1 : 0);
+            if (!o.base_active) ins.flags |= kBaseInactive;
+            if (active_subtrahends < n.children - 1) ins.flags |= kHasInactive;
+        } else if (o.active_children < n.children) {
+            ins.flags |= kHasInactive;
+        }
+        tape.code.push_back(ins);
+        values = values - o.active_children + 1;
+    };
+    for (const std::uint32_t idx : active) {
+        while (!open.empty() && idx >= flat_[open.back().node].end) {
+            close(open.back());
+            open.pop_back();
+        }
+        if (!open.empty()) {
+            ++open.back().active_children;
+            if (idx == open.back().node + 1) open.back().base_active = true;
+        }
+        const FlatNode& n = flat_[idx];
+        if (is_primitive(n.kind)) {
+            tape.code.push_back({Opcode::prim, 0, n.arg, 0});
+            ++tape.primitives;
+            tape.max_values = std::max(tape.max_values, ++values);
+        } else {
+            if (is_warp(n.kind)) {
+                tape.code.push_back({Opcode::warp_push, 0, n.arg, 0});
+                tape.max_points = std::max(tape.max_points, ++points);
+            }
+            open.push_back({idx, 0, false});
+        }
+    }
+    while (!open.empty()) {
+        close(open.back());
+        open.pop_back();
+    }
+    return tape;
+}
+
+Tape Field::prune(std::span<const std::uint32_t> primitives, std::vector<std::uint32_t>& scratch) const {
+    // scratch: one stamp per flat node plus the current stamp at the end.
+    if (scratch.size() != flat_.size() + 1) scratch.assign(flat_.size() + 1, 0);
+    const std::uint32_t stamp = ++scratch.back();
+    if (stamp == 0) {  // wrapped: clear and restart
+        std::fill(scratch.begin(), scratch.end(), 0);
+        return prune(primitives, scratch);
+    }
+    std::vector<std::uint32_t> active;
+    active.reserve(primitives.size() * 2 + 1);
+    for (const std::uint32_t p : primitives) {
+        std::uint32_t i = prim_flat_[p];
+        while (scratch[i] != stamp) {
+            scratch[i] = stamp;
+            active.push_back(i);
+            if (i == 0) break;
+            i = flat_[i].parent;
+        }
+    }
+    std::sort(active.begin(), active.end());
+    return compile(active);
+}
+
+}  // namespace smarticles::field

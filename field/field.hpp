@@ -1,0 +1,115 @@
+#pragma once
+// The compiled, immutable field of a model (the "black box" of SPEC §2.3,
+// seed §2.2.4): the tape, primitive and warp tables, the Embree BVH over the
+// primitives' supports and the evaluation counter. A Field is shared by all
+// threads; each thread evaluates it through its own Evaluator.
+
+#include "field/box.hpp"
+#include "field/evaluation_counter.hpp"
+#include "field/model.hpp"
+#include "field/tape.hpp"
+
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace smarticles::field {
+
+namespace detail {
+struct CompiledPrimitive;
+struct CompiledWarp;
+class PrimitiveBvh;
+}  // namespace detail
+
+/// Options for compiling a field.
+struct FieldOptions {
+    /// Passed to rtcNewDevice; empty for Embree's defaults. The TSan build
+    /// sets "threads=1" (Embree is not instrumented).
+    std::string embree_config;
+    /// Edge of the cells of the evaluators' per-region candidate caches; 0
+    /// picks half the median primitive radius.
+    double region_size = 0.0;
+};
+
+/// @brief A node of the tree in preorder, as the tape compiler sees it.
+struct FlatNode {
+    NodeKind kind;
+    std::uint32_t parent;     ///< preorder index of the parent (itself for the root)
+    std::uint32_t end;        ///< one past the last preorder index of the subtree
+    std::uint32_t children;   ///< number of children
+    std::uint32_t arg;        ///< primitive, warp or Ricci-exponent index
+    std::uint32_t tree_node;  ///< index in BlobTree::nodes
+};
+
+class Field {
+public:
+    /// @brief Compiles a model's tree.
+    /// @throw std::invalid_argument for a malformed tree (children after parents, bad indices)
+    explicit Field(const Model& model, FieldOptions options = {});
+    ~Field();
+    Field(const Field&) = delete;
+    Field& operator=(const Field&) = delete;
+
+    [[nodiscard]] double iso() const { return iso_; }
+    /// Bounds of where the field may exceed 0 (so of its surface).
+    [[nodiscard]] const Box& bounds() const { return bounds_; }
+    /// Bounds of where any primitive is non-zero.
+    [[nodiscard]] const Box& support() const { return support_; }
+    /// Bounds of every BlobTree node (indexed like BlobTree::nodes), world space.
+    [[nodiscard]] const std::vector<Box>& node_bounds() const { return node_bounds_; }
+
+    [[nodiscard]] std::size_t primitive_count() const;
+    /// World-space support of primitive i (primitives are numbered in preorder).
+    [[nodiscard]] const Box& primitive_support(std::uint32_t i) const;
+    /// BlobTree node index of primitive i.
+    [[nodiscard]] std::uint32_t primitive_node(std::uint32_t i) const { return prim_tree_node_[i]; }
+    /// Label of primitive i: its own attr or that of its nearest labelled ancestor ("" if none).
+    [[nodiscard]] const std::string& primitive_label(std::uint32_t i) const { return labels_[prim_label_[i]]; }
+
+    /// The tape of the whole tree.
+    [[nodiscard]] const Tape& tape() const { return tape_; }
+    /// A tape pruned to the given primitives (sorted, unique); `scratch` is
+    /// reused between calls by one thread.
+    Tape prune(std::span<const std::uint32_t> primitives, std::vector<std::uint32_t>& scratch) const;
+
+    /// Primitives whose support overlaps a box / contains a point (one Embree query).
+    void primitives_overlapping(const Box& box, std::vector<std::uint32_t>& out) const;
+    void primitives_containing(const glm::dvec3& p, std::vector<std::uint32_t>& out) const;
+
+    [[nodiscard]] double region_size() const { return region_size_; }
+    /// Step of the central differences that give the Hessian from the analytic gradient.
+    [[nodiscard]] double hessian_step() const { return hessian_step_; }
+
+    /// Field evaluations counted so far by all evaluators.
+    [[nodiscard]] std::uint64_t evaluations() const { return counter_.total(); }
+    EvaluationCounter& counter() const { return counter_; }
+
+    // Tables the evaluator walks.
+    [[nodiscard]] const std::vector<detail::CompiledPrimitive>& primitives() const { return prims_; }
+    [[nodiscard]] const std::vector<detail::CompiledWarp>& warps() const { return warps_; }
+    [[nodiscard]] const std::vector<double>& ricci_exponents() const { return ricci_n_; }
+    [[nodiscard]] const std::vector<FlatNode>& flat() const { return flat_; }
+
+private:
+    Tape compile(std::span<const std::uint32_t> active_preorder) const;
+
+    double iso_;
+    Box bounds_, support_;
+    std::vector<Box> node_bounds_;
+    std::vector<FlatNode> flat_;
+    std::vector<detail::CompiledPrimitive> prims_;
+    std::vector<std::uint32_t> prim_flat_;       ///< preorder index of primitive i
+    std::vector<std::uint32_t> prim_tree_node_;
+    std::vector<std::uint32_t> prim_label_;
+    std::vector<std::string> labels_;            ///< labels_[0] == ""
+    std::vector<detail::CompiledWarp> warps_;
+    std::vector<double> ricci_n_;
+    Tape tape_;
+    std::unique_ptr<detail::PrimitiveBvh> bvh_;
+    double region_size_ = 1.0;
+    double hessian_step_ = 1e-5;
+    mutable EvaluationCounter counter_;
+};
+
+}  // namespace smarticles::field

@@ -1,0 +1,3 @@
+smarticles_add_test(field
+  SOURCES test_primitives.cpp
+  LIBS smarticles::field)
