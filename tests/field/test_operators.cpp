@@ -1,0 +1,159 @@
+// Operators against their formulas (SPEC §2.2), children evaluated on
+// their own.
+
+#include "field/evaluator.hpp"
+#include "tests/util/tree_builder.hpp"
+
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <random>
+
+using namespace smarticles;
+using test::TreeBuilder;
+
+namespace {
+
+struct Pair {
+    field::Model a, b, combined;
+};
+
+Pair make(field::NodeKind op, double iso, double ricci_n = 2.0) {
+    Pair p;
+    TreeBuilder ta, tb, tc;
+    ta.point({-0.5, 0, 0}, 2.0);
+    tb.point({0.6, 0.2, 0}, 1.6, 1.4);  // weight 1.4: f_b can exceed 2·iso at iso 0.5
+    const auto x = tc.point({-0.5, 0, 0}, 2.0);
+    const auto y = tc.point({0.6, 0.2, 0}, 1.6, 1.4);
+    tc.op(op, {x, y}, ricci_n);
+    p.a = ta.model(iso);
+    p.b = tb.model(iso);
+    p.combined = tc.model(iso);
+    return p;
+}
+
+template <class Formula>
+void check_formula(field::NodeKind op, double iso, Formula formula, double ricci_n = 2.0) {
+    const Pair p = make(op, iso, ricci_n);
+    const field::Field fa(p.a), fb(p.b), fc(p.combined);
+    field::Evaluator ea(fa), eb(fb), ec(fc);
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<double> u(-3.0, 3.0);
+    for (int i = 0; i < 2000; ++i) {
+        const glm::dvec3 x(u(rng), u(rng), u(rng));
+        const double va = ea.value(x), vb = eb.value(x);
+        CAPTURE(i, va, vb);
+        REQUIRE(ec.value(x) == Approx(formula(va, vb)).margin(1e-12));
+    }
+}
+
+}  // namespace
+
+TEST_CASE("Evaluator::value operators follow their formulas") {
+    const double iso = GENERATE(0.5, 0.3);
+    CAPTURE(iso);
+    SECTION("blend is the sum") {
+        check_formula(field::NodeKind::blend, iso, [](double a, double b) { return a + b; });
+    }
+    SECTION("union is the max") {
+        check_formula(field::NodeKind::union_, iso, [](double a, double b) { return std::max(a, b); });
+    }
+    SECTION("intersection is the min") {
+        check_formula(field::NodeKind::intersection, iso, [](double a, double b) { return std::min(a, b); });
+    }
+    SECTION("difference is min(f0, 2 iso - f1)") {
+        check_formula(field::NodeKind::difference, iso,
+                      [iso](double a, double b) { return std::min(a, 2.0 * iso - b); });
+    }
+    SECTION("ricci is (a^n + b^n)^(1/n)") {
+        check_formula(
+            field::NodeKind::ricci, iso,
+            [](double a, double b) { return std::pow(std::pow(a, 3.0) + std::pow(b, 3.0), 1.0 / 3.0); }, 3.0);
+    }
+}
+
+TEST_CASE("Evaluator::value difference uses the min form, not the seed's printed max") {
+    // A point inside A and inside B: the set difference A \ B is outside
+    // (below iso); eq 2.7's max would put it inside.
+    const Pair p = make(field::NodeKind::difference, 0.5);
+    const field::Field fc(p.combined);
+    field::Evaluator ec(fc);
+    const glm::dvec3 x(0.2, 0.1, 0.0);
+    const field::Field fa(p.a), fb(p.b);
+    field::Evaluator ea(fa), eb(fb);
+    REQUIRE(ea.value(x) > 0.5);
+    REQUIRE(eb.value(x) > 0.5);
+    CHECK(ec.value(x) < 0.5);
+    CHECK(ec.value(x) == Approx(std::min(ea.value(x), 1.0 - eb.value(x))));
+    // Inside A, outside B's support: still inside.
+    const glm::dvec3 y(-1.1, 0.0, 0.0);
+    REQUIRE(eb.value(y) < 0.5);
+    CHECK(ec.value(y) > 0.5);
+}
+
+TEST_CASE("Evaluator::value warps move the surface as their forward maps say") {
+    SECTION("transform: a unit point primitive translated and scaled") {
+        TreeBuilder b;
+        const auto pt = b.point({0, 0, 0}, 1.0);
+        field::WarpParams w;
+        w.translate = {1, 2, 3};
+        w.rotate_deg = {10, 20, 30};
+        w.scale = 2.0;
+        b.warp(field::NodeKind::transform, w, pt);
+        const field::Field f(b.model());
+        field::Evaluator ev(f);
+        const double r = 2.0 * std::sqrt(1.0 - std::cbrt(0.5));  // scaled sphere radius
+        CHECK(ev.value({1, 2, 3}) == Approx(1.0));
+        for (const glm::dvec3 d : {glm::dvec3(1, 0, 0), glm::dvec3(0, 1, 0), glm::normalize(glm::dvec3(1, -1, 2))})
+            CHECK(ev.value(glm::dvec3(1, 2, 3) + r * d) == Approx(0.5).margin(1e-12));
+    }
+    SECTION("bend: a straight line skeleton becomes an arc of radius 1/rate") {
+        TreeBuilder b;
+        const auto l = b.line({-1.5, 0, 0}, {1.5, 0, 0}, 1.0);
+        field::WarpParams w;
+        w.axis = field::Axis::x;
+        w.rate = 0.5;
+        b.warp(field::NodeKind::bend, w, l);
+        const field::Field f(b.model());
+        field::Evaluator ev(f);
+        for (double t = -1.4; t <= 1.4; t += 0.2) {
+            const double theta = 0.5 * t;
+            const glm::dvec3 on_arc(std::sin(theta) / 0.5, (1.0 - std::cos(theta)) / 0.5, 0.0);
+            CAPTURE(t);
+            CHECK(ev.value(on_arc) == Approx(1.0).margin(1e-12));
+        }
+    }
+    SECTION("twist: a line along y through x = 1 is rotated about z by rate * z") {
+        TreeBuilder b;
+        const auto l = b.line({1, -0.5, -2}, {1, -0.5, 2}, 0.5);
+        field::WarpParams w;
+        w.axis = field::Axis::z;
+        w.rate = 0.7;
+        b.warp(field::NodeKind::twist, w, l);
+        const field::Field f(b.model());
+        field::Evaluator ev(f);
+        for (double z = -1.8; z <= 1.8; z += 0.3) {
+            const double a = 0.7 * z;
+            const glm::dvec3 q(std::cos(a) * 1.0 + 0.5 * std::sin(a), std::sin(a) * 1.0 - 0.5 * std::cos(a), z);
+            CAPTURE(z);
+            CHECK(ev.value(q) == Approx(1.0).margin(1e-12));
+        }
+    }
+    SECTION("taper: the cross-section radius scales by 1 + rate * t") {
+        TreeBuilder b;
+        const auto l = b.line({0, 0, -1}, {0, 0, 1}, 1.0);
+        field::WarpParams w;
+        w.axis = field::Axis::z;
+        w.rate = 0.25;
+        b.warp(field::NodeKind::taper, w, l);
+        const field::Field f(b.model());
+        field::Evaluator ev(f);
+        const double r = std::sqrt(1.0 - std::cbrt(0.5));
+        for (double z = -0.8; z <= 0.8; z += 0.4) {
+            const double s = 1.0 + 0.25 * z;
+            CAPTURE(z);
+            CHECK(ev.value({s * r, 0, z}) == Approx(0.5).margin(1e-12));
+            CHECK(ev.value({0, -s * r, z}) == Approx(0.5).margin(1e-12));
+        }
+    }
+}

@@ -1,0 +1,163 @@
+// The Embree-restricted evaluations equal the full tree's; batches equal
+// single points; evaluations are counted exactly, also across threads.
+
+#include "field/evaluator.hpp"
+#include "field/loader.hpp"
+#include "tests/util/random_models.hpp"
+
+#include <catch2/catch.hpp>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+
+#include <filesystem>
+#include <random>
+
+using namespace smarticles;
+
+namespace {
+
+std::vector<std::pair<std::string, field::Model>> all_models() {
+    auto models = test::node_type_models();
+    models.emplace_back("cluster40", test::sphere_cluster(40, 5));
+    models.emplace_back("blend200", test::sphere_cluster(200, 6, 8.0, 1.0, field::NodeKind::blend));
+    const std::filesystem::path dir = std::filesystem::path(SMARTICLES_SOURCE_DIR) / "models";
+    if (std::filesystem::is_directory(dir))
+        for (const auto& e : std::filesystem::directory_iterator(dir))
+            if (e.path().extension() == ".json")
+                models.emplace_back(e.path().filename().string(), field::load_model_file(e.path().string()).model);
+    return models;
+}
+
+std::vector<glm::dvec3> random_points(const field::Box& box, int n, unsigned seed) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> u(-0.1, 1.1);  // a margin outside the support too
+    std::vector<glm::dvec3> pts(n);
+    for (auto& p : pts) p = box.lo + glm::dvec3(u(rng), u(rng), u(rng)) * box.extent();
+    return pts;
+}
+
+}  // namespace
+
+TEST_CASE("Evaluator restricted evaluation equals full-tree evaluation") {
+    for (auto& [name, model] : all_models()) {
+        SECTION(name) {
+            const field::Field f(model);
+            const auto pts = random_points(f.support(), 10000, 17);
+            std::vector<field::Sample> full(pts.size()), region(pts.size()), query(pts.size());
+            field::Evaluator ef(f, field::Restriction::full), er(f, field::Restriction::region),
+                eq(f, field::Restriction::point_query);
+            ef.evaluate(pts, full);
+            er.evaluate(pts, region);
+            eq.evaluate(pts, query);
+            int nonzero = 0;
+            for (std::size_t i = 0; i < pts.size(); ++i) {
+                CAPTURE(name, i, full[i].value, region[i].value, query[i].value);
+                REQUIRE(std::abs(full[i].value - region[i].value) <= 1e-6);
+                REQUIRE(std::abs(full[i].value - query[i].value) <= 1e-6);
+                REQUIRE(glm::length(full[i].gradient - region[i].gradient) <= 1e-6);
+                REQUIRE(glm::length(full[i].gradient - query[i].gradient) <= 1e-6);
+                nonzero += full[i].value != 0.0;
+            }
+            CAPTURE(name, nonzero);
+            CHECK(nonzero > 300);  // the points exercise the field, not just empty space
+            CHECK(er.regions_built() > 0);
+        }
+    }
+}
+
+TEST_CASE("Evaluator::evaluate batch equals scalar") {
+    const field::Model m = test::sphere_cluster(40, 9);
+    const field::Field f(m);
+    const auto pts = random_points(f.support(), 2000, 4);
+    for (auto r : {field::Restriction::full, field::Restriction::region, field::Restriction::point_query}) {
+        field::Evaluator batch(f, r), single(f, r);
+        std::vector<field::Sample> out(pts.size());
+        batch.evaluate(pts, out);
+        std::vector<double> vals(pts.size());
+        batch.values(pts, vals);
+        for (std::size_t i = 0; i < pts.size(); ++i) {
+            const field::Sample s = single.sample(pts[i]);
+            CAPTURE(i);
+            REQUIRE(s.value == out[i].value);
+            REQUIRE(s.gradient == out[i].gradient);
+            REQUIRE(vals[i] == out[i].value);
+        }
+    }
+}
+
+TEST_CASE("Field::evaluations counts every evaluation") {
+    const field::Model m = test::sphere_cluster(12, 2);
+    const field::Field f(m);
+    const auto pts = random_points(f.support(), 500, 8);
+    std::vector<field::Sample> out(pts.size());
+    {
+        field::Evaluator ev(f);
+        ev.evaluate(pts, out);
+        CHECK(ev.evaluations() == 500);
+        ev.curvature(pts[0]);  // 1 + 6 for the Hessian
+        CHECK(ev.evaluations() == 507);
+        ev.attribute(pts[1]);
+        CHECK(ev.evaluations() == 508);
+    }
+    CHECK(f.evaluations() == 508);  // kept after the evaluator is gone
+
+    SECTION("concurrently, one evaluator per thread") {
+        tbb::enumerable_thread_specific<std::unique_ptr<field::Evaluator>> evaluators;
+        std::atomic<std::uint64_t> reads{0};
+        tbb::parallel_for(0, 4000, [&](int i) {
+            auto& ev = evaluators.local();
+            if (!ev) ev = std::make_unique<field::Evaluator>(f);
+            const field::Sample s = ev->sample(pts[i % pts.size()]);
+            REQUIRE(s.value == out[i % pts.size()].value);
+            if (i % 100 == 0) reads += f.evaluations() > 0;  // summing while others count
+        });
+        CHECK(reads == 40);
+        CHECK(f.evaluations() == 508 + 4000);
+    }
+}
+
+TEST_CASE("Evaluator::attribute is the label of the largest contributor") {
+    test::TreeBuilder b;
+    const auto left = b.point({-0.5, 0, 0}, 2.0, 1.0, "left");
+    const auto right = b.point({0.5, 0, 0}, 2.0, 1.0, "right");
+    const auto lone = b.point({3.0, 0, 0}, 1.0);
+    const auto grp = b.op(field::NodeKind::blend, {lone});
+    field::BlobTree dummy;
+    (void)dummy;
+    b.op(field::NodeKind::union_, {left, right, grp});
+    field::Model m = b.model();
+    m.tree.nodes[grp].attr = "group";  // inherited by its unlabelled primitive
+    const field::Field f(m);
+    field::Evaluator ev(f);
+    const glm::dvec3 p(-0.6, 0.3, 0.0);
+    const double fl = std::pow(1.0 - glm::dot(p - glm::dvec3(-0.5, 0, 0), p - glm::dvec3(-0.5, 0, 0)) / 4.0, 3);
+    const double fr = std::pow(1.0 - glm::dot(p - glm::dvec3(0.5, 0, 0), p - glm::dvec3(0.5, 0, 0)) / 4.0, 3);
+    const auto contributions = ev.contributions(p);
+    REQUIRE(contributions.size() == 2);
+    CHECK(contributions[0].value == Approx(fl));
+    CHECK(contributions[1].value == Approx(fr));
+    const field::Attribute a = ev.attribute(p);
+    CHECK(a.label == "left");
+    CHECK(a.ratio == Approx(fl / (fl + fr)));
+    CHECK(ev.attribute({3.1, 0, 0}).label == "group");
+    CHECK(ev.attribute({3.1, 0, 0}).ratio == Approx(1.0));
+    CHECK(ev.attribute({10, 10, 10}).primitive == -1);
+    CHECK(m.tree.labels() == std::vector<std::string>{"left", "right", "group"});
+}
+
+TEST_CASE("Field::node_bounds contain the surface") {
+    const field::Model m = test::sphere_cluster(12, 3);
+    const field::Field f(m);
+    const double r = std::sqrt(1.0 - std::cbrt(0.5));
+    for (const auto& n : m.tree.nodes) {
+        if (n.kind != field::NodeKind::point) continue;
+        CHECK(f.bounds().contains(n.prim.p0 + glm::dvec3(r, 0, 0)));
+        CHECK(f.bounds().contains(n.prim.p0 - glm::dvec3(0, r, 0)));
+    }
+    // Tight: the union's bounds are the union of the spheres' supports (R = 1).
+    field::Box expect;
+    for (const auto& n : m.tree.nodes)
+        if (n.kind == field::NodeKind::point) expect.extend(field::Box{n.prim.p0 - 1.0, n.prim.p0 + 1.0});
+    CHECK(f.bounds().lo.x == Approx(expect.lo.x));
+    CHECK(f.bounds().hi.z == Approx(expect.hi.z));
+}
