@@ -46,6 +46,35 @@ Sample Evaluator::run(const Tape& tape, const glm::dvec3& p, std::vector<Contrib
             if (contributions && v != 0.0) contributions->push_back({ins.arg, v});
             break;
         }
+        case Opcode::point_blend: {
+            // Σ w (1 − d²/R²)³ over a block of point primitives, branch-free:
+            // a primitive outside its support adds exactly 0, so a pruned
+            // block sums to the same bits as the whole one.
+            const PointBlock& b = tape.points;
+            const glm::dvec3 q = ps[ptop].q;
+            double v = 0.0, gx = 0.0, gy = 0.0, gz = 0.0;
+            const std::uint32_t end = ins.arg + ins.count;
+            for (std::uint32_t i = ins.arg; i < end; ++i) {
+                const double dx = q.x - b.x[i], dy = q.y - b.y[i], dz = q.z - b.z[i];
+                const double t = std::max(1.0 - (dx * dx + dy * dy + dz * dz) * b.inv_r2[i], 0.0);
+                const double wt2 = b.weight[i] * t * t;
+                const double s = -6.0 * wt2 * b.inv_r2[i];
+                v += wt2 * t;
+                gx += s * dx;
+                gy += s * dy;
+                gz += s * dz;
+            }
+            if (contributions) {
+                for (std::uint32_t i = ins.arg; i < end; ++i) {
+                    const double dx = q.x - b.x[i], dy = q.y - b.y[i], dz = q.z - b.z[i];
+                    const double t = 1.0 - (dx * dx + dy * dy + dz * dz) * b.inv_r2[i];
+                    if (t > 0.0) contributions->push_back({b.primitive[i], b.weight[i] * t * t * t});
+                }
+            }
+            const glm::dvec3 g(gx, gy, gz);
+            vs[top++] = {v, ptop == 0 ? g : g * ps[ptop].jac};
+            break;
+        }
         case Opcode::blend: {
             ValueEntry* a = vs + top - ins.count;
             for (std::uint32_t i = 1; i < ins.count; ++i) {

@@ -137,18 +137,44 @@ void Field::primitives_containing(const glm::dvec3& p, std::vector<std::uint32_t
 
 Tape Field::compile(std::span<const std::uint32_t> active) const {
     // `active` holds preorder indices, sorted, closed under taking parents.
+    // Point primitives directly under a blend are gathered into one
+    // point_blend per blend (SoA, summed in preorder), emitted when the blend
+    // closes; the blend then sums its other operands and that one.
     Tape tape;
-    struct Open { std::uint32_t node, active_children; bool base_active; };
+    struct Open {
+        std::uint32_t node, active_children = 0;
+        bool base_active = false;
+        std::vector<std::uint32_t> points;  // pending point primitives of a blend
+    };
     std::vector<Open> open;
     std::uint32_t values = 0, points = 1;
-    auto close = [&](const Open& o) {
+    auto push_value = [&] { tape.max_values = std::max(tape.max_values, ++values); };
+    auto close = [&](Open& o) {
         const FlatNode& n = flat_[o.node];
         if (is_warp(n.kind)) {
             tape.code.push_back({Opcode::warp_pop, 0, n.arg, 0});
             --points;
             return;
         }
-        Instruction ins{Opcode::blend, 0, n.arg, o.active_children};
+        std::uint32_t operands = o.active_children;
+        if (!o.points.empty()) {
+            const auto begin = static_cast<std::uint32_t>(tape.points.size());
+            for (const std::uint32_t p : o.points) {
+                const detail::CompiledPrimitive& c = prims_[p];
+                tape.points.x.push_back(c.p0.x);
+                tape.points.y.push_back(c.p0.y);
+                tape.points.z.push_back(c.p0.z);
+                tape.points.inv_r2.push_back(c.inv_r2);
+                tape.points.weight.push_back(c.weight);
+                tape.points.primitive.push_back(p);
+            }
+            const auto count = static_cast<std::uint32_t>(o.points.size());
+            tape.code.push_back({Opcode::point_blend, 0, begin, count});
+            push_value();
+            operands = operands - count + 1;
+            if (operands == 1) return;  // the point_blend is the whole blend
+        }
+        Instruction ins{Opcode::blend, 0, n.arg, operands};
         switch (n.kind) {
         case NodeKind::blend: ins.op = Opcode::blend; break;
         case NodeKind::union_: ins.op = Opcode::union_; break;
@@ -164,7 +190,7 @@ Tape Field::compile(std::span<const std::uint32_t> active) const {
             ins.flags |= kHasInactive;
         }
         tape.code.push_back(ins);
-        values = values - o.active_children + 1;
+        values = values - operands + 1;
     };
     for (const std::uint32_t idx : active) {
         while (!open.empty() && idx >= flat_[open.back().node].end) {
@@ -176,16 +202,21 @@ Tape Field::compile(std::span<const std::uint32_t> active) const {
             if (idx == open.back().node + 1) open.back().base_active = true;
         }
         const FlatNode& n = flat_[idx];
-        if (is_primitive(n.kind)) {
+        if (n.kind == NodeKind::point && !open.empty() && flat_[open.back().node].kind == NodeKind::blend) {
+            open.back().points.push_back(n.arg);
+            ++tape.primitives;
+        } else if (is_primitive(n.kind)) {
             tape.code.push_back({Opcode::prim, 0, n.arg, 0});
             ++tape.primitives;
-            tape.max_values = std::max(tape.max_values, ++values);
+            push_value();
         } else {
             if (is_warp(n.kind)) {
                 tape.code.push_back({Opcode::warp_push, 0, n.arg, 0});
                 tape.max_points = std::max(tape.max_points, ++points);
             }
-            open.push_back({idx, 0, false});
+            Open o;
+            o.node = idx;
+            open.push_back(std::move(o));
         }
     }
     while (!open.empty()) {

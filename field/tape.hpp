@@ -12,7 +12,12 @@
 
 namespace smarticles::field {
 
-enum class Opcode : std::uint8_t { prim, blend, union_, intersection, difference, ricci, warp_push, warp_pop };
+enum class Opcode : std::uint8_t {
+    prim,         ///< push one primitive's value
+    point_blend,  ///< push the sum of `count` point primitives stored SoA from `arg`
+    blend, union_, intersection, difference, ricci,
+    warp_push, warp_pop,
+};
 
 /// One instruction. `count` operands are popped from the value stack by
 /// operators; `arg` indexes the primitive or warp tables (operators: the
@@ -28,9 +33,19 @@ struct Instruction {
 inline constexpr std::uint8_t kHasInactive = 1;   ///< an omitted operand (value 0) takes part
 inline constexpr std::uint8_t kBaseInactive = 2;  ///< difference: the base child is omitted (value 0)
 
+/// Point primitives of point_blend instructions, structure of arrays, so
+/// that the commonest kernel (a blend of spheres) is one tight loop.
+struct PointBlock {
+    std::vector<double> x, y, z, inv_r2, weight;
+    std::vector<std::uint32_t> primitive;
+
+    [[nodiscard]] std::size_t size() const { return x.size(); }
+};
+
 /// @brief An immutable instruction array with its stack needs.
 struct Tape {
     std::vector<Instruction> code;
+    PointBlock points;
     std::uint32_t max_values = 0;  ///< deepest value stack
     std::uint32_t max_points = 1;  ///< deepest point stack (1 + warp nesting)
     std::uint32_t primitives = 0;  ///< primitive instructions on the tape

@@ -1,0 +1,1 @@
+smarticles_add_bench(field SOURCES restriction.cpp LIBS smarticles::field)
