@@ -38,6 +38,7 @@ find_package(CLI11 REQUIRED)
 set(SMARTICLES_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wno-unused-parameter)
 
 add_subdirectory(field)
+add_subdirectory(blackboard)
 add_subdirectory(cli)
 
 if(SMARTICLES_BUILD_TESTS)

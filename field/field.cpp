@@ -6,6 +6,7 @@
 #include "field/loader.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
@@ -129,6 +130,22 @@ Field::~Field() = default;
 
 std::size_t Field::primitive_count() const { return prims_.size(); }
 const Box& Field::primitive_support(std::uint32_t i) const { return bvh_->bounds()[i]; }
+
+glm::dvec3 Field::primitive_anchor(std::uint32_t i) const {
+    const detail::CompiledPrimitive& c = prims_[i];
+    glm::dvec3 p = c.p0;
+    if (c.kind == NodeKind::circle) {
+        const glm::dvec3 helper = std::abs(c.p1.x) < 0.9 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0);
+        p += c.size * glm::normalize(glm::cross(c.p1, helper));
+    } else if (c.kind == NodeKind::line) {
+        p += 0.5 * c.p1;  // p1 holds b - a
+    }
+    for (std::uint32_t n = prim_flat_[i]; n != 0;) {
+        n = flat_[n].parent;
+        if (is_warp(flat_[n].kind)) p = detail::forward_warp(warps_[flat_[n].arg], p);
+    }
+    return p;
+}
 
 void Field::primitives_overlapping(const Box& box, std::vector<std::uint32_t>& out) const { bvh_->overlapping(box, out); }
 void Field::primitives_containing(const glm::dvec3& p, std::vector<std::uint32_t>& out) const {

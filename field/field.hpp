@@ -62,6 +62,10 @@ public:
     [[nodiscard]] std::size_t primitive_count() const;
     /// World-space support of primitive i (primitives are numbered in preorder).
     [[nodiscard]] const Box& primitive_support(std::uint32_t i) const;
+    /// A point on primitive i's skeleton, in world space (its centre; for a
+    /// circle a point of the ring): where the polygoniser starts looking for
+    /// the surface.
+    [[nodiscard]] glm::dvec3 primitive_anchor(std::uint32_t i) const;
     /// BlobTree node index of primitive i.
     [[nodiscard]] std::uint32_t primitive_node(std::uint32_t i) const { return prim_tree_node_[i]; }
     /// Label of primitive i: its own attr or that of its nearest labelled ancestor ("" if none).

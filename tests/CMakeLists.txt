@@ -18,6 +18,7 @@ function(smarticles_add_test name)
 endfunction()
 
 add_subdirectory(field)
+add_subdirectory(blackboard)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/sanitizer/CMakeLists.txt)
   add_subdirectory(sanitizer)
 endif()

@@ -1,0 +1,41 @@
+#pragma once
+// Feature outlines (SPEC §5.1): the kinds, the stages, points found on them
+// and the polylines they form.
+
+#include <glm/glm.hpp>
+
+#include <cstdint>
+#include <string_view>
+#include <vector>
+
+namespace smarticles::blackboard {
+
+enum class FeatureKind : std::uint8_t { silhouette, crease, curvature, user };
+enum class Stage : std::uint8_t { rough, traced };
+
+inline std::string_view to_string(FeatureKind k) {
+    switch (k) {
+    case FeatureKind::silhouette: return "silhouette";
+    case FeatureKind::crease: return "crease";
+    case FeatureKind::curvature: return "curvature";
+    case FeatureKind::user: return "user";
+    }
+    return "?";
+}
+inline std::string_view to_string(Stage s) { return s == Stage::rough ? "rough" : "traced"; }
+
+/// A point identified on a feature (§5.3, §5.6).
+struct FeaturePoint {
+    glm::dvec3 position{0.0};
+    FeatureKind kind = FeatureKind::silhouette;
+};
+
+/// A polyline along a feature.
+struct FeatureLine {
+    FeatureKind kind = FeatureKind::silhouette;
+    Stage stage = Stage::rough;
+    bool closed = false;
+    std::vector<glm::dvec3> points;
+};
+
+}  // namespace smarticles::blackboard

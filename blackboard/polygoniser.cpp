@@ -1,0 +1,328 @@
+#include "blackboard/polygoniser.hpp"
+
+#include "field/evaluator.hpp"
+
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <memory>
+#include <stdexcept>
+#include <unordered_map>
+#include <unordered_set>
+
+namespace smarticles::blackboard {
+
+namespace {
+
+using Evaluators = tbb::enumerable_thread_specific<std::unique_ptr<field::Evaluator>>;
+
+field::Evaluator& local_evaluator(Evaluators& evs, const field::Field& f) {
+    auto& e = evs.local();
+    if (!e) e = std::make_unique<field::Evaluator>(f);
+    return *e;
+}
+
+// The six tetrahedra of the Kuhn split: corner 0, then one axis step after
+// another to corner 7, for each order of the axes.
+constexpr std::array<std::array<int, 4>, 6> kTets = {{
+    {0, 1, 3, 7}, {0, 1, 5, 7}, {0, 2, 3, 7}, {0, 2, 6, 7}, {0, 4, 5, 7}, {0, 4, 6, 7},
+}};
+
+struct Corner {
+    double value;
+    glm::dvec3 gradient;
+};
+
+class Run {
+public:
+    Run(const field::Field& f, Blackboard& b, const PolygoniserOptions& o) : field_(f), board_(b), opt_(o) {}
+
+    PolygonisationStats go() {
+        const std::uint64_t evals0 = field_.evaluations();
+        std::vector<VoxelKey> frontier = seeds();
+        stats_.seeds = frontier.size();
+        visited_.insert(frontier.begin(), frontier.end());
+        while (!frontier.empty()) {
+            ++stats_.rounds;
+            frontier = round(frontier);
+        }
+        stats_.vertices = edges_.size();
+        stats_.field_evaluations = field_.evaluations() - evals0;
+        return stats_;
+    }
+
+private:
+    glm::dvec3 point_of(GridPoint g) const {
+        const auto i = static_cast<std::int32_t>(g >> 42) - kGridOffset;
+        const auto j = static_cast<std::int32_t>((g >> 21) & 0x1fffff) - kGridOffset;
+        const auto k = static_cast<std::int32_t>(g & 0x1fffff) - kGridOffset;
+        return board_.origin() + board_.voxel_size() * glm::dvec3(i, j, k);
+    }
+    static GridPoint corner_point(const VoxelKey& v, int c) {
+        return grid_point(v.i + (c & 1), v.j + ((c >> 1) & 1), v.k + ((c >> 2) & 1));
+    }
+    bool inside(double value) const { return value > field_.iso(); }
+
+    // Voxels around the places where the field crosses iso along rays from
+    // each primitive's skeleton.
+    std::vector<VoxelKey> seeds() {
+        static const glm::dvec3 kDirs[14] = {{1, 0, 0},  {-1, 0, 0}, {0, 1, 0},   {0, -1, 0},  {0, 0, 1},
+                                             {0, 0, -1}, {1, 1, 1},  {1, 1, -1},  {1, -1, 1},  {1, -1, -1},
+                                             {-1, 1, 1}, {-1, 1, -1}, {-1, -1, 1}, {-1, -1, -1}};
+        const std::size_t n = field_.primitive_count();
+        tbb::enumerable_thread_specific<std::vector<VoxelKey>> found;
+        Evaluators evs;
+        const double step = 0.5 * board_.voxel_size();
+        tbb::parallel_for(std::size_t{0}, n, [&](std::size_t p) {
+            field::Evaluator& ev = local_evaluator(evs, field_);
+            auto& out = found.local();
+            const glm::dvec3 a = field_.primitive_anchor(static_cast<std::uint32_t>(p));
+            const double reach = field_.primitive_support(static_cast<std::uint32_t>(p)).diagonal();
+            const bool a_in = inside(ev.value(a));
+            for (const glm::dvec3& d0 : kDirs) {
+                const glm::dvec3 d = glm::normalize(d0);
+                double t0 = 0.0;
+                bool in0 = a_in;
+                for (double t = step; t <= reach + step; t += step) {
+                    const bool in = inside(ev.value(a + t * d));
+                    if (in != in0) {
+                        double lo = t0, hi = t;  // bisect the crossing to a tenth of a voxel
+                        while (hi - lo > 0.1 * board_.voxel_size()) {
+                            const double mid = 0.5 * (lo + hi);
+                            (inside(ev.value(a + mid * d)) == in0 ? lo : hi) = mid;
+                        }
+                        const VoxelKey k = board_.key_of(a + 0.5 * (lo + hi) * d);
+                        for (int dk = -1; dk <= 1; ++dk)
+                            for (int dj = -1; dj <= 1; ++dj)
+                                for (int di = -1; di <= 1; ++di) out.push_back(k + VoxelKey{di, dj, dk});
+                        break;
+                    }
+                    t0 = t;
+                }
+            }
+        });
+        std::vector<VoxelKey> all;
+        for (auto& v : found) all.insert(all.end(), v.begin(), v.end());
+        std::sort(all.begin(), all.end());
+        all.erase(std::unique(all.begin(), all.end()), all.end());
+        return all;
+    }
+
+    void sample_corners(const std::vector<VoxelKey>& voxels) {
+        std::vector<GridPoint> need;
+        for (const VoxelKey& v : voxels)
+            for (int c = 0; c < 8; ++c) {
+                const GridPoint g = corner_point(v, c);
+                if (!corners_.count(g)) need.push_back(g);
+            }
+        std::sort(need.begin(), need.end());
+        need.erase(std::unique(need.begin(), need.end()), need.end());
+        std::vector<Corner> values(need.size());
+        tbb::parallel_for(std::size_t{0}, need.size(), [&](std::size_t i) {
+            const field::Sample s = local_evaluator(evs_, field_).sample(point_of(need[i]));
+            values[i] = {s.value, s.gradient};
+        });
+        for (std::size_t i = 0; i < need.size(); ++i) corners_.emplace(need[i], values[i]);
+    }
+
+    // The crossing on an edge, always computed from its lower end point so
+    // that it does not depend on which voxel asks.
+    SamplePoint crossing(field::Evaluator& ev, const GridEdge& e) const {
+        const Corner& ca = corners_.at(e.a);
+        const Corner& cb = corners_.at(e.b);
+        const glm::dvec3 pa = point_of(e.a), pb = point_of(e.b);
+        const double iso = field_.iso();
+        double ta = 0.0, tb = 1.0, ga = ca.value - iso, gb = cb.value - iso;
+        double t = ga / (ga - gb);
+        if (opt_.refine) {
+            // Illinois regula falsi: the bracket keeps the crossing, halving
+            // the stale end's value avoids one-sided convergence.
+            int side = 0;
+            for (int it = 0; it < opt_.refine_steps; ++it) {
+                t = (ta * gb - tb * ga) / (gb - ga);
+                const double g = ev.value(pa + t * (pb - pa)) - iso;
+                if (std::abs(g) < opt_.refine_tolerance) break;
+                if ((g > 0.0) == (ga > 0.0)) {
+                    ta = t;
+                    ga = g;
+                    if (side == -1) gb *= 0.5;
+                    side = -1;
+                } else {
+                    tb = t;
+                    gb = g;
+                    if (side == 1) ga *= 0.5;
+                    side = 1;
+                }
+            }
+        }
+        SamplePoint s;
+        s.position = pa + t * (pb - pa);
+        if (opt_.curvature) {
+            const field::Curvature k = ev.curvature(s.position);
+            s.value = k.value;
+            s.gradient = k.gradient;
+            s.mean_curvature = k.mean;
+            s.gaussian_curvature = k.gaussian;
+        } else {
+            const field::Sample f = ev.sample(s.position);
+            s.value = f.value;
+            s.gradient = f.gradient;
+        }
+        return s;
+    }
+
+    // Calls fn for every tetrahedron edge whose end points straddle iso
+    // (an edge shared by several tetrahedra is visited once per tetrahedron).
+    template <class Fn>
+    static void for_crossing_edges(const VoxelKey& v, const std::array<bool, 8>& in, Fn&& fn) {
+        for (const auto& tet : kTets)
+            for (int a = 0; a < 4; ++a)
+                for (int b = a + 1; b < 4; ++b)
+                    if (in[tet[a]] != in[tet[b]]) fn(grid_edge(corner_point(v, tet[a]), corner_point(v, tet[b])));
+    }
+
+    std::vector<VoxelKey> round(const std::vector<VoxelKey>& frontier) {
+        sample_corners(frontier);
+        // Surface voxels of this round, and their crossing edges.
+        std::vector<VoxelKey> surface;
+        std::vector<GridEdge> need;
+        for (const VoxelKey& v : frontier) {
+            std::array<bool, 8> in{};
+            int n_in = 0;
+            for (int c = 0; c < 8; ++c) n_in += in[c] = inside(corners_.at(corner_point(v, c)).value);
+            if (n_in == 0 || n_in == 8) continue;
+            surface.push_back(v);
+            for_crossing_edges(v, in, [&](const GridEdge& e) {
+                if (!edges_.count(e)) need.push_back(e);
+            });
+        }
+        if (stats_.voxels + surface.size() > opt_.max_voxels)
+            throw std::length_error("polygonisation: more than " + std::to_string(opt_.max_voxels) +
+                                    " surface voxels (the voxel limit)");
+        std::sort(need.begin(), need.end());
+        need.erase(std::unique(need.begin(), need.end()), need.end());
+        std::vector<SamplePoint> crossings(need.size());
+        tbb::parallel_for(std::size_t{0}, need.size(),
+                          [&](std::size_t i) { crossings[i] = crossing(local_evaluator(evs_, field_), need[i]); });
+        for (std::size_t i = 0; i < need.size(); ++i) edges_.emplace(need[i], crossings[i]);
+
+        // Build and insert the voxels concurrently; collect the neighbours
+        // across faces whose corners straddle iso.
+        tbb::enumerable_thread_specific<std::vector<VoxelKey>> next;
+        tbb::enumerable_thread_specific<std::size_t> triangles(0);
+        tbb::parallel_for(std::size_t{0}, surface.size(), [&](std::size_t i) {
+            const VoxelKey v = surface[i];
+            Voxel data;
+            build(v, data);
+            triangles.local() += data.triangles.size();
+            board_.update(v, [&](Voxel& vox) {
+                vox.corners = data.corners;
+                vox.corners_sampled = true;
+                vox.corners_inside = data.corners_inside;
+                vox.vertices = std::move(data.vertices);
+                vox.vertex_edges = std::move(data.vertex_edges);
+                vox.triangles = std::move(data.triangles);
+                vox.corner_stats = data.corner_stats;
+                vox.vertex_stats = data.vertex_stats;
+                for (const auto& d : data.gradient_directions) vox.add_gradient_direction(d);
+            });
+            auto& out = next.local();
+            std::array<bool, 8> in{};
+            for (int c = 0; c < 8; ++c) in[c] = inside(data.corners[c].value);
+            for (int axis = 0; axis < 3; ++axis)
+                for (int side = 0; side < 2; ++side) {
+                    // The face's four corners: those whose `axis` bit equals side.
+                    int n_in = 0;
+                    for (int c = 0; c < 8; ++c)
+                        if (((c >> axis) & 1) == side) n_in += in[c];
+                    if (n_in == 0 || n_in == 4) continue;
+                    VoxelKey d{0, 0, 0};
+                    (axis == 0 ? d.i : axis == 1 ? d.j : d.k) = side ? 1 : -1;
+                    out.push_back(v + d);
+                }
+        });
+        stats_.voxels += surface.size();
+        for (auto t : triangles) stats_.triangles += t;
+        std::vector<VoxelKey> all;
+        for (auto& n : next)
+            for (const VoxelKey& k : n)
+                if (!visited_.count(k)) all.push_back(k);
+        std::sort(all.begin(), all.end());
+        all.erase(std::unique(all.begin(), all.end()), all.end());
+        visited_.insert(all.begin(), all.end());
+        return all;
+    }
+
+    void build(const VoxelKey& v, Voxel& out) const {
+        std::array<bool, 8> in{};
+        for (int c = 0; c < 8; ++c) {
+            const GridPoint g = corner_point(v, c);
+            const Corner& k = corners_.at(g);
+            SamplePoint& s = out.corners[c];
+            s.position = point_of(g);
+            s.value = k.value;
+            s.gradient = k.gradient;
+            in[c] = inside(k.value);
+            out.corners_inside += in[c];
+            out.corner_stats.add(k.value, glm::length(k.gradient));
+            if (glm::length(k.gradient) > 0.0) out.gradient_directions.push_back(k.gradient);
+        }
+        auto vertex = [&](int ca, int cb) -> std::uint32_t {
+            const GridEdge e = grid_edge(corner_point(v, ca), corner_point(v, cb));
+            for (std::uint32_t i = 0; i < out.vertex_edges.size(); ++i)
+                if (out.vertex_edges[i] == e) return i;
+            const SamplePoint& s = edges_.at(e);
+            out.vertices.push_back(s);
+            out.vertex_edges.push_back(e);
+            out.vertex_stats.add(s.value, glm::length(s.gradient));
+            if (glm::length(s.gradient) > 0.0) out.gradient_directions.push_back(s.gradient);
+            return static_cast<std::uint32_t>(out.vertices.size() - 1);
+        };
+        auto emit = [&](std::uint32_t a, std::uint32_t b, std::uint32_t c, const glm::dvec3& outward) {
+            const glm::dvec3& pa = out.vertices[a].position;
+            const glm::dvec3 n = glm::cross(out.vertices[b].position - pa, out.vertices[c].position - pa);
+            if (glm::dot(n, outward) < 0.0) std::swap(b, c);
+            out.triangles.push_back({{a, b, c}});
+        };
+        for (const auto& tet : kTets) {
+            int ins[4], outs[4], ni = 0, no = 0;
+            for (int q = 0; q < 4; ++q) (in[tet[q]] ? ins[ni++] : outs[no++]) = tet[q];
+            if (ni == 0 || no == 0) continue;
+            glm::dvec3 ci(0.0), co(0.0);
+            for (int q = 0; q < ni; ++q) ci += out.corners[ins[q]].position;
+            for (int q = 0; q < no; ++q) co += out.corners[outs[q]].position;
+            const glm::dvec3 outward = co / double(no) - ci / double(ni);
+            if (ni == 1) {
+                emit(vertex(ins[0], outs[0]), vertex(ins[0], outs[1]), vertex(ins[0], outs[2]), outward);
+            } else if (no == 1) {
+                emit(vertex(ins[0], outs[0]), vertex(ins[1], outs[0]), vertex(ins[2], outs[0]), outward);
+            } else {
+                // Two in, two out: the quad A–C, A–D, B–D, B–C.
+                const std::uint32_t q0 = vertex(ins[0], outs[0]), q1 = vertex(ins[0], outs[1]),
+                                    q2 = vertex(ins[1], outs[1]), q3 = vertex(ins[1], outs[0]);
+                emit(q0, q1, q2, outward);
+                emit(q0, q2, q3, outward);
+            }
+        }
+    }
+
+    const field::Field& field_;
+    Blackboard& board_;
+    const PolygoniserOptions& opt_;
+    PolygonisationStats stats_;
+    std::unordered_set<VoxelKey, VoxelKeyHash> visited_;
+    std::unordered_map<GridPoint, Corner> corners_;
+    std::unordered_map<GridEdge, SamplePoint, GridEdgeHash> edges_;
+    Evaluators evs_;
+};
+
+}  // namespace
+
+PolygonisationStats polygonise(const field::Field& field, Blackboard& board, const PolygoniserOptions& options) {
+    return Run(field, board, options).go();
+}
+
+}  // namespace smarticles::blackboard

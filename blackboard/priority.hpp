@@ -1,0 +1,56 @@
+#pragma once
+// Workload, workdone and priority of a voxel (§3.5, eqs 3.1–3.6, Table 3.2),
+// as SPEC §2.4 reads them:
+//   ψᶜ   Table 3.2 from the corners inside
+//   ψᵍ = θ_i / Θ_max                                  (3.1)
+//   ψᵈ   the voxel's LOD, normalised so that its maximum is 1
+//   ψ  = (ψᶜ + ψᵍ + ψᵈ) / (ψᶜ_max + ψᵍ_max + ψᵈ_max) (3.2)
+//   σ  = samples_i / samples_max                      (3.3)
+//   σᵍ = ψᵍ / 2^μ_i, μ_i the feature points in i      (3.4)
+//   ψ′ = (ψᶜ + σᵍ + ψᵈ) / (ψᶜ_max + ψᵍ_max + ψᵈ_max) (3.5)
+//   Φ  = ψ′ − ψ′ · σ                                  (3.6)
+// with the maxima taken over the voxel's neighbourhood (§3.3). With no
+// feature points σᵍ = ψᵍ, so ψ′ = ψ and Φ = ψ − ψ·σ, the printed eq 3.6.
+
+#include "blackboard/voxel.hpp"
+
+#include <cstdint>
+#include <span>
+
+namespace smarticles::blackboard {
+
+class Blackboard;
+
+/// ψᶜ of Table 3.2 (0 for 0 or 8 corners inside).
+double corner_workload(int corners_inside);
+
+/// What the priority of one voxel depends on.
+struct WorkloadInput {
+    int corners_inside = 0;
+    double theta = 0.0;  ///< largest angle between gradients in the voxel
+    double lod = 0.5;    ///< normalised local LOD in [0, 1]
+    std::uint64_t feature_points = 0;
+    std::uint64_t samples = 0;
+};
+
+/// Maxima over a neighbourhood.
+struct NeighbourhoodMaxima {
+    double psi_c = 0.0;
+    double theta = 0.0;
+    double psi_d = 1.0;  ///< the normalised LOD scale: its maximum is 1
+    double samples = 0.0;
+};
+
+NeighbourhoodMaxima neighbourhood_maxima(std::span<const WorkloadInput> voxels);
+
+PriorityTerms compute_priority(const WorkloadInput& voxel, const NeighbourhoodMaxima& maxima);
+
+/// The inputs a voxel holds now.
+WorkloadInput workload_input(const Voxel& v);
+
+/// Recomputes the priority terms of the given voxels, each against the
+/// maxima of its own neighbourhood of radius n (all voxels within n in
+/// every axis). Returns nothing; the terms are stored in the voxels.
+void update_priorities(Blackboard& board, std::span<const VoxelKey> voxels, int n);
+
+}  // namespace smarticles::blackboard

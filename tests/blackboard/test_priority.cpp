@@ -1,0 +1,97 @@
+// The seed's worked example (Table 3.3) against eqs 3.1–3.6 as SPEC §2.4
+// reads them: every entry that follows from the equations, to the printed
+// precision, and the values SPEC §2.4 derives where the table is
+// inconsistent.
+
+#include "blackboard/priority.hpp"
+
+#include <catch2/catch.hpp>
+
+#include <vector>
+
+using namespace smarticles::blackboard;
+
+namespace {
+
+// Table 3.3 inputs. The neighbourhood's maxima: 4 corners inside (ψᶜ 1.0),
+// gradient divergence 1.239, LOD 1.0; samples 6 before tracing, 149 after.
+NeighbourhoodMaxima maxima(double samples) {
+    // Built from a neighbourhood that holds these maxima, as the manager does.
+    std::vector<WorkloadInput> hood = {
+        {4, 1.239, 0.5, 0, 0},
+        {2, 0.3, 0.5, 0, static_cast<std::uint64_t>(samples)},
+    };
+    return neighbourhood_maxima(hood);
+}
+
+WorkloadInput orange(bool after) { return {4, 0.789, 0.5, after ? 7u : 0u, after ? 70u : 6u}; }
+WorkloadInput red(bool after) { return {2, 0.861, 0.5, after ? 9u : 0u, after ? 149u : 4u}; }
+
+}  // namespace
+
+TEST_CASE("corner_workload follows Table 3.2") {
+    CHECK(corner_workload(0) == 0.0);
+    CHECK(corner_workload(1) == 0.25);
+    CHECK(corner_workload(7) == 0.25);
+    CHECK(corner_workload(2) == 0.5);
+    CHECK(corner_workload(6) == 0.5);
+    CHECK(corner_workload(3) == 0.75);
+    CHECK(corner_workload(5) == 0.75);
+    CHECK(corner_workload(4) == 1.0);
+    CHECK(corner_workload(8) == 0.0);
+}
+
+TEST_CASE("compute_priority reproduces Table 3.3") {
+    const NeighbourhoodMaxima before = maxima(6), after = maxima(149);
+    REQUIRE(before.psi_c == 1.0);
+    REQUIRE(before.theta == 1.239);
+    REQUIRE(before.psi_d == 1.0);
+
+    SECTION("orange voxel before tracing") {
+        const PriorityTerms p = compute_priority(orange(false), before);
+        CHECK(p.psi_c == 1.0);
+        CHECK(p.psi_g == Approx(0.637).margin(5e-4));
+        CHECK(p.psi_d == 0.5);
+        CHECK(p.psi == Approx(0.712).margin(5e-4));
+        CHECK(p.sigma == Approx(1.0).margin(5e-4));
+        CHECK(p.phi == Approx(0.0).margin(5e-4));
+    }
+    SECTION("red voxel before tracing") {
+        const PriorityTerms p = compute_priority(red(false), before);
+        CHECK(p.psi_c == 0.5);
+        CHECK(p.psi_g == Approx(0.695).margin(5e-4));
+        CHECK(p.psi == Approx(0.565).margin(5e-4));
+        CHECK(p.sigma == Approx(0.667).margin(5e-4));
+        // Printed 0.565; eq 3.6 as SPEC §2.4 reads it gives ψ − ψ·σ.
+        CHECK(p.phi == Approx(0.188).margin(5e-4));
+    }
+    SECTION("orange voxel after tracing") {
+        const PriorityTerms p = compute_priority(orange(true), after);
+        CHECK(p.sigma_g == Approx(0.005).margin(5e-4));  // 0.637 / 2⁷
+        CHECK(p.sigma == Approx(0.470).margin(5e-4));
+        // Printed ψ′ 0.335 and Φ 0.157; eq 3.5 gives 0.502, so Φ = 0.266.
+        CHECK(p.psi_prime == Approx(0.502).margin(5e-4));
+        CHECK(p.phi == Approx(0.266).margin(5e-4));
+        CHECK(p.psi == Approx(0.712).margin(5e-4));  // the workload itself is unchanged
+    }
+    SECTION("red voxel after tracing") {
+        const PriorityTerms p = compute_priority(red(true), after);
+        CHECK(p.sigma_g == Approx(0.695 / 512.0).margin(5e-5));  // printed 0.005; 0.695 / 2⁹
+        CHECK(p.psi_prime == Approx(0.334).margin(5e-4));
+        CHECK(p.sigma == Approx(1.0).margin(5e-4));
+        CHECK(p.phi == Approx(0.0).margin(5e-4));
+    }
+    SECTION("the order of the two voxels reverses after tracing (§3.5.4)") {
+        CHECK(compute_priority(orange(false), before).phi < compute_priority(red(false), before).phi);
+        CHECK(compute_priority(orange(true), after).phi > compute_priority(red(true), after).phi);
+    }
+}
+
+TEST_CASE("compute_priority without features is eq 3.6 as printed") {
+    // μ = 0: σᵍ = ψᵍ, so ψ′ = ψ and Φ = ψ − ψ·σ.
+    const NeighbourhoodMaxima m = maxima(10);
+    const WorkloadInput v{3, 0.5, 0.25, 0, 5};
+    const PriorityTerms p = compute_priority(v, m);
+    CHECK(p.psi_prime == Approx(p.psi));
+    CHECK(p.phi == Approx(p.psi - p.psi * p.sigma));
+}
