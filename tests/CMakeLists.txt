@@ -19,6 +19,7 @@ endfunction()
 
 add_subdirectory(field)
 add_subdirectory(blackboard)
+add_subdirectory(agents)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/sanitizer/CMakeLists.txt)
   add_subdirectory(sanitizer)
 endif()

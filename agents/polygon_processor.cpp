@@ -1,0 +1,291 @@
+#include "agents/polygon_processor.hpp"
+
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_invoke.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <memory>
+#include <numbers>
+#include <optional>
+#include <tuple>
+
+namespace smarticles::agents {
+
+using blackboard::Blackboard;
+using blackboard::FeatureKind;
+using blackboard::FeatureLine;
+using blackboard::GridEdge;
+using blackboard::SamplePoint;
+using blackboard::Voxel;
+using blackboard::VoxelKey;
+
+SurfacePoint correct_to_surface(field::Evaluator& ev, glm::dvec3 p, int steps, double tolerance) {
+    const double iso = ev.field().iso();
+    field::Sample s = ev.sample(p);
+    for (int i = 0; i < steps && std::abs(s.value - iso) >= tolerance; ++i) {
+        const double g2 = glm::dot(s.gradient, s.gradient);
+        if (!(g2 > 0.0)) break;
+        p -= ((s.value - iso) / g2) * s.gradient;
+        s = ev.sample(p);
+    }
+    return {p, s.value, s.gradient};
+}
+
+namespace {
+
+// A mesh edge: the two grid edges its end vertices lie on, lower first. Two
+// triangles sharing a mesh edge (in one voxel or across a face) share the
+// crossing on it, which is what chains crossings into polylines.
+struct MeshEdge {
+    GridEdge a, b;
+    friend auto operator<=>(const MeshEdge&, const MeshEdge&) = default;
+    friend bool operator==(const MeshEdge&, const MeshEdge&) = default;
+};
+
+struct Crossing {
+    MeshEdge edge;
+    glm::dvec3 position;
+};
+
+struct Segment {
+    MeshEdge a, b;
+};
+
+// What one role found in one pass over the voxels.
+struct Found {
+    std::vector<Crossing> crossings;
+    std::vector<Segment> segments;
+};
+
+double angle(const glm::dvec3& a, const glm::dvec3& b) {
+    const double la = glm::length(a), lb = glm::length(b);
+    if (!(la > 0.0) || !(lb > 0.0)) return 0.0;
+    return std::acos(std::clamp(glm::dot(a, b) / (la * lb), -1.0, 1.0));
+}
+
+class Role {
+public:
+    Role(FeatureKind kind, const field::Field& f, Blackboard& b, const field::Camera& cam,
+         const PolygonProcessingOptions& o)
+        : kind_(kind), field_(f), board_(b), camera_(cam), opt_(o),
+          crease_angle_(o.crease_angle_deg * std::numbers::pi / 180.0) {}
+
+    std::vector<glm::dvec3> points;  ///< distinct crossings of the last scan, in edge order
+    [[nodiscard]] FeatureKind kind() const { return kind_; }
+
+    std::vector<FeatureLine> scan(const std::vector<VoxelKey>& keys) {
+        tbb::enumerable_thread_specific<Found> found;
+        tbb::parallel_for(std::size_t{0}, keys.size(), [&](std::size_t i) {
+            Found& out = found.local();
+            // Copy the triangles out: the shard lock is held only for the copy,
+            // not for the evaluations the crossings need.
+            Voxel copy;
+            board_.read(keys[i], [&](const Voxel& v) {
+                copy.vertices = v.vertices;
+                copy.vertex_edges = v.vertex_edges;
+                copy.triangles = v.triangles;
+            });
+            scan_voxel(copy, out);
+        });
+        Found all;
+        for (Found& f : found) {
+            all.crossings.insert(all.crossings.end(), f.crossings.begin(), f.crossings.end());
+            all.segments.insert(all.segments.end(), f.segments.begin(), f.segments.end());
+        }
+        // Deterministic order whatever the threads did; one crossing per edge.
+        std::sort(all.crossings.begin(), all.crossings.end(),
+                  [](const Crossing& x, const Crossing& y) { return x.edge < y.edge; });
+        all.crossings.erase(std::unique(all.crossings.begin(), all.crossings.end(),
+                                        [](const Crossing& x, const Crossing& y) { return x.edge == y.edge; }),
+                            all.crossings.end());
+        points.clear();
+        for (const Crossing& c : all.crossings) points.push_back(c.position);
+        return chain(all);
+    }
+
+private:
+    // The crossing of this role's feature on a mesh edge, if any; computed
+    // from the edge's lower end so that both triangles get the same point.
+    std::optional<glm::dvec3> cross(field::Evaluator& ev, const SamplePoint& p, const SamplePoint& q) const {
+        const bool wide = angle(p.gradient, q.gradient) > crease_angle_;
+        if (kind_ == FeatureKind::crease) return wide ? discontinuity(ev, p, q) : std::nullopt;
+        if (wide && discontinuity(ev, p, q)) return std::nullopt;  // the crease's, not this feature's (§5.3.2)
+        double s0, s1;
+        if (kind_ == FeatureKind::silhouette) {
+            s0 = glm::dot(glm::normalize(p.gradient), camera_.view_vector(p.position));
+            s1 = glm::dot(glm::normalize(q.gradient), camera_.view_vector(q.position));
+        } else {
+            s0 = p.mean_curvature;
+            s1 = q.mean_curvature;
+        }
+        if (!((s0 < 0.0 && s1 >= 0.0) || (s0 >= 0.0 && s1 < 0.0))) return std::nullopt;
+        const double alpha = (0.0 - s0) / (s1 - s0);  // eqs 5.2 / 5.4
+        return (1.0 - alpha) * p.position + alpha * q.position;  // eq 5.3
+    }
+
+    // Whether the gradient jumps between two surface points, and where: the
+    // midpoint, corrected to the surface, replaces the end whose gradient it
+    // resembles. Across a discontinuity the bracket's gradients keep their
+    // angle however small the bracket; over a smooth but strongly curved
+    // part the angle vanishes with it.
+    std::optional<glm::dvec3> discontinuity(field::Evaluator& ev, const SamplePoint& p, const SamplePoint& q) const {
+        glm::dvec3 a = p.position, b = q.position, ga = p.gradient, gb = q.gradient;
+        for (int i = 0; i < opt_.crease_steps; ++i) {
+            const SurfacePoint s = correct_to_surface(ev, 0.5 * (a + b), opt_.surface_steps);
+            if (angle(s.gradient, ga) < angle(s.gradient, gb)) {
+                a = s.position;
+                ga = s.gradient;
+            } else {
+                b = s.position;
+                gb = s.gradient;
+            }
+        }
+        if (angle(ga, gb) < 0.5 * crease_angle_) return std::nullopt;
+        return 0.5 * (a + b);
+    }
+
+    field::Evaluator& evaluator() {
+        auto& e = evaluators_.local();
+        if (!e) e = std::make_unique<field::Evaluator>(field_);
+        return *e;
+    }
+
+    void scan_voxel(const Voxel& v, Found& out) {
+        field::Evaluator& ev = evaluator();
+        for (const blackboard::Triangle& t : v.triangles) {
+            MeshEdge hit[3];
+            int n = 0;
+            for (int e = 0; e < 3; ++e) {
+                std::uint32_t i = t.v[e], j = t.v[(e + 1) % 3];
+                if (v.vertex_edges[j] < v.vertex_edges[i]) std::swap(i, j);
+                const MeshEdge me{v.vertex_edges[i], v.vertex_edges[j]};
+                if (auto x = cross(ev, v.vertices[i], v.vertices[j])) {
+                    out.crossings.push_back({me, *x});
+                    hit[n++] = me;
+                }
+            }
+            if (n == 2) out.segments.push_back({hit[0], hit[1]});
+            if (n == 3) {
+                // Three crossings: a junction inside the triangle; join them in a path.
+                out.segments.push_back({hit[0], hit[1]});
+                out.segments.push_back({hit[1], hit[2]});
+            }
+        }
+    }
+
+    std::vector<FeatureLine> chain(Found& all) const {
+        std::map<MeshEdge, std::size_t> index;  // crossing index by edge
+        for (std::size_t i = 0; i < all.crossings.size(); ++i) index.emplace(all.crossings[i].edge, i);
+        std::vector<std::vector<std::size_t>> adj(all.crossings.size());
+        std::sort(all.segments.begin(), all.segments.end(), [](const Segment& x, const Segment& y) {
+            return std::tie(x.a, x.b) < std::tie(y.a, y.b);
+        });
+        for (const Segment& s : all.segments) {
+            const std::size_t a = index.at(s.a), b = index.at(s.b);
+            if (a == b) continue;
+            if (std::find(adj[a].begin(), adj[a].end(), b) == adj[a].end()) {
+                adj[a].push_back(b);
+                adj[b].push_back(a);
+            }
+        }
+        // Walk the graph: open chains from their ends first (and from
+        // junctions), then the loops that remain.
+        std::vector<std::vector<bool>> used(adj.size());
+        for (std::size_t i = 0; i < adj.size(); ++i) used[i].assign(adj[i].size(), false);
+        auto mark = [&](std::size_t a, std::size_t b) {
+            for (std::size_t k = 0; k < adj[a].size(); ++k)
+                if (adj[a][k] == b) used[a][k] = true;
+            for (std::size_t k = 0; k < adj[b].size(); ++k)
+                if (adj[b][k] == a) used[b][k] = true;
+        };
+        std::vector<FeatureLine> lines;
+        auto walk = [&](std::size_t start, std::size_t first) {
+            FeatureLine line;
+            line.kind = kind_;
+            line.stage = blackboard::Stage::rough;
+            line.points.push_back(all.crossings[start].position);
+            std::size_t prev = start, cur = first;
+            mark(prev, cur);
+            while (true) {
+                line.points.push_back(all.crossings[cur].position);
+                if (cur == start) {
+                    line.closed = true;
+                    line.points.pop_back();
+                    break;
+                }
+                if (adj[cur].size() != 2) break;  // an end or a junction
+                const std::size_t next = adj[cur][0] == prev ? adj[cur][1] : adj[cur][0];
+                bool free = false;
+                for (std::size_t k = 0; k < adj[cur].size(); ++k)
+                    if (adj[cur][k] == next && !used[cur][k]) free = true;
+                if (!free) break;
+                mark(cur, next);
+                prev = cur;
+                cur = next;
+            }
+            lines.push_back(std::move(line));
+        };
+        for (std::size_t i = 0; i < adj.size(); ++i)
+            if (adj[i].size() != 2)
+                for (std::size_t k = 0; k < adj[i].size(); ++k)
+                    if (!used[i][k]) walk(i, adj[i][k]);
+        for (std::size_t i = 0; i < adj.size(); ++i)
+            for (std::size_t k = 0; k < adj[i].size(); ++k)
+                if (!used[i][k]) walk(i, adj[i][k]);
+        // Isolated crossings (no neighbour chained): single-point lines.
+        for (std::size_t i = 0; i < adj.size(); ++i)
+            if (adj[i].empty()) lines.push_back({kind_, blackboard::Stage::rough, false, {all.crossings[i].position}});
+        return lines;
+    }
+
+    FeatureKind kind_;
+    const field::Field& field_;
+    Blackboard& board_;
+    const field::Camera& camera_;
+    const PolygonProcessingOptions& opt_;
+    double crease_angle_;
+    tbb::enumerable_thread_specific<std::unique_ptr<field::Evaluator>> evaluators_;
+};
+
+}  // namespace
+
+RoughFeatures process_polygons(const field::Field& field, Blackboard& board, const field::Camera& camera,
+                               const PolygonProcessingOptions& options) {
+    const std::vector<VoxelKey> keys = board.keys();
+    Role sil(FeatureKind::silhouette, field, board, camera, options);
+    Role cur(FeatureKind::curvature, field, board, camera, options);
+    Role cre(FeatureKind::crease, field, board, camera, options);
+    std::vector<FeatureLine> ls, lc, lk;
+    tbb::parallel_invoke([&] { ls = sil.scan(keys); }, [&] { lc = cur.scan(keys); }, [&] { lk = cre.scan(keys); });
+    RoughFeatures out;
+    out.silhouette_points = sil.points.size();
+    out.curvature_points = cur.points.size();
+    out.crease_points = cre.points.size();
+    for (auto* v : {&ls, &lk, &lc}) out.lines.insert(out.lines.end(), v->begin(), v->end());
+
+    // Each crossing becomes a feature point of the voxel that contains it,
+    // grouped by voxel and in a fixed order of kinds, so that every voxel's
+    // list is the same for any thread count.
+    std::vector<std::pair<VoxelKey, blackboard::FeaturePoint>> reports;
+    for (const Role* r : {&sil, &cre, &cur})
+        for (const glm::dvec3& p : r->points) reports.push_back({board.key_of(p), {p, r->kind()}});
+    std::stable_sort(reports.begin(), reports.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+    std::vector<std::size_t> starts;
+    for (std::size_t i = 0; i < reports.size(); ++i)
+        if (i == 0 || reports[i].first != reports[i - 1].first) starts.push_back(i);
+    starts.push_back(reports.size());
+    tbb::parallel_for(std::size_t{0}, starts.size() - 1, [&](std::size_t g) {
+        board.update(reports[starts[g]].first, [&](Voxel& v) {
+            for (std::size_t i = starts[g]; i < starts[g + 1]; ++i) {
+                v.feature_points.push_back(reports[i].second);
+                ++v.tallies.feature_points;
+            }
+        });
+    });
+    return out;
+}
+
+}  // namespace smarticles::agents

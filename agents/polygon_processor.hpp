@@ -1,0 +1,50 @@
+#pragma once
+// The first team of smarticles (§3.6.4, §5.3): three roles scan the rough
+// polygonisation's triangles in parallel and write feature points into
+// their voxels:
+//   silhouette finder  edges where n·V changes sign (eqs 5.1–5.3, V eq 2.17)
+//   curvature finder   edges where the mean curvature changes sign (eq 5.4)
+//   crease finder      edges whose end points' gradients differ by more
+//                      than a threshold angle (§5.3.3); the crossing is
+//                      found by bisection on the surface between them
+// Silhouette and curvature crossings on an edge that crosses a crease are
+// treated as the crease (§5.3.2). Crossings are chained across neighbouring
+// triangles (which share mesh edges) into polylines of stage `rough`.
+
+#include "blackboard/blackboard.hpp"
+#include "blackboard/feature.hpp"
+#include "field/evaluator.hpp"
+#include "field/model.hpp"
+
+#include <cstdint>
+#include <vector>
+
+namespace smarticles::agents {
+
+struct PolygonProcessingOptions {
+    double crease_angle_deg = 30.0;  ///< gradient angle above which an edge crosses a discontinuity
+    int crease_steps = 24;           ///< bisection steps for a crease crossing
+    int surface_steps = 8;           ///< cap on Newton steps back to the surface (SPEC §2.4)
+};
+
+struct RoughFeatures {
+    std::vector<blackboard::FeatureLine> lines;  ///< stage rough, in a deterministic order
+    std::size_t silhouette_points = 0;
+    std::size_t curvature_points = 0;
+    std::size_t crease_points = 0;
+};
+
+/// @brief Runs the three polygon-processing roles over every voxel of the board.
+RoughFeatures process_polygons(const field::Field& field, blackboard::Blackboard& board,
+                               const field::Camera& camera, const PolygonProcessingOptions& options = {});
+
+/// Newton steps p ← p − (f − iso)∇f/|∇f|² (SPEC §2.4's reading of eq 2.23),
+/// at most `steps`, until |f − iso| < tolerance. Returns the last sample.
+struct SurfacePoint {
+    glm::dvec3 position;
+    double value;
+    glm::dvec3 gradient;
+};
+SurfacePoint correct_to_surface(field::Evaluator& ev, glm::dvec3 p, int steps, double tolerance = 1e-12);
+
+}  // namespace smarticles::agents
