@@ -8,3 +8,4 @@ function(smarticles_add_bench name)
 endfunction()
 
 add_subdirectory(field)
+add_subdirectory(blackboard)

@@ -35,14 +35,19 @@ Mesh collect_mesh(const Blackboard& board) {
     return m;
 }
 
-void write_mesh(const Mesh& mesh, const std::string& path) {
+MeshFormat mesh_format(const std::string& path) {
     const std::string ext = std::filesystem::path(path).extension().string();
-    if (ext != ".obj" && ext != ".ply")
-        throw std::runtime_error(path + ": expected a .obj or .ply file name");
+    if (ext == ".obj") return MeshFormat::obj;
+    if (ext == ".ply") return MeshFormat::ply;
+    throw std::runtime_error(path + ": expected a .obj or .ply file name");
+}
+
+void write_mesh(const Mesh& mesh, const std::string& path) {
+    const MeshFormat format = mesh_format(path);
     std::ofstream out(path);
     if (!out) throw std::runtime_error(path + ": cannot open for writing");
     out.precision(9);
-    if (ext == ".obj") {
+    if (format == MeshFormat::obj) {
         out << "# smarticles rough polygonisation\n";
         for (const auto& p : mesh.positions) out << "v " << p.x << ' ' << p.y << ' ' << p.z << '\n';
         for (const auto& n : mesh.normals) out << "vn " << n.x << ' ' << n.y << ' ' << n.z << '\n';

@@ -21,6 +21,12 @@ struct Mesh {
 /// Collects every voxel's triangles in key order.
 Mesh collect_mesh(const Blackboard& board);
 
+enum class MeshFormat { obj, ply };
+
+/// The format a path's extension names.
+/// @throw std::runtime_error naming the path when it is neither .obj nor .ply
+MeshFormat mesh_format(const std::string& path);
+
 /// Writes the mesh as .obj or .ply, chosen by the path's extension.
 /// @throw std::runtime_error naming the path when it cannot be written or
 /// the extension is neither .obj nor .ply

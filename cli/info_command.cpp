@@ -3,7 +3,6 @@
 #include "cli/commands.hpp"
 
 #include "field/field.hpp"
-#include "field/loader.hpp"
 
 #include <fmt/format.h>
 
@@ -15,22 +14,10 @@ namespace smarticles::cli {
 
 namespace {
 
-struct InfoOptions {
-    std::string model;
-    field::LoadLimits limits;
-};
-
 std::string fmt_vec(const glm::dvec3& v) { return fmt::format("[{:.6g}, {:.6g}, {:.6g}]", v.x, v.y, v.z); }
 
-int run_info(const InfoOptions& o) {
-    field::LoadResult loaded;
-    try {
-        loaded = field::load_model_file(o.model, o.limits);
-    } catch (const field::ModelError& e) {
-        std::cerr << "smarticles: error: " << o.model << ": " << e.what() << "\n";
-        return kExitInputError;
-    }
-    for (const auto& w : loaded.warnings) std::cerr << "smarticles: warning: " << o.model << ": " << w << "\n";
+int run_info(const ModelInput& input) {
+    const field::LoadResult loaded = load_model(input);
     const field::Model& m = loaded.model;
     const field::Field f(m);
 
@@ -64,12 +51,9 @@ int run_info(const InfoOptions& o) {
 }  // namespace
 
 Action add_info_command(CLI::App& app) {
-    auto o = std::make_shared<InfoOptions>();
+    auto o = std::make_shared<ModelInput>();
     CLI::App* cmd = app.add_subcommand("info", "Print node and primitive counts, bounds, iso and labels of a model");
-    cmd->add_option("model", o->model, "Model file (BlobTree JSON)")->required();
-    cmd->add_option("--max-depth", o->limits.max_depth, "Nesting depth limit of the BlobTree")
-        ->capture_default_str();
-    cmd->add_option("--max-nodes", o->limits.max_nodes, "Node count limit of the BlobTree")->capture_default_str();
+    add_model_options(*cmd, *o);
     return [o] { return run_info(*o); };
 }
 

@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
     bool verbose = false;
     app.add_flag("-v,--verbose", verbose, "More log output");
     Action info = add_info_command(app);
+    Action mesh = add_mesh_command(app);
 
     try {
         app.parse(argc, argv);
@@ -34,6 +35,10 @@ int main(int argc, char** argv) {
     spdlog::set_level(verbose ? spdlog::level::debug : spdlog::level::warn);
     try {
         if (app.got_subcommand("info")) return info();
+        if (app.got_subcommand("mesh")) return mesh();
+    } catch (const InputError& e) {
+        std::cerr << "smarticles: error: " << e.what() << "\n";
+        return kExitInputError;
     } catch (const std::exception& e) {
         std::cerr << "smarticles: error: " << e.what() << "\n";
         return 1;
