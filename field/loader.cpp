@@ -23,6 +23,10 @@ constexpr std::size_t kJsonLevelsPerNode = 2;
 constexpr std::size_t kJsonSlack = 8;
 constexpr std::size_t kMaxLights = 64;
 constexpr int kMaxImageSide = 16384;
+// Lengths (radii, coordinates) outside this range lose the kernel to
+// underflow or the float BVH to rounding: refused with a clear message.
+constexpr double kMinLength = 1e-6;
+constexpr double kMaxLength = 1e6;
 
 struct TooDeep {};
 
@@ -91,13 +95,20 @@ public:
             expected(path, "a positive number", j);
         return j.get<double>();
     }
+    // A positive length within [kMinLength, kMaxLength].
+    static double length(const json& j, const std::string& path) {
+        const double v = positive(j, path);
+        if (v < kMinLength || v > kMaxLength) expected(path, "a length between 1e-06 and 1e+06", j);
+        return v;
+    }
     static glm::dvec3 vec3(const json& j, const std::string& path) {
         if (!j.is_array() || j.size() != 3) expected(path, "an array of 3 numbers", j);
         glm::dvec3 v;
         for (int i = 0; i < 3; ++i) {
             if (!j[i].is_number()) expected(path, "an array of 3 numbers", j);
             v[i] = j[i].get<double>();
-            if (!std::isfinite(v[i])) expected(path + "[" + std::to_string(i) + "]", "a finite number", j[i]);
+            if (!std::isfinite(v[i]) || std::abs(v[i]) > kMaxLength)
+                expected(path + "[" + std::to_string(i) + "]", "a finite number within +-1e+06", j[i]);
         }
         return v;
     }
@@ -163,7 +174,7 @@ private:
         PrimitiveParams& p = node.prim;
         auto field = [&](const char* key) { return path + "." + key; };
         auto common = [&] {
-            p.radius = positive(require(j, path, "radius", "a positive number"), field("radius"));
+            p.radius = length(require(j, path, "radius", "a positive number"), field("radius"));
             if (auto it = j.find("weight"); it != j.end()) {
                 p.weight = number(*it, field("weight"));
                 if (p.weight == 0.0) expected(field("weight"), "a finite non-zero number", *it);
@@ -185,7 +196,7 @@ private:
             check_keys(j, path, {"prim", "attr", "radius", "weight", "center", "normal", size_key});
             p.p0 = vec3(require(j, path, "center", "an array of 3 numbers"), field("center"));
             p.p1 = glm::normalize(nonzero_vec3(require(j, path, "normal", "a non-zero vector"), field("normal")));
-            p.size = positive(require(j, path, size_key, "a positive number"), field(size_key));
+            p.size = length(require(j, path, size_key, "a positive number"), field(size_key));
         } else if (name == "rect") {
             node.kind = NodeKind::rect;
             check_keys(j, path, {"prim", "attr", "radius", "weight", "center", "u", "v"});
@@ -349,18 +360,24 @@ LoadResult parse_model(std::string_view text, const LoadLimits& limits, std::str
             return true;
         });
     } catch (const TooDeep&) {
-        throw ModelError("root: nesting deeper than " + std::to_string(limits.max_depth) +
-                         " levels (the depth limit)");
+        throw ModelError("invalid JSON: nesting deeper than " + std::to_string(max_json_depth) +
+                         " levels (the limit for " + std::to_string(limits.max_depth) + " BlobTree levels)");
     } catch (const json::parse_error& e) {
         std::string msg = e.what();
         const auto at = msg.find("parse error");
         msg = at == std::string::npos ? msg : msg.substr(at);
         throw ModelError("invalid JSON: " + msg);
+    } catch (const json::exception& e) {
+        // e.g. out_of_range 406 for 1e999: strip nlohmann's "[json.exception...] " tag.
+        std::string msg = e.what();
+        const auto tag = msg.find("] ");
+        if (tag != std::string::npos) msg = msg.substr(tag + 2);
+        throw ModelError("invalid JSON: " + msg + " (numbers must be finite)");
     }
 
     if (!doc.is_object()) throw ModelError("expected a JSON object at the top level, got " + describe(doc));
     Reader reader(limits, result.warnings);
-    reader.check_keys(doc, "model", {"name", "iso", "root", "camera", "lights", "format"});
+    reader.check_keys(doc, "model", {"name", "iso", "root", "camera", "lights"});
     // Unknown top-level keys are reported by their own name.
     for (auto& w : result.warnings)
         if (w.rfind("model.", 0) == 0) w = w.substr(6);

@@ -13,6 +13,7 @@ function(smarticles_add_test name)
   target_compile_definitions(test_${name} PRIVATE
     SMARTICLES_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     SMARTICLES_CLI="$<TARGET_FILE:smarticles>")
+  add_dependencies(test_${name} smarticles)  # tests run the CLI too
   add_test(NAME ${name} COMMAND test_${name})
   set_tests_properties(${name} PROPERTIES ENVIRONMENT "${SMARTICLES_TEST_ENV}")
 endfunction()

@@ -205,10 +205,10 @@ std::string warp_domain_problem(const CompiledWarp& w, const Box& child) {
         const double turn = std::max(std::abs(k * child.lo[w.a]), std::abs(k * child.hi[w.a]));
         const double rmin = std::min(1.0 - k * child.lo[w.b], 1.0 - k * child.hi[w.b]);
         if (turn >= 0.95 * std::numbers::pi) {
-            why << "expected a rate that bends the child's bounds by less than 0.95*pi radians, got "
-                << turn;
+            why << "expected a rate that bends the child's bounds by less than 0.95*pi radians, got a bend of "
+                << turn << " radians";
         } else if (rmin <= 0.05) {
-            why << "expected a rate whose arc radius exceeds the child's thickness (1 - rate*t > 0.05), got "
+            why << "expected a rate whose arc stays outside its centre over the child's bounds (1 - rate*t > 0.05), got "
                 << rmin;
         }
     }
