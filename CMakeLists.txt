@@ -40,6 +40,8 @@ set(SMARTICLES_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wno-unused-parameter)
 add_subdirectory(field)
 add_subdirectory(blackboard)
 add_subdirectory(agents)
+add_subdirectory(engine)
+add_subdirectory(render)
 add_subdirectory(cli)
 
 if(SMARTICLES_BUILD_TESTS)

@@ -22,18 +22,6 @@ using blackboard::SamplePoint;
 using blackboard::Voxel;
 using blackboard::VoxelKey;
 
-SurfacePoint correct_to_surface(field::Evaluator& ev, glm::dvec3 p, int steps, double tolerance) {
-    const double iso = ev.field().iso();
-    field::Sample s = ev.sample(p);
-    for (int i = 0; i < steps && std::abs(s.value - iso) >= tolerance; ++i) {
-        const double g2 = glm::dot(s.gradient, s.gradient);
-        if (!(g2 > 0.0)) break;
-        p -= ((s.value - iso) / g2) * s.gradient;
-        s = ev.sample(p);
-    }
-    return {p, s.value, s.gradient};
-}
-
 namespace {
 
 // A mesh edge: the two grid edges its end vertices lie on, lower first. Two
@@ -59,12 +47,6 @@ struct Found {
     std::vector<Crossing> crossings;
     std::vector<Segment> segments;
 };
-
-double angle(const glm::dvec3& a, const glm::dvec3& b) {
-    const double la = glm::length(a), lb = glm::length(b);
-    if (!(la > 0.0) || !(lb > 0.0)) return 0.0;
-    return std::acos(std::clamp(glm::dot(a, b) / (la * lb), -1.0, 1.0));
-}
 
 class Role {
 public:
@@ -110,7 +92,7 @@ private:
     // The crossing of this role's feature on a mesh edge, if any; computed
     // from the edge's lower end so that both triangles get the same point.
     std::optional<glm::dvec3> cross(field::Evaluator& ev, const SamplePoint& p, const SamplePoint& q) const {
-        const bool wide = angle(p.gradient, q.gradient) > crease_angle_;
+        const bool wide = gradient_angle(p.gradient, q.gradient) > crease_angle_;
         if (kind_ == FeatureKind::crease) return wide ? discontinuity(ev, p, q) : std::nullopt;
         if (wide && discontinuity(ev, p, q)) return std::nullopt;  // the crease's, not this feature's (§5.3.2)
         double s0, s1;
@@ -126,25 +108,14 @@ private:
         return (1.0 - alpha) * p.position + alpha * q.position;  // eq 5.3
     }
 
-    // Whether the gradient jumps between two surface points, and where: the
-    // midpoint, corrected to the surface, replaces the end whose gradient it
-    // resembles. Across a discontinuity the bracket's gradients keep their
-    // angle however small the bracket; over a smooth but strongly curved
-    // part the angle vanishes with it.
+    // Whether the gradient jumps between the edge's end points, and where
+    // (§5.6.2), to a thousandth of the edge.
     std::optional<glm::dvec3> discontinuity(field::Evaluator& ev, const SamplePoint& p, const SamplePoint& q) const {
-        glm::dvec3 a = p.position, b = q.position, ga = p.gradient, gb = q.gradient;
-        for (int i = 0; i < opt_.crease_steps; ++i) {
-            const SurfacePoint s = correct_to_surface(ev, 0.5 * (a + b), opt_.surface_steps);
-            if (angle(s.gradient, ga) < angle(s.gradient, gb)) {
-                a = s.position;
-                ga = s.gradient;
-            } else {
-                b = s.position;
-                gb = s.gradient;
-            }
-        }
-        if (angle(ga, gb) < 0.5 * crease_angle_) return std::nullopt;
-        return 0.5 * (a + b);
+        const double precision = 1e-3 * glm::length(q.position - p.position);
+        const auto d = find_discontinuity(ev, {p.position, p.value, p.gradient}, {q.position, q.value, q.gradient},
+                                          crease_angle_, precision, opt_.surface_steps, opt_.crease_steps);
+        if (!d) return std::nullopt;
+        return d->point.position;
     }
 
     field::Evaluator& evaluator() {

@@ -13,6 +13,7 @@
 
 #include "blackboard/blackboard.hpp"
 #include "blackboard/feature.hpp"
+#include "agents/surface_probe.hpp"
 #include "field/evaluator.hpp"
 #include "field/model.hpp"
 
@@ -37,14 +38,5 @@ struct RoughFeatures {
 /// @brief Runs the three polygon-processing roles over every voxel of the board.
 RoughFeatures process_polygons(const field::Field& field, blackboard::Blackboard& board,
                                const field::Camera& camera, const PolygonProcessingOptions& options = {});
-
-/// Newton steps p ← p − (f − iso)∇f/|∇f|² (SPEC §2.4's reading of eq 2.23),
-/// at most `steps`, until |f − iso| < tolerance. Returns the last sample.
-struct SurfacePoint {
-    glm::dvec3 position;
-    double value;
-    glm::dvec3 gradient;
-};
-SurfacePoint correct_to_surface(field::Evaluator& ev, glm::dvec3 p, int steps, double tolerance = 1e-12);
 
 }  // namespace smarticles::agents

@@ -41,5 +41,6 @@ std::shared_ptr<void> limit_threads(int n);
 
 Action add_info_command(CLI::App& app);
 Action add_mesh_command(CLI::App& app);
+Action add_render_command(CLI::App& app);
 
 }  // namespace smarticles::cli

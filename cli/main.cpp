@@ -3,6 +3,7 @@
 
 #include "cli/commands.hpp"
 
+#include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
 #include <exception>
@@ -19,6 +20,7 @@ int main(int argc, char** argv) {
     app.add_flag("-v,--verbose", verbose, "More log output");
     Action info = add_info_command(app);
     Action mesh = add_mesh_command(app);
+    Action render = add_render_command(app);
 
     try {
         app.parse(argc, argv);
@@ -32,10 +34,13 @@ int main(int argc, char** argv) {
         std::cerr << "smarticles: error: " << e.what() << " (see smarticles --help)\n";
         return kExitInputError;
     }
-    spdlog::set_level(verbose ? spdlog::level::debug : spdlog::level::warn);
+    spdlog::set_default_logger(spdlog::stderr_color_mt("smarticles"));
+    spdlog::set_pattern("smarticles: %v");
+    spdlog::set_level(verbose ? spdlog::level::debug : spdlog::level::info);
     try {
         if (app.got_subcommand("info")) return info();
         if (app.got_subcommand("mesh")) return mesh();
+        if (app.got_subcommand("render")) return render();
     } catch (const InputError& e) {
         std::cerr << "smarticles: error: " << e.what() << "\n";
         return kExitInputError;

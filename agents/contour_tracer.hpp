@@ -1,0 +1,52 @@
+#pragma once
+// Tracing the zero set of a scalar on the surface with a predictor–corrector
+// walk: silhouettes (n·V = 0; §2.4.1 eqs 2.20–2.25, §5.7.2) and curvature
+// sign changes (mean curvature H = 0).
+//
+// Predictor: a step of κ_step along the feature's direction, for
+// silhouettes U = ∇f × V (eq 2.21), for curvature lines the direction of
+// the last step (the first from the tangential gradient of H).
+// Correctors: the surface corrector (SPEC §2.4: Newton steps
+// p ← p − (f − iso)∇f/|∇f|²) and the feature corrector of eq 2.24, which
+// moves along U × ∇f; its length comes from a secant on the scalar, so its
+// sign always pulls towards the zero set (the sign SPEC §2.4 asks to check).
+// The walk stops at a crease (the straddle function between two steps),
+// when it closes a loop (back at its start), when it meets a line traced
+// before (the fine spatial grid), when the correctors lose the feature, or
+// at the step limit. A path that does not loop is traced both ways from its
+// seed.
+
+#include "agents/tracing.hpp"
+
+#include <optional>
+
+namespace smarticles::agents {
+
+enum class ZeroSet { silhouette, mean_curvature };
+
+class ContourTracer {
+public:
+    ContourTracer(ZeroSet set, const field::Camera& camera, const TraceSettings& settings)
+        : set_(set), camera_(camera), s_(settings) {}
+
+    /// The scalar whose zero set is traced, at a surface point.
+    double scalar(field::Evaluator& ev, const SurfacePoint& p) const;
+
+    /// Moves p onto the surface and the zero set (`dir`: the feature's
+    /// direction, or zero to take the predictor's).
+    std::optional<SurfacePoint> snap(field::Evaluator& ev, const glm::dvec3& p, glm::dvec3 dir) const;
+
+    /// Traces from a seed near the feature; the smarticle's history records
+    /// every sample and its outbox the reports.
+    TraceOutcome trace(Smarticle& smarticle, const glm::dvec3& seed) const;
+
+private:
+    glm::dvec3 predictor(field::Evaluator& ev, const SurfacePoint& p, const glm::dvec3& previous) const;
+    Termination walk(Smarticle& sm, const SurfacePoint& start, glm::dvec3 dir, std::vector<SurfacePoint>& out) const;
+
+    ZeroSet set_;
+    const field::Camera& camera_;
+    const TraceSettings& s_;
+};
+
+}  // namespace smarticles::agents

@@ -1,0 +1,140 @@
+#include "agents/dual_tracker.hpp"
+
+#include <cmath>
+#include <numbers>
+
+namespace smarticles::agents {
+
+namespace {
+
+glm::dvec3 unit_or_zero(const glm::dvec3& v) {
+    const double l = glm::length(v);
+    return l > 1e-300 ? v / l : glm::dvec3(0.0);
+}
+
+}  // namespace
+
+std::optional<DualTracker::Team> DualTracker::first_straddle(field::Evaluator& ev, const glm::dvec3& seed,
+                                                             std::mt19937_64& rng) const {
+    const SurfacePoint c = correct_to_surface(ev, seed, s_.surface_steps);
+    const glm::dvec3 n = unit_or_zero(c.gradient);
+    const glm::dvec3 helper = std::abs(n.x) < 0.9 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0);
+    const glm::dvec3 t1 = unit_or_zero(glm::cross(n, helper)), t2 = glm::cross(n, t1);
+    const double phase = std::uniform_real_distribution<double>(0.0, std::numbers::pi / 8.0)(rng);
+    // Probes on growing circles around the seed; the pair of probes whose
+    // gradients differ most straddles the discontinuity.
+    for (double radius : {straddle_distance(), 2.0 * straddle_distance(), 4.0 * straddle_distance()}) {
+        constexpr int kProbes = 8;
+        SurfacePoint probe[kProbes];
+        for (int k = 0; k < kProbes; ++k) {
+            const double a = phase + 2.0 * std::numbers::pi * k / kProbes;
+            probe[k] = correct_to_surface(ev, c.position + radius * (std::cos(a) * t1 + std::sin(a) * t2),
+                                          s_.surface_steps);
+        }
+        int bi = 0, bj = 0;
+        double best = 0.0;
+        for (int i = 0; i < kProbes; ++i)
+            for (int j = i + 1; j < kProbes; ++j) {
+                const double a = gradient_angle(probe[i].gradient, probe[j].gradient);
+                if (a > best) { best = a; bi = i; bj = j; }
+            }
+        if (best <= s_.crease_angle) continue;
+        if (auto d = find_discontinuity(ev, probe[bi], probe[bj], s_.crease_angle, s_.precision, s_.surface_steps))
+            return Team{probe[bi], probe[bj], d->point};
+    }
+    return std::nullopt;
+}
+
+void DualTracker::identify_silhouette(Smarticle& sm, const SurfacePoint& a, const SurfacePoint& b) const {
+    const double sa = glm::dot(unit_or_zero(a.gradient), camera_.view_vector(a.position));
+    const double sb = glm::dot(unit_or_zero(b.gradient), camera_.view_vector(b.position));
+    if ((sa < 0.0) != (sb < 0.0) && !straddles(a.gradient, b.gradient, s_.crease_angle)) {
+        const double t = sa / (sa - sb);
+        sm.identify({a.position + t * (b.position - a.position), FeatureKind::silhouette});
+    }
+}
+
+Termination DualTracker::walk(Smarticle& left, Smarticle& right, Team team, glm::dvec3 dir,
+                              std::vector<SurfacePoint>& out) const {
+    field::Evaluator& ev = left.evaluator();
+    const double kappa = straddle_distance();
+    auto surface = [&](const glm::dvec3& p) { return correct_to_surface(ev, p, s_.surface_steps); };
+    while (true) {
+        // Eq 5.14, normalised and oriented like the previous step.
+        glm::dvec3 d = unit_or_zero(glm::cross(team.left.gradient, team.right.gradient));
+        if (glm::dot(d, dir) < 0.0) d = -d;
+        Proposal prop;
+        prop.converged = glm::dot(d, d) > 0.0;
+        Team next = team;
+        if (prop.converged) {
+            next.left = surface(team.left.position + s_.step * d);
+            next.right = surface(team.right.position + s_.step * d);
+            // Crossing correction: a side that crossed the feature goes back
+            // across it along the line between the straddle points.
+            const glm::dvec3 across = team.left.position - team.right.position;
+            for (int k = 0; k < 2 && straddles(team.left.gradient, next.left.gradient, s_.crease_angle); ++k)
+                next.left = surface(next.left.position + across);
+            for (int k = 0; k < 2 && straddles(team.right.gradient, next.right.gradient, s_.crease_angle); ++k)
+                next.right = surface(next.right.position - across);
+            // Racetrack correction: right into the plane through left ⟂ D.
+            next.right = surface(next.right.position - glm::dot(next.right.position - next.left.position, d) * d);
+            const auto f = find_discontinuity(ev, next.left, next.right, s_.crease_angle, s_.precision, s_.surface_steps);
+            if (!f) return Termination::feature_ended;
+            next.feature = f->point;
+            // Straddle corrector W (eq 5.15), then back to the surface (eq 5.16).
+            for (SurfacePoint* side : {&next.left, &next.right}) {
+                const glm::dvec3 to_f = next.feature.position - side->position;
+                const double l = glm::length(to_f);
+                if (l > 0.0) *side = surface(side->position + (to_f / l) * (l - kappa));
+            }
+            prop.converged = glm::length(next.feature.position - team.feature.position) <= 3.0 * s_.step &&
+                             straddles(next.left.gradient, next.right.gradient, s_.crease_angle);
+            prop.point = next.feature;
+        }
+        // The left smarticle decides for the team; the right one follows
+        // (communicate: it knows where its mate is).
+        const Situation sit = left.sense(prop);
+        const auto [action, why] = left.decide(sit, prop);
+        if (action != Action::move) return why;
+        left.move(next.left);
+        right.move(next.right);
+        identify_silhouette(left, team.left, next.left);
+        identify_silhouette(right, team.right, next.right);
+        out.push_back(next.feature);
+        dir = d;
+        team = next;
+    }
+}
+
+TraceOutcome DualTracker::trace(Smarticle& left, Smarticle& right, const glm::dvec3& seed,
+                                std::mt19937_64& rng) const {
+    TraceOutcome out;
+    field::Evaluator& ev = left.evaluator();
+    const auto team = first_straddle(ev, seed, rng);
+    if (!team) {
+        out.forward = out.backward = Termination::lost;
+        return out;
+    }
+    left.start(team->left);
+    right.start(team->right);
+    left.mate = &right;
+    right.mate = &left;
+    const glm::dvec3 d0 = unit_or_zero(glm::cross(team->left.gradient, team->right.gradient));
+    std::vector<SurfacePoint> fwd, bwd;
+    out.forward = walk(left, right, *team, d0, fwd);
+    if (out.forward == Termination::looped) {
+        out.closed = true;
+    } else {
+        left.jump(team->left);
+        right.jump(team->right);
+        out.backward = walk(left, right, *team, -d0, bwd);
+    }
+    left.stop();
+    right.stop();
+    out.points.assign(bwd.rbegin(), bwd.rend());
+    out.points.push_back(team->feature);
+    out.points.insert(out.points.end(), fwd.begin(), fwd.end());
+    return out;
+}
+
+}  // namespace smarticles::agents

@@ -1,0 +1,50 @@
+#pragma once
+// The dual tracking algorithm (§5.6.2, §5.7.1, eqs 5.14–5.16): a team of two
+// smarticles walks either side of a discontinuity (crease, CSG junction),
+// and the feature point between them is found again at every step.
+//
+//   D  = ∇f(p_left) × ∇f(p_right), normalised, scaled by κ_step and oriented
+//        like the previous step (eq 5.14 with SPEC §2.4's erratum)
+//   p′ = p + D, then the crossing correction (a side that crossed the
+//        feature is moved back by ±(p_left − p_right)), the racetrack
+//        correction (the right point into the plane through the left one
+//        perpendicular to D), surface correction
+//   p_f by bisection between the straddle points (§5.6.2)
+//   W  = (p_f − p)/|p_f − p| · (|p_f − p| − κ_dist), p ← p + W (eqs 5.15–5.16)
+// The line is the chain of p_f. The team stops when the points no longer
+// straddle (the feature ended), when it loops, when it meets a crease traced
+// before, when it leaves the model or at the step limit; a line that does not
+// loop is traced both ways. Both smarticles sample on their own paths and
+// identify silhouette crossings there (n·V changing sign between steps).
+
+#include "agents/tracing.hpp"
+
+#include <random>
+
+namespace smarticles::agents {
+
+class DualTracker {
+public:
+    DualTracker(const field::Camera& camera, const TraceSettings& settings) : camera_(camera), s_(settings) {}
+
+    /// Traces the crease nearest a seed with the team (left, right); `rng`
+    /// jitters the probes that find the first straddle points.
+    TraceOutcome trace(Smarticle& left, Smarticle& right, const glm::dvec3& seed, std::mt19937_64& rng) const;
+
+    /// κ_dist: how far each straddle point keeps from the feature.
+    [[nodiscard]] double straddle_distance() const { return 0.25 * s_.step; }
+
+private:
+    struct Team {
+        SurfacePoint left, right, feature;
+    };
+    std::optional<Team> first_straddle(field::Evaluator& ev, const glm::dvec3& seed, std::mt19937_64& rng) const;
+    Termination walk(Smarticle& left, Smarticle& right, Team team, glm::dvec3 dir,
+                     std::vector<SurfacePoint>& out) const;
+    void identify_silhouette(Smarticle& sm, const SurfacePoint& a, const SurfacePoint& b) const;
+
+    const field::Camera& camera_;
+    const TraceSettings& s_;
+};
+
+}  // namespace smarticles::agents

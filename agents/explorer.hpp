@@ -1,0 +1,28 @@
+#pragma once
+// Exploring an under-sampled voxel (§3.5.3's third priority, §5.6): a
+// smarticle follows the surface on the horizontal plane through its start
+// (path following, §5.4.3 eq 5.8: direction ∇f × up, corrected to the
+// surface and to the plane) across the voxel and a little beyond, sampling
+// as it goes, and identifies feature points along its path: a discontinuity
+// where the straddle function fires between two steps (located by §5.6.2's
+// bisection), a silhouette where n·V changes sign (§5.6.1). The manager turns
+// the identified points that no traced line covers into tracing tasks, so
+// that features the rough polygonisation missed are found.
+
+#include "agents/tracing.hpp"
+
+namespace smarticles::agents {
+
+class Explorer {
+public:
+    Explorer(const field::Camera& camera, const TraceSettings& settings) : camera_(camera), s_(settings) {}
+
+    /// Walks from `start` for at most `length` both ways along the contour.
+    void explore(Smarticle& sm, const glm::dvec3& start, double length) const;
+
+private:
+    const field::Camera& camera_;
+    const TraceSettings& s_;
+};
+
+}  // namespace smarticles::agents

@@ -1,0 +1,136 @@
+#include "agents/smarticle.hpp"
+
+#include <cmath>
+
+namespace smarticles::agents {
+
+std::size_t TracedIndex::KeyHash::operator()(const Key& k) const {
+    std::uint64_t h = static_cast<std::uint64_t>(k.i) * 73856093ull ^ static_cast<std::uint64_t>(k.j) * 19349663ull ^
+                      static_cast<std::uint64_t>(k.k) * 83492791ull ^ k.kind;
+    h ^= h >> 29;
+    return static_cast<std::size_t>(h * 0xbf58476d1ce4e5b9ull);
+}
+
+TracedIndex::Key TracedIndex::key(FeatureKind kind, const glm::dvec3& p) const {
+    const glm::dvec3 c = glm::floor(p / cell_);
+    return {static_cast<std::int64_t>(c.x), static_cast<std::int64_t>(c.y), static_cast<std::int64_t>(c.z),
+            static_cast<std::uint8_t>(kind)};
+}
+
+void TracedIndex::add(FeatureKind kind, const glm::dvec3& p) { cells_[key(kind, p)].push_back(p); }
+
+bool TracedIndex::near(FeatureKind kind, const glm::dvec3& p, double radius) const {
+    const Key c = key(kind, p);
+    for (std::int64_t dk = -1; dk <= 1; ++dk)
+        for (std::int64_t dj = -1; dj <= 1; ++dj)
+            for (std::int64_t di = -1; di <= 1; ++di) {
+                auto it = cells_.find({c.i + di, c.j + dj, c.k + dk, c.kind});
+                if (it == cells_.end()) continue;
+                for (const glm::dvec3& q : it->second)
+                    if (glm::length(q - p) <= radius) return true;
+            }
+    return false;
+}
+
+std::string_view to_string(Action a) {
+    switch (a) {
+    case Action::move: return "move";
+    case Action::stop: return "stop";
+    case Action::report: return "report";
+    case Action::communicate: return "communicate";
+    case Action::identify_feature: return "identify feature point";
+    }
+    return "?";
+}
+
+std::string_view to_string(Termination t) {
+    switch (t) {
+    case Termination::none: return "none";
+    case Termination::looped: return "looped";
+    case Termination::lost: return "lost";
+    case Termination::hit_crease: return "hit a crease";
+    case Termination::hit_traced: return "hit a traced line";
+    case Termination::feature_ended: return "feature ended";
+    case Termination::max_steps: return "max steps";
+    case Termination::left_model: return "left the model";
+    }
+    return "?";
+}
+
+Smarticle::Smarticle(std::uint64_t id, const blackboard::Blackboard& board, const TracedIndex& traced,
+                     field::Evaluator& evaluator)
+    : id_(id), board_(board), traced_(traced), ev_(evaluator) {}
+
+void Smarticle::start(const SurfacePoint& p) {
+    history_.clear();
+    segment_begin_ = 0;
+    travelled_ = 0.0;
+    segment_voxel_ = board_.key_of(p.position);
+    history_.push_back({p.position, p.value, p.gradient, 0.0, 0.0});
+}
+
+void Smarticle::jump(const SurfacePoint& p) {
+    stop();
+    travelled_ = 0.0;
+    segment_voxel_ = board_.key_of(p.position);
+    segment_begin_ = history_.size();
+    history_.push_back({p.position, p.value, p.gradient, 0.0, 0.0});
+}
+
+Situation Smarticle::sense(const Proposal& proposal) const {
+    Situation s;
+    const glm::dvec3& p = proposal.point.position;
+    s.voxel = board_.key_of(p);
+    s.voxel_known = board_.read(s.voxel, [&](const blackboard::Voxel& v) { s.voxel_samples = v.tallies.samples; });
+    s.travelled = travelled_ + (history_.empty() ? 0.0 : glm::length(p - history_.back().position));
+    if (criteria.traced_radius > 0.0) s.traced_nearby = traced_.near(kind, p, criteria.traced_radius);
+    if (!history_.empty() && criteria.loop_radius > 0.0)
+        s.own_start_nearby = glm::length(p - history_.front().position) <= criteria.loop_radius;
+    return s;
+}
+
+std::pair<Action, Termination> Smarticle::decide(const Situation& sit, const Proposal& proposal) const {
+    if (!proposal.converged) return {Action::stop, Termination::lost};
+    if (proposal.crease) return {Action::stop, Termination::hit_crease};
+    if (!criteria.bounds.empty() && !criteria.bounds.contains(proposal.point.position))
+        return {Action::stop, Termination::left_model};
+    if (sit.own_start_nearby && sit.travelled >= criteria.min_loop_length) return {Action::stop, Termination::looped};
+    if (sit.traced_nearby) return {Action::stop, Termination::hit_traced};
+    if (history_.size() >= criteria.max_steps) return {Action::stop, Termination::max_steps};
+    return {Action::move, Termination::none};
+}
+
+void Smarticle::move(const SurfacePoint& p) {
+    travelled_ += glm::length(p.position - history_.back().position);
+    ++steps_;
+    const VoxelKey k = board_.key_of(p.position);
+    if (k != segment_voxel_) {
+        // The path left a voxel: report that sub-segment to it (§4.3.1).
+        report_segment(segment_begin_, history_.size());
+        segment_begin_ = history_.size();
+        segment_voxel_ = k;
+    }
+    history_.push_back({p.position, p.value, p.gradient, 0.0, 0.0});
+}
+
+void Smarticle::stop() {
+    if (segment_begin_ < history_.size()) report_segment(segment_begin_, history_.size());
+    segment_begin_ = history_.size();
+}
+
+void Smarticle::report_segment(std::size_t begin, std::size_t end) {
+    SegmentReport r;
+    r.voxel = segment_voxel_;
+    r.segment.smarticle = id_;
+    r.segment.kind = kind;
+    r.segment.steps.assign(history_.begin() + static_cast<std::ptrdiff_t>(begin),
+                           history_.begin() + static_cast<std::ptrdiff_t>(end));
+    reports_.push_back(std::move(r));
+}
+
+std::optional<glm::dvec3> Smarticle::mate_position() const {
+    if (!mate || mate->history_.empty()) return std::nullopt;
+    return mate->history_.back().position;
+}
+
+}  // namespace smarticles::agents

@@ -1,0 +1,42 @@
+#include "agents/surface_probe.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace smarticles::agents {
+
+SurfacePoint correct_to_surface(field::Evaluator& ev, glm::dvec3 p, int steps, double tolerance) {
+    const double iso = ev.field().iso();
+    field::Sample s = ev.sample(p);
+    for (int i = 0; i < steps && std::abs(s.value - iso) >= tolerance; ++i) {
+        const double g2 = glm::dot(s.gradient, s.gradient);
+        if (!(g2 > 0.0)) break;
+        p -= ((s.value - iso) / g2) * s.gradient;
+        s = ev.sample(p);
+    }
+    return {p, s.value, s.gradient};
+}
+
+double gradient_angle(const glm::dvec3& a, const glm::dvec3& b) {
+    const double la = glm::length(a), lb = glm::length(b);
+    if (!(la > 0.0) || !(lb > 0.0)) return 0.0;
+    return std::acos(std::clamp(glm::dot(a, b) / (la * lb), -1.0, 1.0));
+}
+
+std::optional<Discontinuity> find_discontinuity(field::Evaluator& ev, const SurfacePoint& a0, const SurfacePoint& b0,
+                                                double threshold, double precision, int surface_steps,
+                                                int max_steps) {
+    SurfacePoint a = a0, b = b0;
+    for (int i = 0; i < max_steps && glm::length(b.position - a.position) > precision; ++i) {
+        const SurfacePoint m = correct_to_surface(ev, 0.5 * (a.position + b.position), surface_steps);
+        (gradient_angle(m.gradient, a.gradient) < gradient_angle(m.gradient, b.gradient) ? a : b) = m;
+    }
+    if (gradient_angle(a.gradient, b.gradient) < 0.5 * threshold) return std::nullopt;
+    Discontinuity d;
+    d.point = correct_to_surface(ev, 0.5 * (a.position + b.position), surface_steps);
+    d.left = a;
+    d.right = b;
+    return d;
+}
+
+}  // namespace smarticles::agents

@@ -1,0 +1,47 @@
+#pragma once
+// What every smarticle does with the field: move onto the surface, compare
+// gradients, and close in on a discontinuity between two straddle points.
+
+#include "field/evaluator.hpp"
+
+#include <glm/glm.hpp>
+
+#include <optional>
+
+namespace smarticles::agents {
+
+/// A point with its field sample.
+struct SurfacePoint {
+    glm::dvec3 position{0.0};
+    double value = 0.0;
+    glm::dvec3 gradient{0.0};
+};
+
+/// Surface correction (SPEC §2.4's reading of eq 2.23): Newton steps
+/// p ← p − (f − iso)∇f/|∇f|², at most `steps`, until |f − iso| < tolerance.
+SurfacePoint correct_to_surface(field::Evaluator& ev, glm::dvec3 p, int steps, double tolerance = 1e-12);
+
+/// Angle between two gradients (0 when either vanishes).
+double gradient_angle(const glm::dvec3& a, const glm::dvec3& b);
+
+/// The straddle function t(p, q) of §5.6.2: the gradients differ by more
+/// than the threshold angle.
+inline bool straddles(const glm::dvec3& ga, const glm::dvec3& gb, double threshold) {
+    return gradient_angle(ga, gb) > threshold;
+}
+
+/// §5.6.2: converges on a discontinuity between two surface points whose
+/// gradients straddle it. The midpoint, corrected to the surface, replaces
+/// the end whose gradient it resembles, until the bracket is shorter than
+/// `precision`. Across a discontinuity the bracket's gradients keep their
+/// angle however small the bracket; over a smooth but strongly curved part
+/// the angle vanishes with it, and the answer is no discontinuity.
+struct Discontinuity {
+    SurfacePoint point;        ///< on the surface, within the final bracket
+    SurfacePoint left, right;  ///< the final straddle points
+};
+std::optional<Discontinuity> find_discontinuity(field::Evaluator& ev, const SurfacePoint& a, const SurfacePoint& b,
+                                                double threshold, double precision, int surface_steps = 8,
+                                                int max_steps = 40);
+
+}  // namespace smarticles::agents

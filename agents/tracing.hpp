@@ -1,0 +1,29 @@
+#pragma once
+// Settings and results shared by the tracing behaviours.
+
+#include "agents/smarticle.hpp"
+#include "field/model.hpp"
+
+#include <vector>
+
+namespace smarticles::agents {
+
+struct TraceSettings {
+    double step = 0.05;            ///< κ_step, from the LOD
+    double crease_angle = 0.5236;  ///< straddle threshold (radians), 30°
+    double precision = 1e-6;       ///< bracket length at which a discontinuity is located
+    double zero_tolerance = 1e-6;  ///< |n·V| (or |H| scaled) the correctors aim for
+    int surface_steps = 12;        ///< cap on Newton steps per surface correction
+    int corrector_steps = 16;      ///< cap on corrector iterations per step
+    Criteria criteria;             ///< termination criteria (max steps, loop, traced, bounds)
+};
+
+/// A traced outline: points on the surface along the feature.
+struct TraceOutcome {
+    std::vector<SurfacePoint> points;
+    bool closed = false;
+    Termination forward = Termination::none;
+    Termination backward = Termination::none;
+};
+
+}  // namespace smarticles::agents

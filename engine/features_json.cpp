@@ -1,0 +1,71 @@
+#include "engine/features_json.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <fstream>
+#include <stdexcept>
+
+namespace smarticles::engine {
+
+using nlohmann::ordered_json;
+
+namespace {
+ordered_json vec(const glm::dvec3& v) { return ordered_json::array({v.x, v.y, v.z}); }
+}  // namespace
+
+std::string features_json(const field::Model& model, const RunResult& result) {
+    ordered_json doc;
+    doc["format"] = "smarticles-features/1";
+    doc["model"] = model.name;
+    const field::Camera& c = model.camera;
+    ordered_json cam;
+    cam["eye"] = vec(c.eye);
+    cam["target"] = vec(c.target);
+    cam["up"] = vec(c.up);
+    cam["fov_deg"] = c.fov_deg;
+    cam["width"] = c.width;
+    cam["height"] = c.height;
+    if (c.orthographic) {
+        cam["orthographic"] = true;
+        cam["ortho_height"] = c.ortho_height;
+    }
+    doc["camera"] = cam;
+    ordered_json lines = ordered_json::array();
+    for (std::size_t i = 0; i < result.lines.size(); ++i) {
+        const auto& l = result.lines[i];
+        ordered_json j;
+        j["id"] = i;
+        j["kind"] = std::string(blackboard::to_string(l.line.kind));
+        j["stage"] = std::string(blackboard::to_string(l.line.stage));
+        j["closed"] = l.line.closed;
+        ordered_json pts = ordered_json::array();
+        for (const auto& p : l.line.points) pts.push_back(vec(p));
+        j["points"] = std::move(pts);
+        ordered_json vis = ordered_json::array();
+        for (bool v : l.visible) vis.push_back(v);
+        j["visible"] = std::move(vis);
+        lines.push_back(std::move(j));
+    }
+    doc["lines"] = std::move(lines);
+    doc["strokes"] = ordered_json::array();
+    const RunStats& s = result.stats;
+    ordered_json st;
+    st["field_evals"] = s.field_evals;
+    st["wall_seconds"] = s.wall_seconds;
+    st["threads"] = s.threads;
+    st["seed"] = s.seed;
+    st["smarticles"] = s.smarticles;
+    st["steps"] = s.steps;
+    st["voxels"] = s.voxels;
+    doc["stats"] = st;
+    return doc.dump(2) + "\n";
+}
+
+void write_features_json(const std::string& path, const field::Model& model, const RunResult& result) {
+    std::ofstream out(path);
+    if (!out) throw std::runtime_error(path + ": cannot open for writing");
+    out << features_json(model, result);
+    if (!out) throw std::runtime_error(path + ": write failed");
+}
+
+}  // namespace smarticles::engine

@@ -1,0 +1,404 @@
+#include "engine/manager.hpp"
+
+#include "agents/contour_tracer.hpp"
+#include "agents/dual_tracker.hpp"
+#include "agents/explorer.hpp"
+#include "agents/polygon_processor.hpp"
+#include "blackboard/polygoniser.hpp"
+#include "blackboard/priority.hpp"
+#include "engine/visibility.hpp"
+
+#include <spdlog/spdlog.h>
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <numbers>
+#include <optional>
+#include <stdexcept>
+
+namespace smarticles::engine {
+
+using agents::SurfacePoint;
+using agents::TaskKind;
+using blackboard::Blackboard;
+using blackboard::FeatureKind;
+using blackboard::FeatureLine;
+using blackboard::VoxelKey;
+
+namespace {
+
+int rank(FeatureKind k) {
+    switch (k) {
+    case FeatureKind::silhouette: return 0;
+    case FeatureKind::crease: return 1;
+    case FeatureKind::curvature: return 2;
+    default: return 3;
+    }
+}
+
+/// A place where a feature may be: a rough point, or a point a smarticle
+/// identified on its path.
+struct Candidate {
+    FeatureKind kind;
+    glm::dvec3 point;
+    double priority;
+    std::uint64_t order;
+    bool done = false;  ///< tried, or found covered by a traced line
+};
+
+struct Task {
+    TaskKind kind;
+    FeatureKind feature;
+    glm::dvec3 seed;
+    std::uint64_t ids[2] = {0, 0};
+    double explore_length = 0.0;
+};
+
+struct Result {
+    agents::TraceOutcome outcome;
+    std::vector<agents::SegmentReport> reports;
+    std::vector<blackboard::FeaturePoint> identified;
+    std::uint64_t steps = 0;
+};
+
+/// The free-smarticle pool (§3.4.1): smarticles return to it when their
+/// task is done and are handed out again before new ones are created.
+class SmarticlePool {
+public:
+    std::uint64_t acquire() {
+        if (free_.empty()) return created_++;
+        const std::uint64_t id = free_.back();
+        free_.pop_back();
+        return id;
+    }
+    void release(std::uint64_t id) { free_.push_back(id); }
+    [[nodiscard]] std::uint64_t created() const { return created_; }
+
+private:
+    std::vector<std::uint64_t> free_;
+    std::uint64_t created_ = 0;
+};
+
+// Splits a traced line where it runs along lines traced before (two
+// smarticles of one iteration may have traced the same feature).
+std::vector<FeatureLine> new_parts(const agents::TraceOutcome& o, FeatureKind kind, const agents::TracedIndex& traced,
+                                   double radius) {
+    std::vector<FeatureLine> parts;
+    FeatureLine cur{kind, blackboard::Stage::traced, false, {}};
+    bool all_kept = true;
+    for (const SurfacePoint& p : o.points) {
+        if (traced.near(kind, p.position, radius)) {
+            all_kept = false;
+            if (cur.points.size() >= 2) parts.push_back(cur);
+            cur.points.clear();
+        } else {
+            cur.points.push_back(p.position);
+        }
+    }
+    if (cur.points.size() >= 2) parts.push_back(cur);
+    if (o.closed && all_kept && parts.size() == 1) parts[0].closed = true;
+    // A closed line cut somewhere: its last part continues into its first.
+    if (o.closed && !all_kept && parts.size() >= 2 && !traced.near(kind, o.points.front().position, radius) &&
+        !traced.near(kind, o.points.back().position, radius)) {
+        parts.front().points.insert(parts.front().points.begin(), parts.back().points.begin(), parts.back().points.end());
+        parts.pop_back();
+    }
+    return parts;
+}
+
+// Joins open traced lines of one kind whose ends are close (§2.4.1:
+// "link the endpoints from any two silhouette chains that are within a
+// certain distance"), and closes lines whose own ends meet.
+void link_end_points(std::vector<FeatureLine>& lines, double radius) {
+    bool changed = true;
+    while (changed) {
+        changed = false;
+        for (std::size_t i = 0; i < lines.size() && !changed; ++i) {
+            FeatureLine& a = lines[i];
+            if (a.closed || a.points.size() < 2) continue;
+            for (std::size_t j = i + 1; j < lines.size() && !changed; ++j) {
+                FeatureLine& b = lines[j];
+                if (b.closed || b.kind != a.kind || b.points.size() < 2) continue;
+                auto close = [&](const glm::dvec3& p, const glm::dvec3& q) { return glm::length(p - q) <= radius; };
+                std::vector<glm::dvec3> joined;
+                if (close(a.points.back(), b.points.front())) {
+                    joined = a.points;
+                    joined.insert(joined.end(), b.points.begin(), b.points.end());
+                } else if (close(a.points.back(), b.points.back())) {
+                    joined = a.points;
+                    joined.insert(joined.end(), b.points.rbegin(), b.points.rend());
+                } else if (close(a.points.front(), b.points.back())) {
+                    joined = b.points;
+                    joined.insert(joined.end(), a.points.begin(), a.points.end());
+                } else if (close(a.points.front(), b.points.front())) {
+                    joined.assign(b.points.rbegin(), b.points.rend());
+                    joined.insert(joined.end(), a.points.begin(), a.points.end());
+                } else {
+                    continue;
+                }
+                a.points = std::move(joined);
+                lines.erase(lines.begin() + static_cast<std::ptrdiff_t>(j));
+                changed = true;
+            }
+        }
+        for (FeatureLine& l : lines)
+            if (!l.closed && l.points.size() > 3 && glm::length(l.points.front() - l.points.back()) <= radius) {
+                l.closed = true;
+                changed = true;
+            }
+    }
+}
+
+}  // namespace
+
+RunResult run(const field::Model& model, const field::Field& field, const EngineOptions& opt) {
+    if (opt.resolution < 1 || opt.resolution > 1024) throw std::invalid_argument("resolution must be in [1, 1024]");
+    if (opt.lod < 1 || opt.lod > 10) throw std::invalid_argument("lod must be in [1, 10]");
+    if (opt.batch < 1) throw std::invalid_argument("batch must be at least 1");
+    if (field.bounds().empty()) throw std::invalid_argument("the model has no surface (empty bounds)");
+    const auto t0 = std::chrono::steady_clock::now();
+    const std::uint64_t evals0 = field.evaluations();
+    auto progress = [&](double f, const std::string& stage) {
+        if (opt.progress) opt.progress(f, stage);
+    };
+    const field::Camera& camera = model.camera;
+
+    // Initialise the blackboard (§3.6.4).
+    progress(0.0, "polygonising");
+    Blackboard board(field.bounds(), {64, opt.resolution});
+    blackboard::polygonise(field, board);
+    progress(0.1, "polygon processing");
+    agents::PolygonProcessingOptions ppo;
+    ppo.crease_angle_deg = opt.crease_angle_deg;
+    const agents::RoughFeatures rough = agents::process_polygons(field, board, camera, ppo);
+    const std::vector<VoxelKey> keys = board.keys();
+    blackboard::update_priorities(board, keys, opt.neighbourhood);
+    spdlog::debug("manager: {} voxels, {} rough lines", keys.size(), rough.lines.size());
+
+    const double voxel = board.voxel_size();
+    const double diag = field.bounds().diagonal();
+    agents::TraceSettings ts;
+    ts.step = 2.5 * voxel / opt.lod;
+    ts.crease_angle = opt.crease_angle_deg * std::numbers::pi / 180.0;
+    ts.precision = 1e-7 * diag;
+    ts.zero_tolerance = 1e-7;
+    ts.criteria.max_steps = static_cast<std::size_t>(40.0 * diag / ts.step) + 100;
+    ts.criteria.loop_radius = 1.5 * ts.step;
+    ts.criteria.min_loop_length = 4.0 * ts.step;
+    ts.criteria.traced_radius = 0.5 * ts.step;
+    ts.criteria.bounds = field.support().inflated(voxel);
+    const double skip_radius = 1.2 * voxel;  // rough points lie within a voxel of their feature
+    const double exclusion = 4.0 * voxel;    // one task per feature neighbourhood and iteration
+    agents::TracedIndex traced(std::max(skip_radius, ts.step));
+
+    auto priority_at = [&](const glm::dvec3& p) {
+        double phi = 0.0;
+        board.read(board.key_of(p), [&](const blackboard::Voxel& v) { phi = v.priority.phi; });
+        return phi;
+    };
+    std::vector<Candidate> candidates;
+    for (const FeatureLine& l : rough.lines)
+        for (const glm::dvec3& p : l.points)
+            candidates.push_back({l.kind, p, priority_at(p), candidates.size()});
+
+    std::vector<Task> explore_queue;
+    bool explore_planned = !opt.explore;
+    SmarticlePool pool;
+    std::vector<FeatureLine> traced_lines;
+    RunStats stats;
+    tbb::enumerable_thread_specific<std::unique_ptr<field::Evaluator>> evaluators;
+    const agents::ContourTracer silhouettes(agents::ZeroSet::silhouette, camera, ts);
+    const agents::ContourTracer curvature(agents::ZeroSet::mean_curvature, camera, ts);
+    const agents::DualTracker creases(camera, ts);
+    const agents::Explorer explorer(camera, ts);
+
+    while (stats.tasks < opt.max_tasks) {
+        // The prioritised task list (§3.5.3): by kind, then Φ, then age.
+        std::vector<std::size_t> order(candidates.size());
+        for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+        std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+            const Candidate &x = candidates[a], &y = candidates[b];
+            if (rank(x.kind) != rank(y.kind)) return rank(x.kind) < rank(y.kind);
+            return x.priority > y.priority;
+        });
+        std::vector<Task> batch;
+        for (const std::size_t i : order) {
+            if (batch.size() >= opt.batch || stats.tasks + batch.size() >= opt.max_tasks) break;
+            Candidate& c = candidates[i];
+            if (c.done) continue;
+            if (traced.near(c.kind, c.point, skip_radius)) {  // already traced: skip
+                c.done = true;
+                continue;
+            }
+            bool crowded = false;
+            for (const Task& t : batch) crowded = crowded || (t.feature == c.kind && glm::length(t.seed - c.point) < exclusion);
+            if (crowded) continue;
+            c.done = true;
+            const TaskKind kind = c.kind == FeatureKind::silhouette ? TaskKind::trace_silhouette
+                                  : c.kind == FeatureKind::crease   ? TaskKind::trace_crease
+                                                                    : TaskKind::trace_curvature;
+            batch.push_back({kind, c.kind, c.point});
+        }
+        if (batch.empty()) {
+            if (!explore_planned) {
+                // Under-sampled voxels: on the surface, never visited by a path.
+                explore_planned = true;
+                std::vector<std::pair<double, VoxelKey>> under;
+                for (const VoxelKey& k : keys)
+                    board.read(k, [&](const blackboard::Voxel& v) {
+                        if (v.tallies.samples == 0 && !v.vertices.empty()) under.push_back({-v.priority.phi, k});
+                    });
+                std::stable_sort(under.begin(), under.end(),
+                                 [](const auto& a, const auto& b) { return a.first < b.first; });
+                for (const auto& [phi, k] : under) {
+                    glm::dvec3 start(0.0);
+                    board.read(k, [&](const blackboard::Voxel& v) { start = v.vertices.front().position; });
+                    Task t{TaskKind::explore, FeatureKind::user, start};
+                    t.explore_length = 1.5 * voxel;
+                    explore_queue.push_back(t);
+                }
+                std::reverse(explore_queue.begin(), explore_queue.end());  // consumed from the back
+            }
+            while (!explore_queue.empty() && batch.size() < opt.batch && stats.tasks + batch.size() < opt.max_tasks) {
+                batch.push_back(explore_queue.back());
+                explore_queue.pop_back();
+            }
+            if (batch.empty()) break;
+        }
+        // Assign smarticles from the pool: one each, two for a crease team.
+        for (Task& t : batch) {
+            t.ids[0] = pool.acquire();
+            if (t.kind == TaskKind::trace_crease) t.ids[1] = pool.acquire();
+        }
+
+        // Every smarticle (team) of the batch is a TBB task.
+        std::vector<Result> results(batch.size());
+        tbb::parallel_for(
+            tbb::blocked_range<std::size_t>(0, batch.size(), 1),
+            [&](const tbb::blocked_range<std::size_t>& r) {
+                auto& ev = evaluators.local();
+                if (!ev) ev = std::make_unique<field::Evaluator>(field);
+                for (std::size_t i = r.begin(); i != r.end(); ++i) {
+                    const Task& t = batch[i];
+                    Result& out = results[i];
+                    agents::Smarticle a(t.ids[0], board, traced, *ev);
+                    a.task = t.kind;
+                    a.criteria = ts.criteria;
+                    switch (t.kind) {
+                    case TaskKind::trace_silhouette:
+                        a.kind = FeatureKind::silhouette;
+                        out.outcome = silhouettes.trace(a, t.seed);
+                        break;
+                    case TaskKind::trace_curvature:
+                        a.kind = FeatureKind::curvature;
+                        out.outcome = curvature.trace(a, t.seed);
+                        break;
+                    case TaskKind::trace_crease: {
+                        agents::Smarticle b(t.ids[1], board, traced, *ev);
+                        a.kind = b.kind = FeatureKind::crease;
+                        a.task = b.task = t.kind;
+                        b.criteria = ts.criteria;
+                        a.team = b.team = static_cast<int>(t.ids[0]);
+                        std::mt19937_64 rng(opt.seed * 0x9e3779b97f4a7c15ull + t.ids[0]);
+                        out.outcome = creases.trace(a, b, t.seed, rng);
+                        out.steps += b.steps();
+                        auto rb = b.take_reports();
+                        auto ib = b.take_identified();
+                        out.reports.insert(out.reports.end(), rb.begin(), rb.end());
+                        out.identified.insert(out.identified.end(), ib.begin(), ib.end());
+                        break;
+                    }
+                    case TaskKind::explore:
+                        a.kind = FeatureKind::user;
+                        a.criteria.traced_radius = 0.0;
+                        a.criteria.loop_radius = 0.0;
+                        explorer.explore(a, t.seed, t.explore_length);
+                        break;
+                    }
+                    out.steps += a.steps();
+                    auto ra = a.take_reports();
+                    auto ia = a.take_identified();
+                    out.reports.insert(out.reports.begin(), ra.begin(), ra.end());
+                    out.identified.insert(out.identified.begin(), ia.begin(), ia.end());
+                }
+            },
+            tbb::simple_partitioner());
+
+        // Commit in task order (§3.6.3: the manager collates the reports).
+        for (std::size_t i = 0; i < batch.size(); ++i) {
+            Result& r = results[i];
+            stats.steps += r.steps;
+            for (agents::SegmentReport& rep : r.reports) {
+                board.update(rep.voxel, [&](blackboard::Voxel& v) {
+                    ++v.tallies.smarticles_visited;
+                    v.tallies.samples += rep.segment.steps.size();
+                    for (const auto& s : rep.segment.steps) {
+                        v.path_stats.add(s.value, glm::length(s.gradient));
+                        v.add_gradient_direction(s.gradient);
+                    }
+                    v.segments.push_back(std::move(rep.segment));
+                });
+            }
+            for (const blackboard::FeaturePoint& fp : r.identified) {
+                board.update(board.key_of(fp.position), [&](blackboard::Voxel& v) {
+                    v.feature_points.push_back(fp);
+                    ++v.tallies.feature_points;
+                });
+                if (!traced.near(fp.kind, fp.position, skip_radius))
+                    candidates.push_back({fp.kind, fp.position, priority_at(fp.position), candidates.size()});
+            }
+            if (batch[i].kind != TaskKind::explore) {
+                for (FeatureLine& part : new_parts(r.outcome, batch[i].feature, traced, ts.criteria.traced_radius)) {
+                    traced.add(part.kind, part.points);
+                    traced_lines.push_back(std::move(part));
+                }
+            }
+            pool.release(batch[i].ids[0]);
+            if (batch[i].kind == TaskKind::trace_crease) pool.release(batch[i].ids[1]);
+        }
+        stats.tasks += batch.size();
+        ++stats.iterations;
+        std::size_t done = 0;
+        for (const Candidate& c : candidates) done += c.done;
+        progress(0.15 + 0.7 * static_cast<double>(done) / static_cast<double>(std::max<std::size_t>(1, candidates.size())),
+                 "tracing");
+    }
+    link_end_points(traced_lines, 2.0 * ts.step);
+
+    // Hidden line removal on the field, every point of every line.
+    progress(0.85, "hidden lines");
+    RunResult result;
+    for (const FeatureLine& l : rough.lines) result.lines.push_back({l, {}});
+    for (FeatureLine& l : traced_lines) result.lines.push_back({std::move(l), {}});
+    std::vector<std::pair<std::size_t, std::size_t>> refs;
+    for (std::size_t i = 0; i < result.lines.size(); ++i) {
+        result.lines[i].visible.assign(result.lines[i].line.points.size(), false);
+        for (std::size_t j = 0; j < result.lines[i].line.points.size(); ++j) refs.push_back({i, j});
+    }
+    const Visibility visibility(field, camera, 0.2 * voxel);
+    std::vector<char> vis(refs.size());
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, refs.size(), 64), [&](const tbb::blocked_range<std::size_t>& r) {
+        auto& ev = evaluators.local();
+        if (!ev) ev = std::make_unique<field::Evaluator>(field);
+        for (std::size_t k = r.begin(); k != r.end(); ++k)
+            vis[k] = visibility.visible(*ev, result.lines[refs[k].first].line.points[refs[k].second]);
+    });
+    for (std::size_t k = 0; k < refs.size(); ++k) result.lines[refs[k].first].visible[refs[k].second] = vis[k] != 0;
+
+    stats.field_evals = field.evaluations() - evals0;
+    stats.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    stats.threads = tbb::this_task_arena::max_concurrency();
+    stats.seed = opt.seed;
+    stats.smarticles = pool.created() + 3;  // + the polygon-processing team of three
+    stats.voxels = board.size();
+    result.stats = stats;
+    progress(1.0, "done");
+    return result;
+}
+
+}  // namespace smarticles::engine

@@ -1,0 +1,73 @@
+#pragma once
+// The manager (§3): initialises the blackboard (rough polygonisation and
+// the polygon-processing team, §3.6.4), turns the rough feature points into
+// a prioritised task list (§3.5.3's default order: silhouettes, then
+// creases, then curvature lines, then under-sampled voxels), assigns
+// smarticles and teams of two from a free-smarticle pool (§3.4), skips
+// features already traced, collates the smarticles' reports into the
+// blackboard, and finally removes hidden lines.
+//
+// Scheduling and determinism (docs/architecture.md): the work runs in
+// system iterations. Each iteration takes a batch of tasks chosen from what
+// was committed before it, runs every smarticle (or team) of the batch as
+// its own oneTBB task, each with its own evaluator, reading only committed
+// state; then the manager commits the results in task order. The batch is
+// chosen without regard to the thread count, so the output is the same for
+// any number of threads.
+
+#include "agents/smarticle.hpp"
+#include "blackboard/blackboard.hpp"
+#include "blackboard/feature.hpp"
+#include "field/field.hpp"
+#include "field/model.hpp"
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace smarticles::engine {
+
+/// @brief How a run is done. The defaults are the CLI's.
+struct EngineOptions {
+    int resolution = 20;           ///< blackboard voxels along the longest axis (--res)
+    int lod = 5;                   ///< level of detail 1–10 (--lod): the step is 2.5 voxels / lod
+    std::uint64_t seed = 1;        ///< --seed
+    double crease_angle_deg = 30.0;
+    std::size_t batch = 64;        ///< tasks per system iteration
+    std::size_t max_tasks = 20000; ///< budget: tasks over the whole run
+    bool explore = true;           ///< explore under-sampled voxels after the outlines
+    int neighbourhood = 3;         ///< n of the priority neighbourhood (§3.3)
+    /// Called with (fraction done, stage) from the manager's thread.
+    std::function<void(double, const std::string&)> progress;
+};
+
+/// A line of the result with its per-point visibility (SPEC §5.1).
+struct OutputLine {
+    blackboard::FeatureLine line;
+    std::vector<bool> visible;
+};
+
+struct RunStats {
+    std::uint64_t field_evals = 0;
+    double wall_seconds = 0.0;
+    int threads = 1;
+    std::uint64_t seed = 1;
+    std::uint64_t smarticles = 0;  ///< distinct smarticles the pool created
+    std::uint64_t steps = 0;       ///< smarticle steps
+    std::size_t voxels = 0;
+    std::size_t tasks = 0;         ///< tasks run
+    std::size_t iterations = 0;    ///< system iterations
+};
+
+struct RunResult {
+    std::vector<OutputLine> lines;  ///< rough lines first, then traced ones
+    RunStats stats;
+};
+
+/// @brief Runs the smarticle system on a model (automatic mode, §3.3: trace
+/// all identified outlines).
+/// @throw std::invalid_argument for options out of range
+RunResult run(const field::Model& model, const field::Field& field, const EngineOptions& options = {});
+
+}  // namespace smarticles::engine

@@ -1,0 +1,28 @@
+#include "engine/visibility.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace smarticles::engine {
+
+Visibility::Visibility(const field::Field& field, const field::Camera& camera, double step)
+    : field_(field), camera_(camera), step_(step), offset_(1e-3 * step) {}
+
+bool Visibility::visible(field::Evaluator& ev, const glm::dvec3& p) const {
+    const glm::dvec3 to_eye = camera_.orthographic ? -camera_.view_vector(p) : camera_.eye - p;
+    const glm::dvec3 d = glm::normalize(to_eye);
+    // The ray leaves the support box at t_exit: no surface beyond it.
+    const field::Box& box = field_.support();
+    double t_exit = camera_.orthographic ? 1e300 : glm::length(to_eye);
+    for (int a = 0; a < 3; ++a) {
+        if (d[a] > 0.0) t_exit = std::min(t_exit, (box.hi[a] - p[a]) / d[a]);
+        else if (d[a] < 0.0) t_exit = std::min(t_exit, (box.lo[a] - p[a]) / d[a]);
+    }
+    const double iso = field_.iso();
+    for (double t = offset_; t < t_exit; t += step_) {
+        if (ev.value(p + t * d) > iso) return false;
+    }
+    return true;
+}
+
+}  // namespace smarticles::engine

@@ -1,0 +1,31 @@
+#pragma once
+// Hidden line removal on the implicit surface itself (§6.2.7, SPEC §3): a
+// point is visible when the segment from it to the eye stays outside the
+// surface. The segment is marched on the field (f > iso anywhere on it means
+// hidden), from just off the point to where it leaves the field's support,
+// with steps of a fraction of a voxel. The rough mesh is not consulted: it
+// mis-classifies points near silhouettes, which is where lines are.
+
+#include "field/evaluator.hpp"
+#include "field/model.hpp"
+
+namespace smarticles::engine {
+
+class Visibility {
+public:
+    /// @param step marching step along the ray (a fraction of a voxel)
+    Visibility(const field::Field& field, const field::Camera& camera, double step);
+
+    /// Whether p (on the surface) is seen from the camera.
+    bool visible(field::Evaluator& ev, const glm::dvec3& p) const;
+
+    [[nodiscard]] double step() const { return step_; }
+
+private:
+    const field::Field& field_;
+    const field::Camera& camera_;
+    double step_;
+    double offset_;  ///< where the march starts, off the point itself
+};
+
+}  // namespace smarticles::engine
