@@ -77,18 +77,25 @@ Termination ContourTracer::walk(Smarticle& sm, const SurfacePoint& start, glm::d
     while (true) {
         const glm::dvec3 d = predictor(ev, p, dir);
         Proposal prop;
-        std::optional<SurfacePoint> q;
-        if (glm::dot(d, d) > 0.0) q = snap(ev, p.position + s_.step * d, d);
-        // A corrector that jumped far (to another part of the surface) lost the feature.
-        prop.converged = q && glm::length(q->position - p.position) <= 3.0 * s_.step;
-        if (prop.converged) {
+        // The step halves where the surface turns fast (smooth but with a
+        // wide angle between the two gradients) or the correctors fail.
+        for (double step = s_.step, tries = 0; tries < 4; step *= 0.5, ++tries) {
+            std::optional<SurfacePoint> q;
+            if (glm::dot(d, d) > 0.0) q = snap(ev, p.position + step * d, d);
+            // A corrector that jumped far (to another part of the surface) lost the feature.
+            prop.converged = q && glm::length(q->position - p.position) <= 3.0 * step;
+            prop.crease = false;
+            if (!prop.converged) continue;
             prop.point = *q;
             if (straddles(p.gradient, q->gradient, s_.crease_angle)) {
-                prop.crease = true;
-                // identify feature point: where the path met the discontinuity.
-                if (auto c = find_discontinuity(ev, p, *q, s_.crease_angle, s_.precision, s_.surface_steps))
+                // identify feature point: where the path met a discontinuity, if it is one.
+                if (auto c = find_discontinuity(ev, p, *q, s_.crease_angle, s_.precision, s_.surface_steps)) {
                     sm.identify({c->point.position, FeatureKind::crease});
+                    prop.crease = true;
+                    break;
+                }
             }
+            if (gradient_angle(p.gradient, q->gradient) <= 0.25) break;
         }
         const Situation sit = sm.sense(prop);
         const auto [action, why] = sm.decide(sit, prop);

@@ -1,5 +1,6 @@
 #include "agents/smarticle.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace smarticles::agents {
@@ -61,12 +62,25 @@ Smarticle::Smarticle(std::uint64_t id, const blackboard::Blackboard& board, cons
                      field::Evaluator& evaluator)
     : id_(id), board_(board), traced_(traced), ev_(evaluator) {}
 
+std::uint64_t Smarticle::own_cell(const glm::dvec3& p, int di, int dj, int dk) const {
+    const double cell = std::max(criteria.loop_radius, 1e-12);
+    const auto c = glm::floor(p / cell);
+    return blackboard::grid_point(static_cast<std::int32_t>(c.x) + di, static_cast<std::int32_t>(c.y) + dj,
+                                  static_cast<std::int32_t>(c.z) + dk);
+}
+
+void Smarticle::index_own(std::size_t i) {
+    if (criteria.loop_radius > 0.0) own_cells_[own_cell(history_[i].position)].push_back(static_cast<std::uint32_t>(i));
+}
+
 void Smarticle::start(const SurfacePoint& p) {
+    own_cells_.clear();
     history_.clear();
     segment_begin_ = 0;
     travelled_ = 0.0;
     segment_voxel_ = board_.key_of(p.position);
     history_.push_back({p.position, p.value, p.gradient, 0.0, 0.0});
+    index_own(0);
 }
 
 void Smarticle::jump(const SurfacePoint& p) {
@@ -75,6 +89,7 @@ void Smarticle::jump(const SurfacePoint& p) {
     segment_voxel_ = board_.key_of(p.position);
     segment_begin_ = history_.size();
     history_.push_back({p.position, p.value, p.gradient, 0.0, 0.0});
+    index_own(history_.size() - 1);
 }
 
 Situation Smarticle::sense(const Proposal& proposal) const {
@@ -84,8 +99,21 @@ Situation Smarticle::sense(const Proposal& proposal) const {
     s.voxel_known = board_.read(s.voxel, [&](const blackboard::Voxel& v) { s.voxel_samples = v.tallies.samples; });
     s.travelled = travelled_ + (history_.empty() ? 0.0 : glm::length(p - history_.back().position));
     if (criteria.traced_radius > 0.0) s.traced_nearby = traced_.near(kind, p, criteria.traced_radius);
-    if (!history_.empty() && criteria.loop_radius > 0.0)
+    if (!history_.empty() && criteria.loop_radius > 0.0) {
         s.own_start_nearby = glm::length(p - history_.front().position) <= criteria.loop_radius;
+        // Its own earlier steps, leaving out the last few (where it just was)
+        // and the start (which closes a loop instead).
+        const std::size_t recent = history_.size() > 8 ? history_.size() - 8 : 0;
+        for (int dk = -1; dk <= 1 && !s.own_path_nearby; ++dk)
+            for (int dj = -1; dj <= 1 && !s.own_path_nearby; ++dj)
+                for (int di = -1; di <= 1 && !s.own_path_nearby; ++di) {
+                    auto it = own_cells_.find(own_cell(p, di, dj, dk));
+                    if (it == own_cells_.end()) continue;
+                    for (const std::uint32_t i : it->second)
+                        if (i > 0 && i < recent && glm::length(history_[i].position - p) <= 0.5 * criteria.loop_radius)
+                            s.own_path_nearby = true;
+                }
+    }
     return s;
 }
 
@@ -95,6 +123,7 @@ std::pair<Action, Termination> Smarticle::decide(const Situation& sit, const Pro
     if (!criteria.bounds.empty() && !criteria.bounds.contains(proposal.point.position))
         return {Action::stop, Termination::left_model};
     if (sit.own_start_nearby && sit.travelled >= criteria.min_loop_length) return {Action::stop, Termination::looped};
+    if (sit.own_path_nearby) return {Action::stop, Termination::hit_traced};
     if (sit.traced_nearby) return {Action::stop, Termination::hit_traced};
     if (history_.size() >= criteria.max_steps) return {Action::stop, Termination::max_steps};
     return {Action::move, Termination::none};
@@ -111,6 +140,7 @@ void Smarticle::move(const SurfacePoint& p) {
         segment_voxel_ = k;
     }
     history_.push_back({p.position, p.value, p.gradient, 0.0, 0.0});
+    index_own(history_.size() - 1);
 }
 
 void Smarticle::stop() {

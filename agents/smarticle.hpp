@@ -84,6 +84,7 @@ struct Situation {
     std::uint64_t voxel_samples = 0;
     bool traced_nearby = false;    ///< a committed line of the task's kind is near the proposal
     bool own_start_nearby = false; ///< the proposal came back to the path's start
+    bool own_path_nearby = false;  ///< the proposal runs into the path's own earlier steps
     double travelled = 0.0;        ///< path length so far
 };
 
@@ -163,6 +164,10 @@ private:
     std::uint64_t steps_ = 0;
     std::vector<SegmentReport> reports_;
     std::vector<blackboard::FeaturePoint> identified_;
+    // The fine spatial grid of its own path (§2.4.1): history indices by cell.
+    std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> own_cells_;
+    std::uint64_t own_cell(const glm::dvec3& p, int di = 0, int dj = 0, int dk = 0) const;
+    void index_own(std::size_t i);
 };
 
 }  // namespace smarticles::agents

@@ -353,6 +353,10 @@ RunResult run(const field::Model& model, const field::Field& field, const Engine
                     candidates.push_back({fp.kind, fp.position, priority_at(fp.position), candidates.size()});
             }
             if (batch[i].kind != TaskKind::explore) {
+                spdlog::debug("manager: task {} {} from ({:.3f}, {:.3f}, {:.3f}): {} points, {}{} / {}", stats.tasks + i,
+                              blackboard::to_string(batch[i].feature), batch[i].seed.x, batch[i].seed.y, batch[i].seed.z,
+                              r.outcome.points.size(), r.outcome.closed ? "closed, " : "",
+                              agents::to_string(r.outcome.forward), agents::to_string(r.outcome.backward));
                 for (FeatureLine& part : new_parts(r.outcome, batch[i].feature, traced, ts.criteria.traced_radius)) {
                     traced.add(part.kind, part.points);
                     traced_lines.push_back(std::move(part));
