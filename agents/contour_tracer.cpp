@@ -59,7 +59,10 @@ std::optional<SurfacePoint> ContourTracer::snap(field::Evaluator& ev, const glm:
         const double eta = 0.05 * s_.step;
         const SurfacePoint probe = correct_to_surface(ev, q.position + eta * w, s_.surface_steps);
         const double ds = (scalar(ev, probe) - s) / eta;
-        if (!(std::abs(ds) > 1e-12)) return std::nullopt;
+        // A zero set worth tracing is crossed, not grazed: over a flat part
+        // (H = 0 up to rounding) the scalar hardly changes across a step.
+        const double min_change = set_ == ZeroSet::silhouette ? 1e-9 : 1e-3;
+        if (!(std::abs(ds) * s_.step > min_change)) return std::nullopt;
         const double t = std::clamp(-s / ds, -s_.step, s_.step);
         q = correct_to_surface(ev, q.position + t * w, s_.surface_steps);
         s = scalar(ev, q);
@@ -87,12 +90,12 @@ Termination ContourTracer::walk(Smarticle& sm, const SurfacePoint& start, glm::d
             prop.crease = false;
             if (!prop.converged) continue;
             prop.point = *q;
-            if (straddles(p.gradient, q->gradient, s_.crease_angle)) {
+            if (straddles(p.gradient, q->gradient, s_.step_straddle_angle)) {
                 // identify feature point: where the path met a discontinuity, if it is one.
-                if (auto c = find_discontinuity(ev, p, *q, s_.crease_angle, s_.precision, s_.surface_steps)) {
-                    sm.identify({c->point.position, FeatureKind::crease});
+                if (auto c = find_discontinuity(ev, p, *q, s_.confirm_angle, s_.precision, s_.surface_steps)) {
+                    if (tries == 0) sm.identify({c->point.position, FeatureKind::crease});
                     prop.crease = true;
-                    break;
+                    continue;  // a shorter step may still reach closer to the crease
                 }
             }
             if (gradient_angle(p.gradient, q->gradient) <= 0.25) break;

@@ -1,5 +1,8 @@
 #include "agents/dual_tracker.hpp"
 
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -38,17 +41,20 @@ std::optional<DualTracker::Team> DualTracker::first_straddle(field::Evaluator& e
                 const double a = gradient_angle(probe[i].gradient, probe[j].gradient);
                 if (a > best) { best = a; bi = i; bj = j; }
             }
-        if (best <= s_.crease_angle) continue;
-        if (auto d = find_discontinuity(ev, probe[bi], probe[bj], s_.crease_angle, s_.precision, s_.surface_steps))
+        if (best <= s_.confirm_angle) continue;
+        if (auto d = find_discontinuity(ev, probe[bi], probe[bj], s_.confirm_angle, s_.precision, s_.surface_steps))
             return Team{probe[bi], probe[bj], d->point};
+        spdlog::debug("dual tracker: no discontinuity between probes at radius {} (angle {})", radius, best);
     }
+    spdlog::debug("dual tracker: no straddle around ({}, {}, {}), |f - iso| = {}", seed.x, seed.y, seed.z,
+                  std::abs(c.value - ev.field().iso()));
     return std::nullopt;
 }
 
 void DualTracker::identify_silhouette(Smarticle& sm, const SurfacePoint& a, const SurfacePoint& b) const {
     const double sa = glm::dot(unit_or_zero(a.gradient), camera_.view_vector(a.position));
     const double sb = glm::dot(unit_or_zero(b.gradient), camera_.view_vector(b.position));
-    if ((sa < 0.0) != (sb < 0.0) && !straddles(a.gradient, b.gradient, s_.crease_angle)) {
+    if ((sa < 0.0) != (sb < 0.0) && !straddles(a.gradient, b.gradient, s_.step_straddle_angle)) {
         const double t = sa / (sa - sb);
         sm.identify({a.position + t * (b.position - a.position), FeatureKind::silhouette});
     }
@@ -64,22 +70,31 @@ Termination DualTracker::walk(Smarticle& left, Smarticle& right, Team team, glm:
         glm::dvec3 d = unit_or_zero(glm::cross(team.left.gradient, team.right.gradient));
         if (glm::dot(d, dir) < 0.0) d = -d;
         Proposal prop;
-        prop.converged = glm::dot(d, d) > 0.0;
+        prop.converged = false;
         Team next = team;
-        if (prop.converged) {
-            next.left = surface(team.left.position + s_.step * d);
-            next.right = surface(team.right.position + s_.step * d);
-            // Crossing correction: a side that crossed the feature goes back
-            // across it along the line between the straddle points.
-            const glm::dvec3 across = team.left.position - team.right.position;
-            for (int k = 0; k < 2 && straddles(team.left.gradient, next.left.gradient, s_.crease_angle); ++k)
+        // The step halves where the feature turns fast (the straddle points
+        // would leave it on the outside of the bend) or is lost.
+        for (double step = s_.step, tries = 0; tries < 5 && !prop.converged && glm::dot(d, d) > 0.0;
+             step *= 0.5, ++tries) {
+            next = team;
+            const SurfacePoint from_left = next.left, from_right = next.right;
+            next.left = surface(from_left.position + step * d);
+            next.right = surface(from_right.position + step * d);
+            // Crossing correction: a side that crossed the feature (its
+            // gradient now resembles the other side's) goes back across it
+            // along the line between the straddle points.
+            const glm::dvec3 across = from_left.position - from_right.position;
+            auto crossed = [](const SurfacePoint& moved, const SurfacePoint& own, const SurfacePoint& other) {
+                return gradient_angle(moved.gradient, other.gradient) < gradient_angle(moved.gradient, own.gradient);
+            };
+            for (int k = 0; k < 2 && crossed(next.left, from_left, from_right); ++k)
                 next.left = surface(next.left.position + across);
-            for (int k = 0; k < 2 && straddles(team.right.gradient, next.right.gradient, s_.crease_angle); ++k)
+            for (int k = 0; k < 2 && crossed(next.right, from_right, from_left); ++k)
                 next.right = surface(next.right.position - across);
             // Racetrack correction: right into the plane through left ⟂ D.
             next.right = surface(next.right.position - glm::dot(next.right.position - next.left.position, d) * d);
-            const auto f = find_discontinuity(ev, next.left, next.right, s_.crease_angle, s_.precision, s_.surface_steps);
-            if (!f) return Termination::feature_ended;
+            const auto f = find_discontinuity(ev, next.left, next.right, s_.confirm_angle, s_.precision, s_.surface_steps);
+            if (!f) continue;
             next.feature = f->point;
             // Straddle corrector W (eq 5.15), then back to the surface (eq 5.16).
             for (SurfacePoint* side : {&next.left, &next.right}) {
@@ -87,10 +102,10 @@ Termination DualTracker::walk(Smarticle& left, Smarticle& right, Team team, glm:
                 const double l = glm::length(to_f);
                 if (l > 0.0) *side = surface(side->position + (to_f / l) * (l - kappa));
             }
-            prop.converged = glm::length(next.feature.position - team.feature.position) <= 3.0 * s_.step &&
-                             straddles(next.left.gradient, next.right.gradient, s_.crease_angle);
+            prop.converged = glm::length(next.feature.position - team.feature.position) <= 3.0 * step;
             prop.point = next.feature;
         }
+        if (!prop.converged) return Termination::feature_ended;
         // The left smarticle decides for the team; the right one follows
         // (communicate: it knows where its mate is).
         const Situation sit = left.sense(prop);

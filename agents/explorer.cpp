@@ -36,8 +36,8 @@ void Explorer::explore(Smarticle& sm, const glm::dvec3& start, double length) co
             const auto [action, why] = sm.decide(sit, prop);
             if (action != Action::move) break;
             // identify feature point along the path (§5.6).
-            if (straddles(p.gradient, q.gradient, s_.crease_angle)) {
-                if (auto c = find_discontinuity(ev, p, q, s_.crease_angle, s_.precision, s_.surface_steps))
+            if (straddles(p.gradient, q.gradient, s_.step_straddle_angle)) {
+                if (auto c = find_discontinuity(ev, p, q, s_.confirm_angle, s_.precision, s_.surface_steps))
                     sm.identify({c->point.position, FeatureKind::crease});
             } else {
                 const double a = glm::dot(unit_or_zero(p.gradient), camera_.view_vector(p.position));

@@ -53,7 +53,9 @@ public:
     Role(FeatureKind kind, const field::Field& f, Blackboard& b, const field::Camera& cam,
          const PolygonProcessingOptions& o)
         : kind_(kind), field_(f), board_(b), camera_(cam), opt_(o),
-          crease_angle_(o.crease_angle_deg * std::numbers::pi / 180.0) {}
+          crease_angle_(o.crease_angle_deg * std::numbers::pi / 180.0),
+          confirm_angle_(o.confirm_angle_deg * std::numbers::pi / 180.0),
+          flat_curvature_(o.flat_curvature_scale / b.voxel_size()) {}
 
     std::vector<glm::dvec3> points;  ///< distinct crossings of the last scan, in edge order
     [[nodiscard]] FeatureKind kind() const { return kind_; }
@@ -100,8 +102,17 @@ private:
             s0 = glm::dot(glm::normalize(p.gradient), camera_.view_vector(p.position));
             s1 = glm::dot(glm::normalize(q.gradient), camera_.view_vector(q.position));
         } else {
+            // Flat parts (a disc's faces) have H = 0 up to rounding, whose
+            // sign means nothing: an end is flat when both H and K are
+            // below `flat_curvature_` (and its square); a saddle on the
+            // zero set of H has K well below zero and counts.
             s0 = p.mean_curvature;
             s1 = q.mean_curvature;
+            const double e = flat_curvature_;
+            auto flat = [e](const SamplePoint& v) {
+                return std::abs(v.mean_curvature) < e && std::abs(v.gaussian_curvature) < e * e;
+            };
+            if (flat(p) && flat(q)) return std::nullopt;
         }
         if (!((s0 < 0.0 && s1 >= 0.0) || (s0 >= 0.0 && s1 < 0.0))) return std::nullopt;
         const double alpha = (0.0 - s0) / (s1 - s0);  // eqs 5.2 / 5.4
@@ -113,7 +124,7 @@ private:
     std::optional<glm::dvec3> discontinuity(field::Evaluator& ev, const SamplePoint& p, const SamplePoint& q) const {
         const double precision = 1e-3 * glm::length(q.position - p.position);
         const auto d = find_discontinuity(ev, {p.position, p.value, p.gradient}, {q.position, q.value, q.gradient},
-                                          crease_angle_, precision, opt_.surface_steps, opt_.crease_steps);
+                                          confirm_angle_, precision, opt_.surface_steps, opt_.crease_steps);
         if (!d) return std::nullopt;
         return d->point.position;
     }
@@ -218,6 +229,8 @@ private:
     const field::Camera& camera_;
     const PolygonProcessingOptions& opt_;
     double crease_angle_;
+    double confirm_angle_;
+    double flat_curvature_;
     tbb::enumerable_thread_specific<std::unique_ptr<field::Evaluator>> evaluators_;
 };
 

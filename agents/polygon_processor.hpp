@@ -23,9 +23,12 @@
 namespace smarticles::agents {
 
 struct PolygonProcessingOptions {
-    double crease_angle_deg = 30.0;  ///< gradient angle above which an edge crosses a discontinuity
+    double crease_angle_deg = 30.0;  ///< gradient angle above which an edge may cross a discontinuity
+    double confirm_angle_deg = 3.0;  ///< ... confirmed when the bisection's final bracket keeps this angle
     int crease_steps = 24;           ///< bisection steps for a crease crossing
     int surface_steps = 8;           ///< cap on Newton steps back to the surface (SPEC §2.4)
+    /// |H| below this over the voxel size counts as flat (no sign to change).
+    double flat_curvature_scale = 0.02;
 };
 
 struct RoughFeatures {

@@ -24,14 +24,18 @@ double gradient_angle(const glm::dvec3& a, const glm::dvec3& b) {
 }
 
 std::optional<Discontinuity> find_discontinuity(field::Evaluator& ev, const SurfacePoint& a0, const SurfacePoint& b0,
-                                                double threshold, double precision, int surface_steps,
+                                                double confirm_angle, double precision, int surface_steps,
                                                 int max_steps) {
     SurfacePoint a = a0, b = b0;
+    const double initial = glm::length(b.position - a.position);
     for (int i = 0; i < max_steps && glm::length(b.position - a.position) > precision; ++i) {
         const SurfacePoint m = correct_to_surface(ev, 0.5 * (a.position + b.position), surface_steps);
         (gradient_angle(m.gradient, a.gradient) < gradient_angle(m.gradient, b.gradient) ? a : b) = m;
     }
-    if (gradient_angle(a.gradient, b.gradient) < 0.5 * threshold) return std::nullopt;
+    // A bracket that did not shrink (the corrected midpoints jump between
+    // parts of the surface) confirms nothing.
+    if (glm::length(b.position - a.position) > std::max(precision, initial / 64.0)) return std::nullopt;
+    if (gradient_angle(a.gradient, b.gradient) < confirm_angle) return std::nullopt;
     Discontinuity d;
     d.point = correct_to_surface(ev, 0.5 * (a.position + b.position), surface_steps);
     d.left = a;

@@ -35,13 +35,14 @@ inline bool straddles(const glm::dvec3& ga, const glm::dvec3& gb, double thresho
 /// the end whose gradient it resembles, until the bracket is shorter than
 /// `precision`. Across a discontinuity the bracket's gradients keep their
 /// angle however small the bracket; over a smooth but strongly curved part
-/// the angle vanishes with it, and the answer is no discontinuity.
+/// the angle vanishes with it: the answer is a discontinuity only when the
+/// final bracket's gradients still differ by `confirm_angle`.
 struct Discontinuity {
     SurfacePoint point;        ///< on the surface, within the final bracket
     SurfacePoint left, right;  ///< the final straddle points
 };
 std::optional<Discontinuity> find_discontinuity(field::Evaluator& ev, const SurfacePoint& a, const SurfacePoint& b,
-                                                double threshold, double precision, int surface_steps = 8,
+                                                double confirm_angle, double precision, int surface_steps = 8,
                                                 int max_steps = 40);
 
 }  // namespace smarticles::agents

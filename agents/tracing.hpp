@@ -10,7 +10,12 @@ namespace smarticles::agents {
 
 struct TraceSettings {
     double step = 0.05;            ///< κ_step, from the LOD
-    double crease_angle = 0.5236;  ///< straddle threshold (radians), 30°
+    double crease_angle = 0.5236;  ///< straddle threshold of the rough stage (radians), 30°
+    /// Straddle threshold between consecutive steps of a path: a smaller
+    /// angle than the rough stage's, since steps are short; every hit is
+    /// confirmed by bisection.
+    double step_straddle_angle = 0.1309;  ///< 7.5°
+    double confirm_angle = 0.0524;        ///< 3°: a discontinuity still there at the bisection's precision
     double precision = 1e-6;       ///< bracket length at which a discontinuity is located
     double zero_tolerance = 1e-6;  ///< |n·V| (or |H| scaled) the correctors aim for
     int surface_steps = 12;        ///< cap on Newton steps per surface correction

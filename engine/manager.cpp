@@ -192,7 +192,11 @@ RunResult run(const field::Model& model, const field::Field& field, const Engine
     ts.criteria.min_loop_length = 4.0 * ts.step;
     ts.criteria.traced_radius = 0.5 * ts.step;
     ts.criteria.bounds = field.support().inflated(voxel);
-    const double skip_radius = 1.2 * voxel;  // rough points lie within a voxel of their feature
+    // A candidate is covered when a traced line of its kind passes this close:
+    // rough creases are bisected onto the discontinuity, rough silhouettes and
+    // curvature points are interpolated along mesh edges (within a voxel).
+    auto skip_radius_of = [&](FeatureKind k) { return k == FeatureKind::crease ? 0.3 * voxel : 1.0 * voxel; };
+    const double skip_radius = voxel;
     const double exclusion = 4.0 * voxel;    // one task per feature neighbourhood and iteration
     agents::TracedIndex traced(std::max(skip_radius, ts.step));
 
@@ -231,7 +235,7 @@ RunResult run(const field::Model& model, const field::Field& field, const Engine
             if (batch.size() >= opt.batch || stats.tasks + batch.size() >= opt.max_tasks) break;
             Candidate& c = candidates[i];
             if (c.done) continue;
-            if (traced.near(c.kind, c.point, skip_radius)) {  // already traced: skip
+            if (traced.near(c.kind, c.point, skip_radius_of(c.kind))) {  // already traced: skip
                 c.done = true;
                 continue;
             }
@@ -349,7 +353,7 @@ RunResult run(const field::Model& model, const field::Field& field, const Engine
                     v.feature_points.push_back(fp);
                     ++v.tallies.feature_points;
                 });
-                if (!traced.near(fp.kind, fp.position, skip_radius))
+                if (!traced.near(fp.kind, fp.position, skip_radius_of(fp.kind)))
                     candidates.push_back({fp.kind, fp.position, priority_at(fp.position), candidates.size()});
             }
             if (batch[i].kind != TaskKind::explore) {

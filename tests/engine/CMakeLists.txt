@@ -1,0 +1,3 @@
+smarticles_add_test(engine
+  SOURCES test_engine.cpp
+  LIBS smarticles::engine)
