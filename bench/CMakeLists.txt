@@ -9,3 +9,4 @@ endfunction()
 
 add_subdirectory(field)
 add_subdirectory(blackboard)
+add_subdirectory(engine)

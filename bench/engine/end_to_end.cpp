@@ -1,0 +1,92 @@
+// End-to-end `render` work (everything but writing files) on sphere
+// clusters of 12, 40, 150 and 500 spheres and on the pear: wall time, field
+// evaluations, smarticle steps per second, and thread scaling 1..N with the
+// parallel efficiency T1 / (N · TN). Each configuration runs `--repeat`
+// times (default 3) and the fastest run counts.
+//
+//   bench_engine [--threads N] [--repeat K] [--csv out.csv]
+
+#include "engine/manager.hpp"
+#include "field/loader.hpp"
+#include "tests/util/random_models.hpp"
+
+#include <tbb/global_control.h>
+#include <tbb/task_arena.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <thread>
+
+using namespace smarticles;
+
+namespace {
+
+struct Case {
+    std::string name;
+    field::Model model;
+};
+
+field::Model cluster(int n) {
+    // Neighbouring spheres overlap, as in the engine tests.
+    field::Model m = test::sphere_cluster(n, 1000 + static_cast<unsigned>(n), 2.0 * 0.5 * std::cbrt(double(n)), 1.0);
+    const field::Field f(m);
+    m.camera = field::default_camera(f.bounds());
+    return m;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    int max_threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    int repeat = 3;
+    std::string csv;
+    for (int i = 1; i < argc; ++i) {
+        if (!std::strcmp(argv[i], "--threads") && i + 1 < argc) max_threads = std::atoi(argv[++i]);
+        else if (!std::strcmp(argv[i], "--repeat") && i + 1 < argc) repeat = std::atoi(argv[++i]);
+        else if (!std::strcmp(argv[i], "--csv") && i + 1 < argc) csv = argv[++i];
+        else {
+            std::fprintf(stderr, "usage: bench_engine [--threads N] [--repeat K] [--csv out.csv]\n");
+            return 2;
+        }
+    }
+    std::vector<Case> cases;
+    for (int n : {12, 40, 150, 500}) cases.push_back({"cluster" + std::to_string(n), cluster(n)});
+    cases.push_back({"pear", field::load_model_file(SMARTICLES_SOURCE_DIR "/models/pear.json").model});
+
+    tbb::global_control allow(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(max_threads));
+    std::ofstream out;
+    if (!csv.empty()) {
+        out.open(csv);
+        out << "model,threads,wall_s,field_evals,steps,steps_per_s,lines,efficiency\n";
+    }
+    std::printf("%-11s %7s %9s %12s %9s %12s %6s %10s\n", "model", "threads", "wall s", "field evals", "steps",
+                "steps/s", "lines", "efficiency");
+    for (const Case& c : cases) {
+        const field::Field f(c.model);
+        double t1 = 0.0;
+        for (int threads = 1; threads <= max_threads; threads *= 2) {
+            tbb::task_arena arena(threads);
+            engine::RunResult best;
+            best.stats.wall_seconds = 1e300;
+            for (int k = 0; k < repeat; ++k) {
+                engine::RunResult r;
+                arena.execute([&] { r = engine::run(c.model, f); });
+                if (r.stats.wall_seconds < best.stats.wall_seconds) best = std::move(r);
+            }
+            std::size_t traced = 0;
+            for (const auto& l : best.lines) traced += l.line.stage == blackboard::Stage::traced;
+            const double wall = best.stats.wall_seconds;
+            if (threads == 1) t1 = wall;
+            const double eff = t1 / (threads * wall);
+            std::printf("%-11s %7d %9.3f %12llu %9llu %12.0f %6zu %10.2f\n", c.name.c_str(), threads, wall,
+                        static_cast<unsigned long long>(best.stats.field_evals),
+                        static_cast<unsigned long long>(best.stats.steps), best.stats.steps / wall, traced, eff);
+            if (out) out << c.name << ',' << threads << ',' << wall << ',' << best.stats.field_evals << ','
+                         << best.stats.steps << ',' << best.stats.steps / wall << ',' << traced << ',' << eff << '\n';
+            if (threads * 2 > max_threads && threads != max_threads) threads = max_threads / 2;  // end on max
+        }
+    }
+    return 0;
+}
