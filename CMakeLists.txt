@@ -37,6 +37,17 @@ find_package(CLI11 REQUIRED)
 # Warnings for our own targets only.
 set(SMARTICLES_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wno-unused-parameter)
 
+# smarticles_add_module(NAME SOURCES ... PUBLIC ... PRIVATE ...): the library
+# smarticles_NAME with alias smarticles::NAME, headers from the repository root.
+function(smarticles_add_module name)
+  cmake_parse_arguments(M "" "" "SOURCES;PUBLIC;PRIVATE" ${ARGN})
+  add_library(smarticles_${name} ${M_SOURCES})
+  add_library(smarticles::${name} ALIAS smarticles_${name})
+  target_include_directories(smarticles_${name} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>)
+  target_link_libraries(smarticles_${name} PUBLIC ${M_PUBLIC} PRIVATE ${M_PRIVATE})
+  target_compile_options(smarticles_${name} PRIVATE ${SMARTICLES_WARNINGS})
+endfunction()
+
 add_subdirectory(field)
 add_subdirectory(blackboard)
 add_subdirectory(agents)

@@ -5,22 +5,6 @@
 
 namespace smarticles::agents {
 
-namespace {
-
-glm::dvec3 unit_or_zero(const glm::dvec3& v) {
-    const double l = glm::length(v);
-    return l > 1e-300 ? v / l : glm::dvec3(0.0);
-}
-
-void tangent_basis(const glm::dvec3& g, glm::dvec3& t1, glm::dvec3& t2) {
-    const glm::dvec3 n = unit_or_zero(g);
-    const glm::dvec3 helper = std::abs(n.x) < 0.9 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0);
-    t1 = unit_or_zero(glm::cross(n, helper));
-    t2 = glm::cross(n, t1);
-}
-
-}  // namespace
-
 double ContourTracer::scalar(field::Evaluator& ev, const SurfacePoint& p) const {
     if (set_ == ZeroSet::silhouette) return glm::dot(unit_or_zero(p.gradient), camera_.view_vector(p.position));
     // Made dimensionless by the step, so that one tolerance serves both.

@@ -8,21 +8,11 @@
 
 namespace smarticles::agents {
 
-namespace {
-
-glm::dvec3 unit_or_zero(const glm::dvec3& v) {
-    const double l = glm::length(v);
-    return l > 1e-300 ? v / l : glm::dvec3(0.0);
-}
-
-}  // namespace
-
 std::optional<DualTracker::Team> DualTracker::first_straddle(field::Evaluator& ev, const glm::dvec3& seed,
                                                              std::mt19937_64& rng) const {
     const SurfacePoint c = correct_to_surface(ev, seed, s_.surface_steps);
-    const glm::dvec3 n = unit_or_zero(c.gradient);
-    const glm::dvec3 helper = std::abs(n.x) < 0.9 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0);
-    const glm::dvec3 t1 = unit_or_zero(glm::cross(n, helper)), t2 = glm::cross(n, t1);
+    glm::dvec3 t1, t2;
+    tangent_basis(c.gradient, t1, t2);
     const double phase = std::uniform_real_distribution<double>(0.0, std::numbers::pi / 8.0)(rng);
     // Probes on growing circles around the seed; the pair of probes whose
     // gradients differ most straddles the discontinuity.

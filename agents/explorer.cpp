@@ -4,13 +4,6 @@
 
 namespace smarticles::agents {
 
-namespace {
-glm::dvec3 unit_or_zero(const glm::dvec3& v) {
-    const double l = glm::length(v);
-    return l > 1e-300 ? v / l : glm::dvec3(0.0);
-}
-}  // namespace
-
 void Explorer::explore(Smarticle& sm, const glm::dvec3& start, double length) const {
     field::Evaluator& ev = sm.evaluator();
     const glm::dvec3 up(0.0, 1.0, 0.0);

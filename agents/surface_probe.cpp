@@ -17,6 +17,13 @@ SurfacePoint correct_to_surface(field::Evaluator& ev, glm::dvec3 p, int steps, d
     return {p, s.value, s.gradient};
 }
 
+void tangent_basis(const glm::dvec3& g, glm::dvec3& t1, glm::dvec3& t2) {
+    const glm::dvec3 n = unit_or_zero(g);
+    const glm::dvec3 helper = std::abs(n.x) < 0.9 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0);
+    t1 = unit_or_zero(glm::cross(n, helper));
+    t2 = glm::cross(n, t1);
+}
+
 double gradient_angle(const glm::dvec3& a, const glm::dvec3& b) {
     const double la = glm::length(a), lb = glm::length(b);
     if (!(la > 0.0) || !(lb > 0.0)) return 0.0;

@@ -21,6 +21,15 @@ struct SurfacePoint {
 /// p ← p − (f − iso)∇f/|∇f|², at most `steps`, until |f − iso| < tolerance.
 SurfacePoint correct_to_surface(field::Evaluator& ev, glm::dvec3 p, int steps, double tolerance = 1e-12);
 
+/// v / |v|, or zero for a vanishing v.
+inline glm::dvec3 unit_or_zero(const glm::dvec3& v) {
+    const double l = glm::length(v);
+    return l > 1e-300 ? v / l : glm::dvec3(0.0);
+}
+
+/// An orthonormal basis (t1, t2) of the plane perpendicular to g.
+void tangent_basis(const glm::dvec3& g, glm::dvec3& t1, glm::dvec3& t2);
+
 /// Angle between two gradients (0 when either vanishes).
 double gradient_angle(const glm::dvec3& a, const glm::dvec3& b);
 
