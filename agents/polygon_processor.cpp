@@ -96,7 +96,6 @@ private:
     std::optional<glm::dvec3> cross(field::Evaluator& ev, const SamplePoint& p, const SamplePoint& q) const {
         const bool wide = gradient_angle(p.gradient, q.gradient) > crease_angle_;
         if (kind_ == FeatureKind::crease) return wide ? discontinuity(ev, p, q) : std::nullopt;
-        if (wide && discontinuity(ev, p, q)) return std::nullopt;  // the crease's, not this feature's (§5.3.2)
         double s0, s1;
         if (kind_ == FeatureKind::silhouette) {
             s0 = glm::dot(glm::normalize(p.gradient), camera_.view_vector(p.position));
@@ -115,6 +114,7 @@ private:
             if (flat(p) && flat(q)) return std::nullopt;
         }
         if (!((s0 < 0.0 && s1 >= 0.0) || (s0 >= 0.0 && s1 < 0.0))) return std::nullopt;
+        if (wide && discontinuity(ev, p, q)) return std::nullopt;  // the crease's, not this feature's (§5.3.2)
         const double alpha = (0.0 - s0) / (s1 - s0);  // eqs 5.2 / 5.4
         return (1.0 - alpha) * p.position + alpha * q.position;  // eq 5.3
     }
@@ -137,6 +137,8 @@ private:
 
     void scan_voxel(const Voxel& v, Found& out) {
         field::Evaluator& ev = evaluator();
+        // Each edge inside the voxel belongs to two of its triangles: computed once.
+        std::map<MeshEdge, std::optional<glm::dvec3>> seen;
         for (const blackboard::Triangle& t : v.triangles) {
             MeshEdge hit[3];
             int n = 0;
@@ -144,7 +146,9 @@ private:
                 std::uint32_t i = t.v[e], j = t.v[(e + 1) % 3];
                 if (v.vertex_edges[j] < v.vertex_edges[i]) std::swap(i, j);
                 const MeshEdge me{v.vertex_edges[i], v.vertex_edges[j]};
-                if (auto x = cross(ev, v.vertices[i], v.vertices[j])) {
+                auto [it, fresh] = seen.try_emplace(me);
+                if (fresh) it->second = cross(ev, v.vertices[i], v.vertices[j]);
+                if (const auto& x = it->second) {
                     out.crossings.push_back({me, *x});
                     hit[n++] = me;
                 }

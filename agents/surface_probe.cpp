@@ -38,6 +38,9 @@ std::optional<Discontinuity> find_discontinuity(field::Evaluator& ev, const Surf
     for (int i = 0; i < max_steps && glm::length(b.position - a.position) > precision; ++i) {
         const SurfacePoint m = correct_to_surface(ev, 0.5 * (a.position + b.position), surface_steps);
         (gradient_angle(m.gradient, a.gradient) < gradient_angle(m.gradient, b.gradient) ? a : b) = m;
+        // Over a smooth part the bracket's angle shrinks with it; once below
+        // the confirmation angle no discontinuity can be inside.
+        if (gradient_angle(a.gradient, b.gradient) < confirm_angle) return std::nullopt;
     }
     // A bracket that did not shrink (the corrected midpoints jump between
     // parts of the surface) confirms nothing.

@@ -172,13 +172,21 @@ RunResult run(const field::Model& model, const field::Field& field, const Engine
     progress(0.0, "polygonising");
     Blackboard board(field.bounds(), {64, opt.resolution});
     blackboard::polygonise(field, board);
+    auto stage_time = [&, last = t0]() mutable {
+        const auto now = std::chrono::steady_clock::now();
+        const double s = std::chrono::duration<double>(now - last).count();
+        last = now;
+        return s;
+    };
+    spdlog::debug("manager: polygonised in {:.3f} s, {} field evaluations", stage_time(), field.evaluations() - evals0);
     progress(0.1, "polygon processing");
     agents::PolygonProcessingOptions ppo;
     ppo.crease_angle_deg = opt.crease_angle_deg;
     const agents::RoughFeatures rough = agents::process_polygons(field, board, camera, ppo);
     const std::vector<VoxelKey> keys = board.keys();
     blackboard::update_priorities(board, keys, opt.neighbourhood);
-    spdlog::debug("manager: {} voxels, {} rough lines", keys.size(), rough.lines.size());
+    spdlog::debug("manager: {} voxels, {} rough lines in {:.3f} s, {} field evaluations", keys.size(), rough.lines.size(),
+                  stage_time(), field.evaluations() - evals0);
 
     const double voxel = board.voxel_size();
     const double diag = field.bounds().diagonal();
@@ -356,6 +364,12 @@ RunResult run(const field::Model& model, const field::Field& field, const Engine
                 if (!traced.near(fp.kind, fp.position, skip_radius_of(fp.kind)))
                     candidates.push_back({fp.kind, fp.position, priority_at(fp.position), candidates.size()});
             }
+            if (batch[i].kind != TaskKind::explore && r.outcome.points.size() < 2) {
+                // Nothing to trace here: the candidates right around the seed
+                // would fail the same way.
+                for (Candidate& c : candidates)
+                    if (!c.done && c.kind == batch[i].feature && glm::length(c.point - batch[i].seed) <= voxel) c.done = true;
+            }
             if (batch[i].kind != TaskKind::explore) {
                 spdlog::debug("manager: task {} {} from ({:.3f}, {:.3f}, {:.3f}): {} points, {}{} / {}", stats.tasks + i,
                               blackboard::to_string(batch[i].feature), batch[i].seed.x, batch[i].seed.y, batch[i].seed.z,
@@ -377,6 +391,8 @@ RunResult run(const field::Model& model, const field::Field& field, const Engine
                  "tracing");
     }
     link_end_points(traced_lines, 2.0 * ts.step);
+    spdlog::debug("manager: {} tasks in {} iterations, {:.3f} s, {} field evaluations", stats.tasks, stats.iterations,
+                  stage_time(), field.evaluations() - evals0);
 
     // Hidden line removal on the field, every point of every line.
     progress(0.85, "hidden lines");
@@ -398,6 +414,7 @@ RunResult run(const field::Model& model, const field::Field& field, const Engine
     });
     for (std::size_t k = 0; k < refs.size(); ++k) result.lines[refs[k].first].visible[refs[k].second] = vis[k] != 0;
 
+    spdlog::debug("manager: visibility of {} points in {:.3f} s", refs.size(), stage_time());
     stats.field_evals = field.evaluations() - evals0;
     stats.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     stats.threads = tbb::this_task_arena::max_concurrency();
