@@ -18,17 +18,33 @@ TracedIndex::Key TracedIndex::key(FeatureKind kind, const glm::dvec3& p) const {
             static_cast<std::uint8_t>(kind)};
 }
 
-void TracedIndex::add(FeatureKind kind, const glm::dvec3& p) { cells_[key(kind, p)].push_back(p); }
+void TracedIndex::add(FeatureKind kind, const glm::dvec3& p, const glm::dvec3& tangent) {
+    cells_[key(kind, p)].push_back({p, tangent});
+}
 
-bool TracedIndex::near(FeatureKind kind, const glm::dvec3& p, double radius) const {
+void TracedIndex::add(FeatureKind kind, const std::vector<glm::dvec3>& points) {
+    for (std::size_t i = 0; i < points.size(); ++i) {
+        const glm::dvec3& a = points[i > 0 ? i - 1 : i];
+        const glm::dvec3& b = points[i + 1 < points.size() ? i + 1 : i];
+        add(kind, points[i], unit_or_zero(b - a));
+    }
+}
+
+bool TracedIndex::near(FeatureKind kind, const glm::dvec3& p, double radius, const glm::dvec3& direction) const {
     const Key c = key(kind, p);
+    const glm::dvec3 d = unit_or_zero(direction);
+    const bool directed = glm::dot(d, d) > 0.0;
+    constexpr double kCos30 = 0.8660254037844387;
     for (std::int64_t dk = -1; dk <= 1; ++dk)
         for (std::int64_t dj = -1; dj <= 1; ++dj)
             for (std::int64_t di = -1; di <= 1; ++di) {
                 auto it = cells_.find({c.i + di, c.j + dj, c.k + dk, c.kind});
                 if (it == cells_.end()) continue;
-                for (const glm::dvec3& q : it->second)
-                    if (glm::length(q - p) <= radius) return true;
+                for (const Entry& e : it->second) {
+                    if (glm::length(e.position - p) > radius) continue;
+                    if (!directed || glm::dot(e.tangent, e.tangent) == 0.0 || std::abs(glm::dot(e.tangent, d)) >= kCos30)
+                        return true;
+                }
             }
     return false;
 }
@@ -98,7 +114,9 @@ Situation Smarticle::sense(const Proposal& proposal) const {
     s.voxel = board_.key_of(p);
     s.voxel_known = board_.read(s.voxel, [&](const blackboard::Voxel& v) { s.voxel_samples = v.tallies.samples; });
     s.travelled = travelled_ + (history_.empty() ? 0.0 : glm::length(p - history_.back().position));
-    if (criteria.traced_radius > 0.0) s.traced_nearby = traced_.near(kind, p, criteria.traced_radius);
+    if (criteria.traced_radius > 0.0)
+        s.traced_nearby = traced_.near(kind, p, criteria.traced_radius,
+                                       history_.empty() ? glm::dvec3(0.0) : p - history_.back().position);
     if (!history_.empty() && criteria.loop_radius > 0.0) {
         s.own_start_nearby = glm::length(p - history_.front().position) <= criteria.loop_radius;
         // Its own earlier steps, leaving out the last few (where it just was)

@@ -35,12 +35,15 @@ using blackboard::VoxelKey;
 class TracedIndex {
 public:
     explicit TracedIndex(double cell = 1.0) : cell_(cell) {}
-    void add(FeatureKind kind, const glm::dvec3& p);
-    void add(FeatureKind kind, const std::vector<glm::dvec3>& points) {
-        for (const auto& p : points) add(kind, p);
-    }
+    /// Adds a point of a line with the line's unit tangent there (zero if unknown).
+    void add(FeatureKind kind, const glm::dvec3& p, const glm::dvec3& tangent = glm::dvec3(0.0));
+    /// Adds a polyline's points with their tangents.
+    void add(FeatureKind kind, const std::vector<glm::dvec3>& points);
     /// Whether a point of the kind lies within `radius` of p (radius ≤ cell).
-    [[nodiscard]] bool near(FeatureKind kind, const glm::dvec3& p, double radius) const;
+    /// With a direction, only points of lines running along it count (within
+    /// 30°), so that a line meeting another at a junction is not taken for it.
+    [[nodiscard]] bool near(FeatureKind kind, const glm::dvec3& p, double radius,
+                            const glm::dvec3& direction = glm::dvec3(0.0)) const;
     [[nodiscard]] double cell() const { return cell_; }
     [[nodiscard]] bool empty() const { return cells_.empty(); }
 
@@ -54,8 +57,11 @@ private:
         std::size_t operator()(const Key& k) const;
     };
     Key key(FeatureKind kind, const glm::dvec3& p) const;
+    struct Entry {
+        glm::dvec3 position, tangent;
+    };
     double cell_;
-    std::unordered_map<Key, std::vector<glm::dvec3>, KeyHash> cells_;
+    std::unordered_map<Key, std::vector<Entry>, KeyHash> cells_;
 };
 
 enum class Action : std::uint8_t { move, stop, report, communicate, identify_feature };
