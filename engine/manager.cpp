@@ -267,7 +267,8 @@ RunResult run(const field::Model& model, const field::Field& field, const Engine
                     });
                 std::stable_sort(under.begin(), under.end(),
                                  [](const auto& a, const auto& b) { return a.first < b.first; });
-                for (const auto& [phi, k] : under) {
+                for (const auto& entry : under) {
+                    const VoxelKey k = entry.second;
                     glm::dvec3 start(0.0);
                     board.read(k, [&](const blackboard::Voxel& v) { start = v.vertices.front().position; });
                     Task t{TaskKind::explore, FeatureKind::user, start};

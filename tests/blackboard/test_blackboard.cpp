@@ -67,7 +67,9 @@ TEST_CASE("Blackboard concurrent inserts and updates are exact") {
     const auto keys = b.keys();
     REQUIRE(keys.size() == samples.size());
     CHECK(std::is_sorted(keys.begin(), keys.end()));
-    for (const auto& [k, n] : samples) {
+    for (const auto& entry : samples) {
+        const VoxelKey k = entry.first;  // named, not bound: lambdas below capture it
+        const std::uint64_t n = entry.second;
         CAPTURE(k.i, k.j, k.k);
         REQUIRE(b.read(k, [&](const Voxel& v) {
             CHECK(v.tallies.samples == n);
