@@ -46,7 +46,7 @@ Scene& scene(int n) {
     std::vector<std::uint32_t> kids;
     for (int i = 0; i < n; ++i) {
         const glm::dvec3 cell(i % side, (i / side) % side, i / (side * side));
-        kids.push_back(b.point(kSpacing * (cell + glm::dvec3(jitter(rng), jitter(rng), jitter(rng))), kRadius));
+        kids.push_back(b.point(kSpacing * (cell + glm::dvec3{jitter(rng), jitter(rng), jitter(rng)}), kRadius));
     }
     b.op(field::NodeKind::blend, kids);
     s.field = std::make_unique<field::Field>(b.model());
@@ -54,7 +54,7 @@ Scene& scene(int n) {
     std::uniform_real_distribution<double> u(0.0, 1.0);
     std::normal_distribution<double> step(0.0, 0.02 * kRadius);
     while (s.walk.size() < kBatch) {
-        glm::dvec3 p = box.lo + glm::dvec3(u(rng), u(rng), u(rng)) * box.extent();
+        glm::dvec3 p = box.lo + glm::dvec3{u(rng), u(rng), u(rng)} * box.extent();
         for (int k = 0; k < 256; ++k) {
             p += glm::dvec3(step(rng), step(rng), step(rng));
             s.walk.push_back(p);

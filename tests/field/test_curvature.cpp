@@ -27,7 +27,7 @@ TEST_CASE("Evaluator::curvature of a sphere") {
     std::mt19937 rng(11);
     std::normal_distribution<double> n;
     for (int i = 0; i < 40; ++i) {
-        const glm::dvec3 d = glm::normalize(glm::dvec3(n(rng), n(rng), n(rng)));
+        const glm::dvec3 d = glm::normalize(glm::dvec3{n(rng), n(rng), n(rng)});
         const field::Curvature k = ev.curvature(c + r * d);
         CAPTURE(R, i, k.mean, k.gaussian, k.k1, k.k2);
         REQUIRE(k.valid);

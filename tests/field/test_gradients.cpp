@@ -21,7 +21,7 @@ TEST_CASE("Evaluator::evaluate gradient matches central differences") {
             const double h = 1e-6 * box.diagonal();
             int tested = 0, kinks = 0;
             for (int i = 0; tested < 400 && i < 20000; ++i) {
-                const glm::dvec3 p = box.lo + glm::dvec3(u(rng), u(rng), u(rng)) * box.extent();
+                const glm::dvec3 p = box.lo + glm::dvec3{u(rng), u(rng), u(rng)} * box.extent();
                 const field::Sample s = ev.sample(p);
                 if (std::abs(s.value) < 1e-3) continue;  // outside every support: 0 and 0
                 glm::dvec3 fd;

@@ -40,7 +40,7 @@ void check_formula(field::NodeKind op, double iso, Formula formula, double ricci
     std::mt19937 rng(3);
     std::uniform_real_distribution<double> u(-3.0, 3.0);
     for (int i = 0; i < 2000; ++i) {
-        const glm::dvec3 x(u(rng), u(rng), u(rng));
+        const glm::dvec3 x{u(rng), u(rng), u(rng)};
         const double va = ea.value(x), vb = eb.value(x);
         CAPTURE(i, va, vb);
         REQUIRE(ec.value(x) == Approx(formula(va, vb)).margin(1e-12));

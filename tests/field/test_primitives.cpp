@@ -30,7 +30,7 @@ double crossing(field::Evaluator& ev, glm::dvec3 origin, glm::dvec3 dir, double 
 
 glm::dvec3 random_unit(std::mt19937& rng) {
     std::normal_distribution<double> n;
-    return glm::normalize(glm::dvec3(n(rng), n(rng), n(rng)));
+    return glm::normalize(glm::dvec3{n(rng), n(rng), n(rng)});
 }
 
 double iso_distance(double radius, double iso) { return radius * std::sqrt(1.0 - std::cbrt(iso)); }

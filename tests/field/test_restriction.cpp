@@ -32,7 +32,7 @@ std::vector<glm::dvec3> random_points(const field::Box& box, int n, unsigned see
     std::mt19937 rng(seed);
     std::uniform_real_distribution<double> u(-0.1, 1.1);  // a margin outside the support too
     std::vector<glm::dvec3> pts(n);
-    for (auto& p : pts) p = box.lo + glm::dvec3(u(rng), u(rng), u(rng)) * box.extent();
+    for (auto& p : pts) p = box.lo + glm::dvec3{u(rng), u(rng), u(rng)} * box.extent();
     return pts;
 }
 
