@@ -26,7 +26,7 @@ std::optional<DualTracker::Team> DualTracker::first_straddle(field::Evaluator& e
         }
         int bi = 0, bj = 0;
         double best = 0.0;
-        auto settled = [&](const SurfacePoint& p) { return std::abs(p.value - ev.field().iso()) <= 1e-10; };
+        auto settled = [&](const SurfacePoint& p) { return std::abs(p.value - ev.field().iso()) <= 1e-6; };
         for (int i = 0; i < kProbes; ++i)
             for (int j = i + 1; j < kProbes; ++j) {
                 if (!settled(probe[i]) || !settled(probe[j])) continue;

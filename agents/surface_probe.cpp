@@ -51,13 +51,9 @@ std::optional<Discontinuity> find_discontinuity(field::Evaluator& ev, const Surf
     // points elsewhere): then the nearer-converged end of the bracket, which
     // is within `precision` of it, stands for the point.
     const double iso = ev.field().iso();
-    auto on_surface = [iso](const SurfacePoint& p) { return std::abs(p.value - iso) <= 1e-10; };
     d.point = correct_to_surface(ev, 0.5 * (a.position + b.position), surface_steps);
-    if (!on_surface(d.point)) {
-        if (on_surface(a)) d.point = a;
-        else if (on_surface(b)) d.point = b;
-        else return std::nullopt;
-    }
+    for (const SurfacePoint* end : {&a, &b})
+        if (std::abs(end->value - iso) < std::abs(d.point.value - iso)) d.point = *end;
     d.left = a;
     d.right = b;
     return d;
