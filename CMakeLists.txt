@@ -16,6 +16,7 @@ set(SMARTICLES_SANITIZE "" CACHE STRING "Sanitizer build: empty, 'address' (ASan
 # Extra configuration string for rtcNewDevice, e.g. "threads=1" for the TSan
 # build, where Embree (not instrumented) must not build scenes on many threads.
 set(SMARTICLES_EMBREE_DEVICE_CONFIG "" CACHE STRING "Embree device configuration string")
+set(SMARTICLES_TEST_ENV "" CACHE STRING "ctest ENVIRONMENT entries (a ;-list) for every test")
 
 if(SMARTICLES_SANITIZE STREQUAL "address")
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -g)
