@@ -91,7 +91,7 @@ int run_render(const RenderOptions& o) {
     std::size_t traced = 0;
     for (const auto& l : r.lines) traced += l.line.stage == blackboard::Stage::traced;
     if (!o.quiet)
-        spdlog::info("{}: {} traced lines ({} rough), {} smarticles, {} steps, {} field evaluations, {:.3f} s on {} threads",
+        spdlog::info("{}: {} traced lines ({} rough), {} smarticles, {} steps, {} field evaluations, {:.3f} s, threads: {}",
                      o.svg, traced, r.lines.size() - traced, r.stats.smarticles, r.stats.steps, r.stats.field_evals,
                      r.stats.wall_seconds, r.stats.threads);
     return 0;

@@ -10,6 +10,7 @@
 
 #include <spdlog/spdlog.h>
 #include <tbb/enumerable_thread_specific.h>
+#include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
@@ -418,7 +419,9 @@ RunResult run(const field::Model& model, const field::Field& field, const Engine
     spdlog::debug("manager: visibility of {} points in {:.3f} s", refs.size(), stage_time());
     stats.field_evals = field.evaluations() - evals0;
     stats.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    stats.threads = tbb::this_task_arena::max_concurrency();
+    stats.threads = std::min<int>(tbb::this_task_arena::max_concurrency(),
+                                  static_cast<int>(tbb::global_control::active_value(
+                                      tbb::global_control::max_allowed_parallelism)));
     stats.seed = opt.seed;
     stats.smarticles = pool.created() + 3;  // + the polygon-processing team of three
     stats.voxels = board.size();

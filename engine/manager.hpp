@@ -34,7 +34,7 @@ struct EngineOptions {
     int lod = 5;                   ///< level of detail 1–10 (--lod): the step is 2.5 voxels / lod
     std::uint64_t seed = 1;        ///< --seed
     double crease_angle_deg = 30.0;
-    std::size_t batch = 64;        ///< tasks per system iteration
+    std::size_t batch = 128;       ///< tasks per system iteration
     std::size_t max_tasks = 20000; ///< budget: tasks over the whole run
     bool explore = true;           ///< explore under-sampled voxels after the outlines
     int neighbourhood = 3;         ///< n of the priority neighbourhood (§3.3)
