@@ -55,9 +55,13 @@ void DualTracker::identify_silhouette(Smarticle& sm, const SurfacePoint& a, cons
 Termination DualTracker::walk(Smarticle& left, Smarticle& right, Team team, glm::dvec3 dir,
                               std::vector<SurfacePoint>& out) const {
     field::Evaluator& ev = left.evaluator();
-    const double kappa = straddle_distance();
+    // Near a junction the straddle points meet the third surface before the
+    // feature does: the team closes in (κ and the step shrink together) and
+    // goes on, down to a sixteenth of its size, before it gives up.
+    double scale = 1.0;
     auto surface = [&](const glm::dvec3& p) { return correct_to_surface(ev, p, s_.surface_steps); };
     while (true) {
+        const double kappa = scale * straddle_distance();
         // Eq 5.14, normalised and oriented like the previous step.
         glm::dvec3 d = unit_or_zero(glm::cross(team.left.gradient, team.right.gradient));
         if (glm::dot(d, dir) < 0.0) d = -d;
@@ -66,7 +70,7 @@ Termination DualTracker::walk(Smarticle& left, Smarticle& right, Team team, glm:
         Team next = team;
         // The step halves where the feature turns fast (the straddle points
         // would leave it on the outside of the bend) or is lost.
-        for (double step = s_.step, tries = 0; tries < 5 && !prop.converged && glm::dot(d, d) > 0.0;
+        for (double step = scale * s_.step, tries = 0; tries < 5 && !prop.converged && glm::dot(d, d) > 0.0;
              step *= 0.5, ++tries) {
             next = team;
             const SurfacePoint from_left = next.left, from_right = next.right;
@@ -97,7 +101,16 @@ Termination DualTracker::walk(Smarticle& left, Smarticle& right, Team team, glm:
             prop.converged = glm::length(next.feature.position - team.feature.position) <= 3.0 * step;
             prop.point = next.feature;
         }
-        if (!prop.converged) return Termination::feature_ended;
+        if (!prop.converged) {
+            if (scale <= 1.0 / 16.0) return Termination::feature_ended;
+            scale *= 0.25;
+            for (SurfacePoint* side : {&team.left, &team.right}) {
+                const glm::dvec3 to_side = side->position - team.feature.position;
+                const double l = glm::length(to_side);
+                if (l > 0.0) *side = surface(team.feature.position + (scale * straddle_distance() / l) * to_side);
+            }
+            continue;
+        }
         // The left smarticle decides for the team; the right one follows
         // (communicate: it knows where its mate is).
         const Situation sit = left.sense(prop);

@@ -196,10 +196,10 @@ TEST_CASE("engine::run traces a sphere with a spherical bite") {
 }
 
 TEST_CASE("engine::run traces random clusters of spheres") {
-    // Crease coverage in clusters is 0.85-0.87 today (0.98 for the 12-sphere
-    // cluster in a clang build), against a target of 0.97: in dense clusters
-    // the dual tracker stops short of many triple junctions. These bounds
-    // guard what holds; the gap is an open item. Silhouettes meet the target.
+    // Crease coverage in clusters is 0.87-0.89 today, against a target of
+    // 0.97: in dense clusters the dual tracker still stops short of some
+    // triple junctions. These bounds guard what holds; the gap is an open
+    // item. Silhouettes meet the target.
     const Targets clusters{0.80, 0.97};
     SECTION("12 spheres") { check_model(random_cluster(12, 112), clusters); }
     SECTION("40 spheres") { check_model(random_cluster(40, 140), clusters); }
