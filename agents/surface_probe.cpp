@@ -54,6 +54,7 @@ std::optional<Discontinuity> find_discontinuity(field::Evaluator& ev, const Surf
     d.point = correct_to_surface(ev, 0.5 * (a.position + b.position), surface_steps);
     for (const SurfacePoint* end : {&a, &b})
         if (std::abs(end->value - iso) < std::abs(d.point.value - iso)) d.point = *end;
+    if (std::abs(d.point.value - iso) > 1e-8) return std::nullopt;  // no point on the surface to stand for it
     d.left = a;
     d.right = b;
     return d;

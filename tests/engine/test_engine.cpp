@@ -58,20 +58,22 @@ SphereModel random_cluster(int n, unsigned seed) {
     return spheres_union(centres, 1.0, glm::dvec3(0.4, 0.7, 4.0 * spread + 4.0));
 }
 
-// Samples of the ground truth of one kind.
+// Samples of the ground truth of one kind, evenly spaced along the curves
+// (a fifth of ε apart), so that coverage is the fraction of curve length.
 std::vector<glm::dvec3> truth(const SphereModel& s, FeatureKind kind) {
+    const double spacing = 0.001 * s.diagonal;
     std::vector<test::Sphere> all = s.union_spheres;
     if (kind == FeatureKind::crease) {
-        if (!s.bite) return test::union_creases(all, 2048);
+        if (!s.bite) return test::union_creases(all, 0, spacing);
         // A − B: the circle where the two spheres meet.
-        return test::union_creases({all[0], *s.bite}, 2048);
+        return test::union_creases({all[0], *s.bite}, 0, spacing);
     }
     std::vector<glm::dvec3> out;
-    if (!s.bite) return test::union_silhouettes(all, s.model.camera.eye, 2048);
+    if (!s.bite) return test::union_silhouettes(all, s.model.camera.eye, 0, spacing);
     // A − B: A's contour outside B, and B's contour inside A.
-    for (const auto& p : test::union_silhouettes({all[0]}, s.model.camera.eye, 2048))
+    for (const auto& p : test::union_silhouettes({all[0]}, s.model.camera.eye, 0, spacing))
         if (glm::length(p - s.bite->c) > s.bite->r) out.push_back(p);
-    for (const auto& p : test::union_silhouettes({*s.bite}, s.model.camera.eye, 2048))
+    for (const auto& p : test::union_silhouettes({*s.bite}, s.model.camera.eye, 0, spacing))
         if (glm::length(p - all[0].c) < all[0].r) out.push_back(p);
     return out;
 }
@@ -196,13 +198,15 @@ TEST_CASE("engine::run traces a sphere with a spherical bite") {
 }
 
 TEST_CASE("engine::run traces random clusters of spheres") {
-    // Crease coverage in clusters is 0.87-0.89 today, against a target of
-    // 0.97: in dense clusters the dual tracker still stops short of some
-    // triple junctions. These bounds guard what holds; the gap is an open
-    // item. Silhouettes meet the target.
-    const Targets clusters{0.80, 0.97};
-    SECTION("12 spheres") { check_model(random_cluster(12, 112), clusters); }
-    SECTION("40 spheres") { check_model(random_cluster(40, 140), clusters); }
+    // Crease coverage is 0.975 (12 spheres) and 0.925 (40) in a gcc build,
+    // 0.955 for 12 spheres in a clang build (the traces differ in the last
+    // bits), against the target of 0.97: the creases the rough
+    // polygonisation cannot see at the default resolution (nearly tangent
+    // spheres, crease circles of a fraction of a voxel) are not found.
+    // These bounds guard what holds; the gap is an open item. Silhouettes
+    // meet the target.
+    SECTION("12 spheres") { check_model(random_cluster(12, 112), Targets{0.95, 0.97}); }
+    SECTION("40 spheres") { check_model(random_cluster(40, 140), Targets{0.90, 0.97}); }
 }
 
 TEST_CASE("engine::run gives the same features.json for 1, 2 and 8 threads") {

@@ -5,6 +5,7 @@
 
 #include <glm/glm.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <vector>
@@ -34,8 +35,16 @@ inline std::vector<glm::dvec3> circle(const glm::dvec3& centre, const glm::dvec3
     return out;
 }
 
-/// Samples of every crease of the union (n per intersection circle, before culling).
-inline std::vector<glm::dvec3> union_creases(const std::vector<Sphere>& s, int n = 720) {
+/// Samples per circle: n, or with a spacing, one sample per `spacing` of arc
+/// (so that every length of curve weighs the same in a coverage).
+inline int circle_samples(double radius, int n, double spacing) {
+    if (spacing <= 0.0) return n;
+    return std::max(8, static_cast<int>(std::ceil(2.0 * std::numbers::pi * radius / spacing)));
+}
+
+/// Samples of every crease of the union (n per intersection circle, or one
+/// per `spacing` of arc, before culling).
+inline std::vector<glm::dvec3> union_creases(const std::vector<Sphere>& s, int n = 720, double spacing = 0.0) {
     std::vector<glm::dvec3> out;
     for (std::size_t i = 0; i < s.size(); ++i)
         for (std::size_t j = i + 1; j < s.size(); ++j) {
@@ -44,7 +53,7 @@ inline std::vector<glm::dvec3> union_creases(const std::vector<Sphere>& s, int n
             if (l >= s[i].r + s[j].r || l <= std::abs(s[i].r - s[j].r)) continue;
             const double x = (l * l + s[i].r * s[i].r - s[j].r * s[j].r) / (2.0 * l);
             const double rho = std::sqrt(s[i].r * s[i].r - x * x);
-            for (const glm::dvec3& p : circle(s[i].c + (x / l) * d, d / l, rho, n)) {
+            for (const glm::dvec3& p : circle(s[i].c + (x / l) * d, d / l, rho, circle_samples(rho, n, spacing))) {
                 bool hidden = false;
                 for (std::size_t k = 0; k < s.size(); ++k)
                     if (k != i && k != j && glm::length(p - s[k].c) < s[k].r - 1e-9) hidden = true;
@@ -55,7 +64,8 @@ inline std::vector<glm::dvec3> union_creases(const std::vector<Sphere>& s, int n
 }
 
 /// Samples of every silhouette of the union seen from a perspective eye.
-inline std::vector<glm::dvec3> union_silhouettes(const std::vector<Sphere>& s, const glm::dvec3& eye, int n = 720) {
+inline std::vector<glm::dvec3> union_silhouettes(const std::vector<Sphere>& s, const glm::dvec3& eye, int n = 720,
+                                                 double spacing = 0.0) {
     std::vector<glm::dvec3> out;
     for (std::size_t i = 0; i < s.size(); ++i) {
         const glm::dvec3 e = eye - s[i].c;
@@ -63,7 +73,7 @@ inline std::vector<glm::dvec3> union_silhouettes(const std::vector<Sphere>& s, c
         if (d <= s[i].r) continue;
         const glm::dvec3 centre = s[i].c + (s[i].r * s[i].r / (d * d)) * e;
         const double rho = s[i].r * std::sqrt(1.0 - s[i].r * s[i].r / (d * d));
-        for (const glm::dvec3& p : circle(centre, e / d, rho, n))
+        for (const glm::dvec3& p : circle(centre, e / d, rho, circle_samples(rho, n, spacing)))
             if (!inside_other(s, i, p)) out.push_back(p);
     }
     return out;
