@@ -36,6 +36,9 @@ void add_model_options(CLI::App& cmd, ModelInput& input);
 /// @throw InputError naming the file and the JSON path
 field::LoadResult load_model(const ModelInput& input);
 
+/// Adds --threads N (0: all cores) to a subcommand.
+void add_threads_option(CLI::App& cmd, int& threads);
+
 /// Limits TBB to n threads for the lifetime of the returned object (0: all cores).
 std::shared_ptr<void> limit_threads(int n);
 

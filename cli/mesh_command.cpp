@@ -63,7 +63,7 @@ Action add_mesh_command(CLI::App& app) {
     cmd->add_option("--res", o->resolution, "Voxels along the longest axis of the model's bounds")
         ->capture_default_str()
         ->check(CLI::Range(1, 1024));
-    cmd->add_option("--threads", o->threads, "Worker threads (0: all cores)")->capture_default_str()->check(CLI::NonNegativeNumber);
+    add_threads_option(*cmd, o->threads);
     cmd->add_flag("--linear", o->linear, "Linear interpolation of edge crossings instead of refinement on the field");
     return [o] { return run_mesh(*o); };
 }

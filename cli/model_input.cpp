@@ -26,6 +26,10 @@ field::LoadResult load_model(const ModelInput& input) {
     return r;
 }
 
+void add_threads_option(CLI::App& cmd, int& threads) {
+    cmd.add_option("--threads", threads, "Worker threads (0: all cores)")->capture_default_str()->check(CLI::NonNegativeNumber);
+}
+
 std::shared_ptr<void> limit_threads(int n) {
     if (n < 0) throw InputError("--threads: expected a non-negative number, got " + std::to_string(n));
     const int threads = n == 0 ? static_cast<int>(std::max(1u, std::thread::hardware_concurrency())) : n;

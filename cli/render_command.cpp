@@ -106,7 +106,7 @@ Action add_render_command(CLI::App& app) {
     cmd->add_option("-o,--output", o->svg, "Output drawing (.svg)")->required();
     cmd->add_option("--features", o->features, "Also write the lines as data (features.json)");
     cmd->add_option("--png", o->png, "Also write the drawing as PNG");
-    cmd->add_option("--threads", o->threads, "Worker threads (0: all cores)")->capture_default_str()->check(CLI::NonNegativeNumber);
+    add_threads_option(*cmd, o->threads);
     cmd->add_option("--seed", o->seed, "Random seed; the output depends on it, not on --threads")->capture_default_str();
     cmd->add_option("--res", o->resolution, "Blackboard voxels along the longest axis")->capture_default_str()->check(CLI::Range(1, 1024));
     cmd->add_option("--lod", o->lod, "Level of detail, 1 (coarse) to 10 (fine)")->capture_default_str()->check(CLI::Range(1, 10));

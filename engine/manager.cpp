@@ -205,9 +205,9 @@ RunResult run(const field::Model& model, const field::Field& field, const Engine
     // rough creases are bisected onto the discontinuity, rough silhouettes and
     // curvature points are interpolated along mesh edges (within a voxel).
     auto skip_radius_of = [&](FeatureKind k) { return k == FeatureKind::crease ? 0.3 * voxel : 1.0 * voxel; };
-    const double skip_radius = voxel;
     const double exclusion = 4.0 * voxel;    // one task per feature neighbourhood and iteration
-    agents::TracedIndex traced(std::max(skip_radius, ts.step));
+    // Cells at least as large as every radius the index is asked about.
+    agents::TracedIndex traced(std::max(skip_radius_of(FeatureKind::silhouette), ts.step));
 
     auto priority_at = [&](const glm::dvec3& p) {
         double phi = 0.0;
