@@ -86,6 +86,7 @@ Termination ContourTracer::walk(Smarticle& sm, const SurfacePoint& start, glm::d
         }
         const Situation sit = sm.sense(prop);
         const auto [action, why] = sm.decide(sit, prop);
+        if (why == Termination::looped) out.push_back(prop.point);  // the last point before the start
         if (action != Action::move) return why;
         sm.move(prop.point);
         out.push_back(prop.point);

@@ -8,6 +8,24 @@
 
 namespace smarticles::agents {
 
+namespace {
+/// How far a side's gradient may turn in one step of the team.
+constexpr double kMaxSideTurn = std::numbers::pi / 6.0;  // 30°
+}  // namespace
+
+// A straddle point of each part, κ from a point on the feature, in the part's
+// own tangent plane and perpendicular to the feature (D = ∇f_l × ∇f_r), on
+// the side away from the other part: the groove between two parts pulls a
+// point moved any other way onto the crease itself.
+DualTracker::Team DualTracker::place(field::Evaluator& ev, const glm::dvec3& at, const glm::dvec3& g_left,
+                                     const glm::dvec3& g_right, double kappa) const {
+    Team team;
+    team.left = step_off(ev, at, g_left, g_right, kappa, s_.surface_steps);
+    team.right = step_off(ev, at, g_right, g_left, kappa, s_.surface_steps);
+    team.feature = correct_to_surface(ev, at, s_.surface_steps);
+    return team;
+}
+
 std::optional<DualTracker::Team> DualTracker::first_straddle(field::Evaluator& ev, const glm::dvec3& seed,
                                                              std::mt19937_64& rng) const {
     const SurfacePoint c = correct_to_surface(ev, seed, s_.surface_steps);
@@ -19,10 +37,12 @@ std::optional<DualTracker::Team> DualTracker::first_straddle(field::Evaluator& e
     for (double radius : {straddle_distance(), 2.0 * straddle_distance(), 4.0 * straddle_distance()}) {
         constexpr int kProbes = 8;
         SurfacePoint probe[kProbes];
+        field::Sample raw[kProbes];
         for (int k = 0; k < kProbes; ++k) {
             const double a = phase + 2.0 * std::numbers::pi * k / kProbes;
-            probe[k] = correct_to_surface(ev, c.position + radius * (std::cos(a) * t1 + std::sin(a) * t2),
-                                          s_.surface_steps);
+            const glm::dvec3 q = c.position + radius * (std::cos(a) * t1 + std::sin(a) * t2);
+            raw[k] = ev.sample(q);
+            probe[k] = correct_to_surface(ev, q, s_.surface_steps);
         }
         int bi = 0, bj = 0;
         double best = 0.0;
@@ -33,9 +53,22 @@ std::optional<DualTracker::Team> DualTracker::first_straddle(field::Evaluator& e
                 const double a = gradient_angle(probe[i].gradient, probe[j].gradient);
                 if (a > best) { best = a; bi = i; bj = j; }
             }
-        if (best <= s_.confirm_angle) continue;
-        if (auto d = find_discontinuity(ev, probe[bi], probe[bj], s_.confirm_angle, s_.precision, s_.surface_steps))
-            return Team{probe[bi], probe[bj], d->point};
+        if (best > s_.confirm_angle)
+            if (auto d = find_discontinuity(ev, probe[bi], probe[bj], s_.confirm_angle, s_.precision, s_.surface_steps))
+                return Team{probe[bi], probe[bj], d->point};
+        // In a groove the probes that cross the crease come back onto it,
+        // not onto the other part; where they started, inside the other
+        // part, its gradient shows.
+        int other = -1;
+        double widest = s_.confirm_angle;
+        for (int k = 0; k < kProbes; ++k) {
+            const double a = gradient_angle(raw[k].gradient, c.gradient);
+            if (raw[k].value > ev.field().iso() && a > widest) { widest = a; other = k; }
+        }
+        if (other < 0) continue;
+        const Team t = place(ev, c.position, c.gradient, raw[other].gradient, radius);
+        if (auto d = find_discontinuity(ev, t.left, t.right, s_.confirm_angle, s_.precision, s_.surface_steps))
+            return Team{t.left, t.right, d->point};
         spdlog::debug("dual tracker: no discontinuity between probes at radius {} (angle {})", radius, best);
     }
     spdlog::debug("dual tracker: no straddle around ({}, {}, {}), |f - iso| = {}", seed.x, seed.y, seed.z,
@@ -89,16 +122,32 @@ Termination DualTracker::walk(Smarticle& left, Smarticle& right, Team team, glm:
                 next.right = surface(next.right.position - across);
             // Racetrack correction: right into the plane through left ⟂ D.
             next.right = surface(next.right.position - glm::dot(next.right.position - next.left.position, d) * d);
-            const auto f = find_discontinuity(ev, next.left, next.right, s_.confirm_angle, s_.precision, s_.surface_steps);
+            auto f = find_discontinuity(ev, next.left, next.right, s_.confirm_angle, s_.precision, s_.surface_steps);
+            if (!f) {
+                // The sides fell onto one part (a groove): place them again
+                // around the predicted feature point.
+                next = place(ev, team.feature.position + step * d, team.left.gradient, team.right.gradient, kappa);
+                f = find_discontinuity(ev, next.left, next.right, s_.confirm_angle, s_.precision, s_.surface_steps);
+            }
             if (!f) continue;
             next.feature = f->point;
             // Straddle corrector W (eq 5.15), then back to the surface (eq 5.16).
+            const Team before = next;
             for (SurfacePoint* side : {&next.left, &next.right}) {
                 const glm::dvec3 to_f = next.feature.position - side->position;
                 const double l = glm::length(to_f);
                 if (l > 0.0) *side = surface(side->position + (to_f / l) * (l - kappa));
             }
-            prop.converged = glm::length(next.feature.position - team.feature.position) <= 3.0 * step;
+            if (!straddles(next.left.gradient, next.right.gradient, s_.confirm_angle)) {
+                next = place(ev, next.feature.position, before.left.gradient, before.right.gradient, kappa);
+                next.feature = f->point;
+            }
+            // The same two parts still meet there: where a third part comes
+            // close, a side may land on it and the team would follow the
+            // crease it shares with that part.
+            const bool same_parts = gradient_angle(f->left.gradient, team.left.gradient) <= kMaxSideTurn &&
+                                    gradient_angle(f->right.gradient, team.right.gradient) <= kMaxSideTurn;
+            prop.converged = same_parts && glm::length(next.feature.position - team.feature.position) <= 3.0 * step;
             prop.point = next.feature;
         }
         if (!prop.converged) {
@@ -115,6 +164,7 @@ Termination DualTracker::walk(Smarticle& left, Smarticle& right, Team team, glm:
         // (communicate: it knows where its mate is).
         const Situation sit = left.sense(prop);
         const auto [action, why] = left.decide(sit, prop);
+        if (why == Termination::looped) out.push_back(next.feature);  // the last point before the start
         if (action != Action::move) return why;
         left.move(next.left);
         right.move(next.right);

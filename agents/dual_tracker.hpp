@@ -38,6 +38,8 @@ private:
     struct Team {
         SurfacePoint left, right, feature;
     };
+    Team place(field::Evaluator& ev, const glm::dvec3& at, const glm::dvec3& g_left, const glm::dvec3& g_right,
+               double kappa) const;
     std::optional<Team> first_straddle(field::Evaluator& ev, const glm::dvec3& seed, std::mt19937_64& rng) const;
     Termination walk(Smarticle& left, Smarticle& right, Team team, glm::dvec3 dir,
                      std::vector<SurfacePoint>& out) const;

@@ -118,7 +118,10 @@ Situation Smarticle::sense(const Proposal& proposal) const {
         s.traced_nearby = traced_.near(kind, p, criteria.traced_radius,
                                        history_.empty() ? glm::dvec3(0.0) : p - history_.back().position);
     if (!history_.empty() && criteria.loop_radius > 0.0) {
-        s.own_start_nearby = glm::length(p - history_.front().position) <= criteria.loop_radius;
+        const double to_start = glm::length(p - history_.front().position);
+        s.own_start_nearby = to_start <= criteria.loop_radius;
+        s.nearing_start = s.own_start_nearby && to_start > criteria.loop_radius / 3.0 &&
+                          to_start < glm::length(history_.back().position - history_.front().position);
         // Its own earlier steps, leaving out the last few (where it just was)
         // and the start (which closes a loop instead).
         const std::size_t recent = history_.size() > 8 ? history_.size() - 8 : 0;
@@ -140,7 +143,10 @@ std::pair<Action, Termination> Smarticle::decide(const Situation& sit, const Pro
     if (proposal.crease) return {Action::stop, Termination::hit_crease};
     if (!criteria.bounds.empty() && !criteria.bounds.contains(proposal.point.position))
         return {Action::stop, Termination::left_model};
-    if (sit.own_start_nearby && sit.travelled >= criteria.min_loop_length) return {Action::stop, Termination::looped};
+    // A loop closes at its closest approach to the start: the closing
+    // segment then spans at most a third of the loop radius or one step.
+    if (sit.own_start_nearby && sit.travelled >= criteria.min_loop_length && !sit.nearing_start)
+        return {Action::stop, Termination::looped};
     if (sit.own_path_nearby) return {Action::stop, Termination::hit_traced};
     if (sit.traced_nearby) return {Action::stop, Termination::hit_traced};
     if (history_.size() >= criteria.max_steps) return {Action::stop, Termination::max_steps};

@@ -90,6 +90,7 @@ struct Situation {
     std::uint64_t voxel_samples = 0;
     bool traced_nearby = false;    ///< a committed line of the task's kind is near the proposal
     bool own_start_nearby = false; ///< the proposal came back to the path's start
+    bool nearing_start = false;    ///< ... and is still closing in on it (closer than the last step, not yet close)
     bool own_path_nearby = false;  ///< the proposal runs into the path's own earlier steps
     double travelled = 0.0;        ///< path length so far
 };

@@ -2,8 +2,49 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 namespace smarticles::agents {
+
+namespace {
+
+constexpr double kZigzagAngle = std::numbers::pi / 4.0;  // 45°
+/// How much longer than the bracket the path through a groove's bottom may
+/// be (a wedge of 3° between the walls gives 1 / sin 1.5° ≈ 38).
+constexpr double kMaxDetour = 40.0;
+
+// Newton for the crease line where two parts meet, f_a = f_b = iso, from p:
+// each part is linearised where it was last sampled (point and gradient),
+// and the point moves by the least step onto both planes,
+//   p ← p + α∇f_a + β∇f_b   with   ∇f_k·(p − p_k) = iso − f(p_k).
+// A new sample replaces the part whose gradient it resembles. It converges
+// quadratically onto the crease; it stops when the step is below `length`.
+// Returns the last sample, or nothing for parallel planes.
+std::optional<SurfacePoint> crease_newton(field::Evaluator& ev, glm::dvec3 p, SurfacePoint a, SurfacePoint b,
+                                          int steps, double length) {
+    const double iso = ev.field().iso();
+    std::optional<SurfacePoint> last;
+    for (int i = 0; i < steps; ++i) {
+        const glm::dvec3 &ga = a.gradient, &gb = b.gradient;
+        const double aa = glm::dot(ga, ga), ab = glm::dot(ga, gb), bb = glm::dot(gb, gb);
+        const double det = aa * bb - ab * ab;
+        if (!(det > 1e-12 * aa * bb)) break;
+        const double ra = iso - a.value - glm::dot(ga, p - a.position);
+        const double rb = iso - b.value - glm::dot(gb, p - b.position);
+        const glm::dvec3 step = ((bb * ra - ab * rb) / det) * ga + ((aa * rb - ab * ra) / det) * gb;
+        p += step;
+        const field::Sample s = ev.sample(p);
+        last = SurfacePoint{p, s.value, s.gradient};
+        if (glm::length(step) <= length) break;
+        (gradient_angle(s.gradient, a.gradient) < gradient_angle(s.gradient, b.gradient) ? a : b) = *last;
+    }
+    return last;
+}
+
+/// Steps below this, relative to the field's size, end crease Newton.
+double crease_length(const field::Evaluator& ev) { return 1e-12 * ev.field().bounds().diagonal(); }
+
+}  // namespace
 
 SurfacePoint correct_to_surface(field::Evaluator& ev, glm::dvec3 p, int steps, double tolerance) {
     const double iso = ev.field().iso();
@@ -11,8 +52,19 @@ SurfacePoint correct_to_surface(field::Evaluator& ev, glm::dvec3 p, int steps, d
     for (int i = 0; i < steps && std::abs(s.value - iso) >= tolerance; ++i) {
         const double g2 = glm::dot(s.gradient, s.gradient);
         if (!(g2 > 0.0)) break;
+        const SurfacePoint before{p, s.value, s.gradient};
         p -= ((s.value - iso) / g2) * s.gradient;
         s = ev.sample(p);
+        // In a concave crease (the groove where two blended parts meet)
+        // Newton zigzags from one part into the other and closes in on the
+        // crease only slowly: the gradient turns away and the residual
+        // stays. The point on the surface there is on the crease.
+        if (gradient_angle(before.gradient, s.gradient) > kZigzagAngle &&
+            std::abs(s.value - iso) > 0.5 * std::abs(before.value - iso)) {
+            const auto c = crease_newton(ev, p, before, {p, s.value, s.gradient}, steps - i, crease_length(ev));
+            if (c && std::abs(c->value - iso) < std::abs(s.value - iso)) return *c;
+            break;
+        }
     }
     return {p, s.value, s.gradient};
 }
@@ -30,17 +82,42 @@ double gradient_angle(const glm::dvec3& a, const glm::dvec3& b) {
     return std::acos(std::clamp(glm::dot(a, b) / (la * lb), -1.0, 1.0));
 }
 
+SurfacePoint step_off(field::Evaluator& ev, const glm::dvec3& at, const glm::dvec3& own, const glm::dvec3& other,
+                      double distance, int steps) {
+    glm::dvec3 t = unit_or_zero(glm::cross(glm::cross(own, other), own));
+    if (glm::dot(t, other) > 0.0) t = -t;  // the other part's gradient points into it
+    return correct_to_surface(ev, at + distance * t, steps);
+}
+
 std::optional<Discontinuity> find_discontinuity(field::Evaluator& ev, const SurfacePoint& a0, const SurfacePoint& b0,
                                                 double confirm_angle, double precision, int surface_steps,
                                                 int max_steps) {
     SurfacePoint a = a0, b = b0;
     const double initial = glm::length(b.position - a.position);
+    bool crawling = false;
     for (int i = 0; i < max_steps && glm::length(b.position - a.position) > precision; ++i) {
-        const SurfacePoint m = correct_to_surface(ev, 0.5 * (a.position + b.position), surface_steps);
+        const double before = glm::length(b.position - a.position);
+        glm::dvec3 mid = 0.5 * (a.position + b.position);
+        // In a groove the chord's midpoint, corrected, lands next to an end
+        // and the bracket shrinks by a few percent a step: there the
+        // midpoint is taken along the path from a down to where the two
+        // parts' tangent planes meet and up again to b (each plane fitted
+        // where its end is, so the estimate improves as the bracket shrinks).
+        if (crawling)
+            if (const auto x = crease_newton(ev, mid, a, b, surface_steps, crease_length(ev))) {
+                const double la = glm::length(x->position - a.position), lb = glm::length(b.position - x->position);
+                if (la + lb <= kMaxDetour * before && la > 0.0 && lb > 0.0) {
+                    const double half = 0.5 * (la + lb);
+                    mid = half <= la ? a.position + (half / la) * (x->position - a.position)
+                                     : x->position + ((half - la) / lb) * (b.position - x->position);
+                }
+            }
+        const SurfacePoint m = correct_to_surface(ev, mid, surface_steps);
         (gradient_angle(m.gradient, a.gradient) < gradient_angle(m.gradient, b.gradient) ? a : b) = m;
         // Over a smooth part the bracket's angle shrinks with it; once below
         // the confirmation angle no discontinuity can be inside.
         if (gradient_angle(a.gradient, b.gradient) < confirm_angle) return std::nullopt;
+        crawling = glm::length(b.position - a.position) > 0.75 * before;
     }
     // A bracket that did not shrink (the corrected midpoints jump between
     // parts of the surface) confirms nothing.

@@ -19,6 +19,9 @@ struct SurfacePoint {
 
 /// Surface correction (SPEC §2.4's reading of eq 2.23): Newton steps
 /// p ← p − (f − iso)∇f/|∇f|², at most `steps`, until |f − iso| < tolerance.
+/// Where Newton zigzags (in a concave crease the gradient turns by more
+/// than 45° while the residual does not halve), the rest of the steps are
+/// Newton steps for the crease line itself, onto both parts at once.
 SurfacePoint correct_to_surface(field::Evaluator& ev, glm::dvec3 p, int steps, double tolerance = 1e-12);
 
 /// v / |v|, or zero for a vanishing v.
@@ -29,6 +32,13 @@ inline glm::dvec3 unit_or_zero(const glm::dvec3& v) {
 
 /// An orthonormal basis (t1, t2) of the plane perpendicular to g.
 void tangent_basis(const glm::dvec3& g, glm::dvec3& t1, glm::dvec3& t2);
+
+/// A point of the part with gradient `own`, `distance` from `at` on the
+/// crease it shares with the part of gradient `other`: in own's tangent
+/// plane, perpendicular to the crease, away from the other part; corrected
+/// to the surface.
+SurfacePoint step_off(field::Evaluator& ev, const glm::dvec3& at, const glm::dvec3& own, const glm::dvec3& other,
+                      double distance, int steps);
 
 /// Angle between two gradients (0 when either vanishes).
 double gradient_angle(const glm::dvec3& a, const glm::dvec3& b);

@@ -198,16 +198,11 @@ TEST_CASE("engine::run traces a sphere with a spherical bite") {
 }
 
 TEST_CASE("engine::run traces random clusters of spheres") {
-    // Crease coverage is 0.949-0.975 (12 spheres) and 0.90-0.925 (40)
-    // depending on the build (gcc or clang, -O2 or -O3: the traces differ in
-    // the last bits), against the target of 0.97: the creases the rough
-    // polygonisation cannot see at the default resolution (nearly tangent
-    // spheres, crease circles of a fraction of a voxel) are not found.
-    // This bound guards what holds in every build; the gap is an open item.
-    // Silhouettes meet the target.
-    const Targets clusters{0.88, 0.97};
-    SECTION("12 spheres") { check_model(random_cluster(12, 112), clusters); }
-    SECTION("40 spheres") { check_model(random_cluster(40, 140), clusters); }
+    // Nearly tangent spheres make deep grooves (normals up to 170° apart)
+    // with crease circles smaller than a voxel, and third spheres come close
+    // to creases: the hard cases for the dual tracker.
+    SECTION("12 spheres") { check_model(random_cluster(12, 112)); }
+    SECTION("40 spheres") { check_model(random_cluster(40, 140)); }
 }
 
 TEST_CASE("engine::run gives the same features.json for 1, 2 and 8 threads") {

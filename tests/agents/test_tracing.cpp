@@ -1,0 +1,155 @@
+// Surface correction, discontinuity search and the dual tracker in the
+// groove between two nearly tangent spheres, whose crease is a small circle
+// with the two parts' normals 160° apart: the case where plain Newton steps
+// zigzag between the parts and plain bisection crawls.
+
+#include "agents/dual_tracker.hpp"
+#include "agents/surface_probe.hpp"
+#include "tests/util/tree_builder.hpp"
+
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <random>
+
+using namespace smarticles;
+using agents::SurfacePoint;
+
+namespace {
+
+const double kIsoRadius = std::sqrt(1.0 - std::cbrt(0.5));
+constexpr double kHalf = 0.447;  // the centres are at ±kHalf on x
+
+/// The groove's crease: the circle x = 0, y² + z² = ρ².
+const double kRho = std::sqrt(kIsoRadius * kIsoRadius - kHalf * kHalf);
+
+field::Model groove() {
+    test::TreeBuilder b;
+    const auto a = b.point({-kHalf, 0, 0}, 1.0);
+    const auto c = b.point({kHalf, 0, 0}, 1.0);
+    b.op(field::NodeKind::union_, {a, c});
+    field::Model m = b.model();
+    m.camera.eye = {0.3, 0.4, 5.0};
+    m.camera.target = {0, 0, 0};
+    return m;
+}
+
+double circle_distance(const glm::dvec3& p) {
+    return std::hypot(p.x, std::hypot(p.y, p.z) - kRho);
+}
+
+double polyline_distance(const std::vector<SurfacePoint>& line, bool closed, const glm::dvec3& p) {
+    double best = 1e300;
+    const std::size_t n = line.size();
+    for (std::size_t i = 0; i + 1 < n + (closed ? 1 : 0); ++i) {
+        const glm::dvec3 a = line[i].position, b = line[(i + 1) % n].position;
+        const double t = std::clamp(glm::dot(p - a, b - a) / glm::dot(b - a, b - a), 0.0, 1.0);
+        best = std::min(best, glm::length(p - (a + t * (b - a))));
+    }
+    return best;
+}
+
+// Sphere A's side of the crease point (0, ρ, 0), `d` from it in A's tangent
+// plane, and the point `d` past the crease in that plane (inside B).
+struct Probes {
+    glm::dvec3 on_a, past_crease;
+};
+Probes probes(double d) {
+    const glm::dvec3 c(0.0, kRho, 0.0);
+    const glm::dvec3 n_a = glm::normalize(c - glm::dvec3(-kHalf, 0, 0));
+    const glm::dvec3 towards_b = glm::normalize(glm::cross(glm::dvec3(0, 0, -1), n_a));
+    REQUIRE(towards_b.x > 0.0);
+    return {c - d * towards_b, c + d * towards_b};
+}
+
+}  // namespace
+
+TEST_CASE("the groove's normals are 160 degrees apart") {
+    const glm::dvec3 c(0.0, kRho, 0.0);
+    const glm::dvec3 n_a = glm::normalize(c - glm::dvec3(-kHalf, 0, 0)), n_b = glm::normalize(c - glm::dvec3(kHalf, 0, 0));
+    CHECK(std::acos(glm::dot(n_a, n_b)) * 180.0 / std::numbers::pi == Approx(159.6).margin(0.1));
+}
+
+TEST_CASE("correct_to_surface settles in a concave crease") {
+    const field::Model m = groove();
+    const field::Field f(m);
+    field::Evaluator ev(f, field::Restriction::full);
+    for (const double d : {0.003, 0.01, 0.03}) {
+        CAPTURE(d);
+        // Newton steps from here zigzag between the spheres, closing in on
+        // the crease by a few percent a step.
+        const SurfacePoint p = agents::correct_to_surface(ev, probes(d).past_crease, 12);
+        CHECK(std::abs(p.value - f.iso()) < 1e-10);
+        // The nearest surface point is on the crease; the correction lands
+        // on a wall next to it.
+        CHECK(circle_distance(p.position) < 0.2 * d);
+    }
+    // On a smooth part it stays a Newton projection.
+    const SurfacePoint q = agents::correct_to_surface(ev, glm::dvec3(-kHalf, 0.1, 0.5), 12);
+    CHECK(std::abs(q.value - f.iso()) < 1e-12);
+    CHECK(glm::length(q.position - glm::dvec3(-kHalf, 0, 0)) == Approx(kIsoRadius).margin(1e-9));
+    const glm::dvec3 dir = glm::normalize(q.position - glm::dvec3(-kHalf, 0, 0));
+    CHECK(glm::dot(dir, glm::normalize(glm::dvec3(0, 0.1, 0.5))) == Approx(1.0).margin(1e-6));
+}
+
+TEST_CASE("find_discontinuity locates a deep groove's crease") {
+    const field::Model m = groove();
+    const field::Field f(m);
+    field::Evaluator ev(f, field::Restriction::full);
+    const double d = 0.03;
+    const SurfacePoint a = agents::correct_to_surface(ev, probes(d).on_a, 12);
+    const glm::dvec3 mirrored(-a.position.x, a.position.y, a.position.z);  // B's side, by symmetry
+    const SurfacePoint b = agents::correct_to_surface(ev, mirrored + glm::dvec3(0, 0, 0.004), 12);
+    REQUIRE(agents::gradient_angle(a.gradient, b.gradient) > 2.5);
+    const auto disc = agents::find_discontinuity(ev, a, b, 0.0524, 1e-7, 12);
+    REQUIRE(disc);
+    CHECK(std::abs(disc->point.value - f.iso()) <= 1e-8);
+    CHECK(circle_distance(disc->point.position) < 1e-6);
+    CHECK(glm::length(disc->left.position - disc->right.position) <= 1e-6);
+
+    // Over a smooth part there is none, however strongly it bends.
+    const SurfacePoint p = agents::correct_to_surface(ev, glm::dvec3(-kHalf, 0.0, 0.6), 12);
+    const SurfacePoint q = agents::correct_to_surface(ev, glm::dvec3(-kHalf - 0.45, 0.0, 0.45), 12);
+    REQUIRE(agents::gradient_angle(p.gradient, q.gradient) > 0.5);
+    CHECK_FALSE(agents::find_discontinuity(ev, p, q, 0.0524, 1e-7, 12));
+}
+
+TEST_CASE("the dual tracker closes the small crease circle of a deep groove") {
+    const field::Model m = groove();
+    const field::Field f(m);
+    field::Evaluator ev(f, field::Restriction::full);
+    blackboard::Blackboard board(f.bounds(), {64, 20});
+    agents::TracedIndex traced(1.0);
+    agents::TraceSettings ts;
+    ts.step = 0.5 * board.voxel_size();
+    ts.precision = 1e-7;
+    ts.criteria.loop_radius = 1.5 * ts.step;
+    ts.criteria.min_loop_length = 4.0 * ts.step;
+    ts.criteria.traced_radius = 0.5 * ts.step;
+    ts.criteria.bounds = f.support();
+    REQUIRE(2.0 * std::numbers::pi * kRho < 12.0 * ts.step);  // a circle of a dozen steps
+    const agents::DualTracker tracker(m.camera, ts);
+    for (const double angle : {0.0, 1.0, 2.5, 4.0}) {
+        CAPTURE(angle);
+        const glm::dvec3 seed(0.004, kRho * std::cos(angle) + 0.003, kRho * std::sin(angle));
+        agents::Smarticle left(1, board, traced, ev), right(2, board, traced, ev);
+        left.criteria = right.criteria = ts.criteria;
+        left.kind = right.kind = blackboard::FeatureKind::crease;
+        std::mt19937_64 rng(7);
+        const agents::TraceOutcome o = tracker.trace(left, right, seed, rng);
+        CHECK(o.closed);
+        REQUIRE(o.points.size() >= 6);
+        double worst = 0.0;
+        for (const SurfacePoint& p : o.points) worst = std::max(worst, circle_distance(p.position));
+        CHECK(worst < 1e-6);
+        // The closed polyline covers the whole circle.
+        double gap = 0.0;
+        for (int k = 0; k < 360; ++k) {
+            const double t = 2.0 * std::numbers::pi * k / 360.0;
+            gap = std::max(gap, polyline_distance(o.points, o.closed, {0.0, kRho * std::cos(t), kRho * std::sin(t)}));
+        }
+        CHECK(gap < 0.1 * kRho);
+    }
+}
