@@ -54,6 +54,71 @@ struct Candidate {
     bool done = false;  ///< tried, or found covered by a traced line
 };
 
+/// The candidates in the order of the prioritised task list (§3.5.3): by
+/// kind, then Φ, then age. New candidates are sorted and merged in (a
+/// stable merge keeps the older first among equals, as one stable sort of
+/// all would), tried ones are dropped from the order, and a grid of cells
+/// `cell` wide finds those around a point.
+class CandidateList {
+public:
+    explicit CandidateList(double cell) : cell_(cell) {}
+
+    void add(FeatureKind kind, const glm::dvec3& p, double priority) {
+        const std::size_t i = all_.size();
+        all_.push_back({kind, p, priority, i});
+        grid_[cell_of(p, 0, 0, 0)].push_back(i);
+    }
+    /// Merges the candidates added since the last call into the order and
+    /// drops the ones marked done.
+    void update() {
+        auto before = [&](std::size_t a, std::size_t b) {
+            const Candidate &x = all_[a], &y = all_[b];
+            if (rank(x.kind) != rank(y.kind)) return rank(x.kind) < rank(y.kind);
+            return x.priority > y.priority;
+        };
+        std::erase_if(order_, [&](std::size_t i) { return all_[i].done; });
+        const auto mid = static_cast<std::ptrdiff_t>(order_.size());
+        for (std::size_t i = merged_; i < all_.size(); ++i)
+            if (!all_[i].done) order_.push_back(i);
+        merged_ = all_.size();
+        std::stable_sort(order_.begin() + mid, order_.end(), before);
+        std::inplace_merge(order_.begin(), order_.begin() + mid, order_.end(), before);
+    }
+    [[nodiscard]] const std::vector<std::size_t>& order() const { return order_; }
+    Candidate& operator[](std::size_t i) { return all_[i]; }
+    [[nodiscard]] std::size_t size() const { return all_.size(); }
+    [[nodiscard]] std::size_t done() const {
+        std::size_t n = 0;
+        for (const Candidate& c : all_) n += c.done;
+        return n;
+    }
+    /// Marks done the candidates of a kind within `radius` (≤ cell) of p.
+    void mark_around(FeatureKind kind, const glm::dvec3& p, double radius) {
+        for (int dk = -1; dk <= 1; ++dk)
+            for (int dj = -1; dj <= 1; ++dj)
+                for (int di = -1; di <= 1; ++di) {
+                    auto it = grid_.find(cell_of(p, di, dj, dk));
+                    if (it == grid_.end()) continue;
+                    for (const std::size_t i : it->second) {
+                        Candidate& c = all_[i];
+                        if (!c.done && c.kind == kind && glm::length(c.point - p) <= radius) c.done = true;
+                    }
+                }
+    }
+
+private:
+    std::uint64_t cell_of(const glm::dvec3& p, int di, int dj, int dk) const {
+        const glm::dvec3 c = glm::floor(p / cell_);
+        return blackboard::grid_point(static_cast<std::int32_t>(c.x) + di, static_cast<std::int32_t>(c.y) + dj,
+                                      static_cast<std::int32_t>(c.z) + dk);
+    }
+    double cell_;
+    std::vector<Candidate> all_;
+    std::vector<std::size_t> order_;
+    std::size_t merged_ = 0;
+    std::unordered_map<std::uint64_t, std::vector<std::size_t>> grid_;
+};
+
 struct Task {
     TaskKind kind;
     FeatureKind feature;
@@ -292,10 +357,9 @@ RunResult run(const field::Model& model, const field::Field& field, const Engine
         board.read(board.key_of(p), [&](const blackboard::Voxel& v) { phi = v.priority.phi; });
         return phi;
     };
-    std::vector<Candidate> candidates;
+    CandidateList candidates(voxel);
     for (const FeatureLine& l : rough.lines)
-        for (const glm::dvec3& p : l.points)
-            candidates.push_back({l.kind, p, priority_at(p), candidates.size()});
+        for (const glm::dvec3& p : l.points) candidates.add(l.kind, p, priority_at(p));
 
     std::vector<Task> explore_queue;
     bool explore_planned = !opt.explore;
@@ -308,17 +372,16 @@ RunResult run(const field::Model& model, const field::Field& field, const Engine
     const agents::DualTracker creases(camera, ts);
     const agents::Explorer explorer(camera, ts);
 
+    // Where the tracing stage's time goes: choosing batches, running them,
+    // committing their results (logged with -v).
+    double choose_s = 0.0, run_s = 0.0, commit_s = 0.0;
+    using clock = std::chrono::steady_clock;
+    auto since = [](clock::time_point t) { return std::chrono::duration<double>(clock::now() - t).count(); };
     while (stats.tasks < opt.max_tasks) {
-        // The prioritised task list (§3.5.3): by kind, then Φ, then age.
-        std::vector<std::size_t> order(candidates.size());
-        for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
-        std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-            const Candidate &x = candidates[a], &y = candidates[b];
-            if (rank(x.kind) != rank(y.kind)) return rank(x.kind) < rank(y.kind);
-            return x.priority > y.priority;
-        });
+        auto t_choose = clock::now();
+        candidates.update();
         std::vector<Task> batch;
-        for (const std::size_t i : order) {
+        for (const std::size_t i : candidates.order()) {
             if (batch.size() >= opt.batch || stats.tasks + batch.size() >= opt.max_tasks) break;
             Candidate& c = candidates[i];
             if (c.done) continue;
@@ -368,6 +431,8 @@ RunResult run(const field::Model& model, const field::Field& field, const Engine
             if (t.kind == TaskKind::trace_crease) t.ids[1] = pool.acquire();
         }
 
+        choose_s += since(t_choose);
+        const auto t_run = clock::now();
         // Every smarticle (team) of the batch is a TBB task.
         std::vector<Result> results(batch.size());
         tbb::parallel_for(
@@ -421,34 +486,53 @@ RunResult run(const field::Model& model, const field::Field& field, const Engine
             },
             tbb::simple_partitioner());
 
+        run_s += since(t_run);
+        const auto t_commit = clock::now();
         // Commit in task order (§3.6.3: the manager collates the reports).
+        // The path reports go to their voxels in parallel, each voxel's in
+        // task order, which is what committing them one by one would give.
+        struct ReportRef {
+            VoxelKey voxel;
+            std::uint32_t task, index;
+        };
+        std::vector<ReportRef> refs;
+        for (std::size_t i = 0; i < batch.size(); ++i)
+            for (std::size_t k = 0; k < results[i].reports.size(); ++k)
+                refs.push_back({results[i].reports[k].voxel, static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(k)});
+        std::stable_sort(refs.begin(), refs.end(), [](const ReportRef& a, const ReportRef& b) { return a.voxel < b.voxel; });
+        std::vector<std::size_t> groups;
+        for (std::size_t g = 0; g < refs.size(); ++g)
+            if (g == 0 || refs[g].voxel != refs[g - 1].voxel) groups.push_back(g);
+        groups.push_back(refs.size());
+        tbb::parallel_for(std::size_t{0}, groups.size() - 1, [&](std::size_t g) {
+            board.update(refs[groups[g]].voxel, [&](blackboard::Voxel& v) {
+                for (std::size_t q = groups[g]; q < groups[g + 1]; ++q) {
+                    agents::SegmentReport& rep = results[refs[q].task].reports[refs[q].index];
+                    ++v.tallies.smarticles_visited;
+                    v.tallies.samples += rep.segment.steps.size();
+                    for (const auto& st : rep.segment.steps) {
+                        v.path_stats.add(st.value, glm::length(st.gradient));
+                        v.add_gradient_direction(st.gradient);
+                    }
+                    v.segments.push_back(std::move(rep.segment));
+                }
+            });
+        });
         for (std::size_t i = 0; i < batch.size(); ++i) {
             Result& r = results[i];
             stats.steps += r.steps;
-            for (agents::SegmentReport& rep : r.reports) {
-                board.update(rep.voxel, [&](blackboard::Voxel& v) {
-                    ++v.tallies.smarticles_visited;
-                    v.tallies.samples += rep.segment.steps.size();
-                    for (const auto& s : rep.segment.steps) {
-                        v.path_stats.add(s.value, glm::length(s.gradient));
-                        v.add_gradient_direction(s.gradient);
-                    }
-                    v.segments.push_back(std::move(rep.segment));
-                });
-            }
             for (const blackboard::FeaturePoint& fp : r.identified) {
                 board.update(board.key_of(fp.position), [&](blackboard::Voxel& v) {
                     v.feature_points.push_back(fp);
                     ++v.tallies.feature_points;
                 });
                 if (!traced.near(fp.kind, fp.position, skip_radius_of(fp.kind)))
-                    candidates.push_back({fp.kind, fp.position, priority_at(fp.position), candidates.size()});
+                    candidates.add(fp.kind, fp.position, priority_at(fp.position));
             }
             if (batch[i].kind != TaskKind::explore && r.outcome.points.size() < 2) {
                 // Nothing to trace here: the candidates right around the seed
                 // would fail the same way.
-                for (Candidate& c : candidates)
-                    if (!c.done && c.kind == batch[i].feature && glm::length(c.point - batch[i].seed) <= voxel) c.done = true;
+                candidates.mark_around(batch[i].feature, batch[i].seed, voxel);
             }
             if (batch[i].kind != TaskKind::explore) {
                 spdlog::debug("manager: task {} {} from ({:.3f}, {:.3f}, {:.3f}): {} points, {}{} / {}", stats.tasks + i,
@@ -465,14 +549,15 @@ RunResult run(const field::Model& model, const field::Field& field, const Engine
         }
         stats.tasks += batch.size();
         ++stats.iterations;
-        std::size_t done = 0;
-        for (const Candidate& c : candidates) done += c.done;
+        commit_s += since(t_commit);
+        const std::size_t done = candidates.done();
         progress(0.15 + 0.7 * static_cast<double>(done) / static_cast<double>(std::max<std::size_t>(1, candidates.size())),
                  "tracing");
     }
     link_end_points(traced_lines, 2.0 * ts.step);
-    spdlog::debug("manager: {} tasks in {} iterations, {:.3f} s, {} field evaluations", stats.tasks, stats.iterations,
-                  stage_time(), field.evaluations() - evals0);
+    spdlog::debug("manager: {} tasks in {} iterations, {:.3f} s ({:.3f} choosing, {:.3f} running, {:.3f} committing), "
+                  "{} field evaluations",
+                  stats.tasks, stats.iterations, stage_time(), choose_s, run_s, commit_s, field.evaluations() - evals0);
 
     // Hidden line removal on the field, every point of every line.
     progress(0.85, "hidden lines");

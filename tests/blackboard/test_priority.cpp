@@ -3,12 +3,15 @@
 // precision, and the values SPEC §2.4 derives where the table is
 // inconsistent.
 
+#include "blackboard/blackboard.hpp"
 #include "blackboard/priority.hpp"
 
 #include <catch2/catch.hpp>
 
+#include <random>
 #include <vector>
 
+using namespace smarticles;
 using namespace smarticles::blackboard;
 
 namespace {
@@ -94,4 +97,46 @@ TEST_CASE("compute_priority without features is eq 3.6 as printed") {
     const PriorityTerms p = compute_priority(v, m);
     CHECK(p.psi_prime == Approx(p.psi));
     CHECK(p.phi == Approx(p.psi - p.psi * p.sigma));
+}
+
+TEST_CASE("update_priorities takes each voxel's maxima over its own neighbourhood") {
+    // A sparse random board: the separable maxima over a dense grid must
+    // give, to the last bit, what the cube of neighbours gives voxel by voxel.
+    const field::Box bounds{glm::dvec3(0.0), glm::dvec3(1.0)};
+    for (const int n : {1, 3}) {
+        CAPTURE(n);
+        Blackboard board(bounds, {64, 20});
+        std::mt19937 rng(static_cast<unsigned>(40 + n));
+        std::uniform_int_distribution<int> coord(0, 19), corners(0, 8), count(0, 50);
+        std::uniform_real_distribution<double> angle(0.0, 3.0);
+        std::vector<VoxelKey> keys;
+        for (int q = 0; q < 600; ++q) {
+            const VoxelKey k{coord(rng), coord(rng), coord(rng)};
+            board.update(k, [&](Voxel& v) {
+                v.corners_inside = corners(rng);
+                v.priority.theta = angle(rng);
+                v.tallies.samples = static_cast<std::uint64_t>(count(rng));
+                v.tallies.feature_points = static_cast<std::uint64_t>(count(rng) % 4);
+            });
+        }
+        keys = board.keys();
+        std::vector<PriorityTerms> expected;
+        for (const VoxelKey& k : keys) {
+            std::vector<WorkloadInput> hood;
+            for (const VoxelKey& q : board.neighbourhood(k, n))
+                board.read(q, [&](const Voxel& v) { hood.push_back(workload_input(v)); });
+            WorkloadInput self;
+            board.read(k, [&](const Voxel& v) { self = workload_input(v); });
+            expected.push_back(compute_priority(self, neighbourhood_maxima(hood)));
+        }
+        update_priorities(board, keys, n);
+        std::size_t same = 0;
+        for (std::size_t i = 0; i < keys.size(); ++i)
+            board.read(keys[i], [&](const Voxel& v) {
+                same += v.priority.phi == expected[i].phi && v.priority.psi == expected[i].psi &&
+                        v.priority.sigma == expected[i].sigma && v.priority.psi_g == expected[i].psi_g;
+            });
+        CHECK(same == keys.size());
+        CHECK(keys.size() > 400);
+    }
 }
