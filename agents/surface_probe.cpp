@@ -2,13 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numbers>
 
 namespace smarticles::agents {
 
 namespace {
 
-constexpr double kZigzagAngle = std::numbers::pi / 4.0;  // 45°
+constexpr double kZigzagCosine = 0.7071067811865476;  // cos 45°
 /// How much longer than the bracket the path through a groove's bottom may
 /// be (a wedge of 3° between the walls gives 1 / sin 1.5° ≈ 38).
 constexpr double kMaxDetour = 40.0;
@@ -36,7 +35,7 @@ std::optional<SurfacePoint> crease_newton(field::Evaluator& ev, glm::dvec3 p, Su
         const field::Sample s = ev.sample(p);
         last = SurfacePoint{p, s.value, s.gradient};
         if (glm::length(step) <= length) break;
-        (gradient_angle(s.gradient, a.gradient) < gradient_angle(s.gradient, b.gradient) ? a : b) = *last;
+        (resembles(s.gradient, a.gradient, b.gradient) ? a : b) = *last;
     }
     return last;
 }
@@ -59,7 +58,7 @@ SurfacePoint correct_to_surface(field::Evaluator& ev, glm::dvec3 p, int steps, d
         // Newton zigzags from one part into the other and closes in on the
         // crease only slowly: the gradient turns away and the residual
         // stays. The point on the surface there is on the crease.
-        if (gradient_angle(before.gradient, s.gradient) > kZigzagAngle &&
+        if (gradient_cosine(before.gradient, s.gradient) < kZigzagCosine &&
             std::abs(s.value - iso) > 0.5 * std::abs(before.value - iso)) {
             const auto c = crease_newton(ev, p, before, {p, s.value, s.gradient}, steps - i, crease_length(ev));
             if (c && std::abs(c->value - iso) < std::abs(s.value - iso)) return *c;
@@ -94,6 +93,7 @@ std::optional<Discontinuity> find_discontinuity(field::Evaluator& ev, const Surf
                                                 int max_steps) {
     SurfacePoint a = a0, b = b0;
     const double initial = glm::length(b.position - a.position);
+    const double confirm_cosine = std::cos(confirm_angle);
     bool crawling = false;
     for (int i = 0; i < max_steps && glm::length(b.position - a.position) > precision; ++i) {
         const double before = glm::length(b.position - a.position);
@@ -113,10 +113,10 @@ std::optional<Discontinuity> find_discontinuity(field::Evaluator& ev, const Surf
                 }
             }
         const SurfacePoint m = correct_to_surface(ev, mid, surface_steps);
-        (gradient_angle(m.gradient, a.gradient) < gradient_angle(m.gradient, b.gradient) ? a : b) = m;
+        (resembles(m.gradient, a.gradient, b.gradient) ? a : b) = m;
         // Over a smooth part the bracket's angle shrinks with it; once below
         // the confirmation angle no discontinuity can be inside.
-        if (gradient_angle(a.gradient, b.gradient) < confirm_angle) return std::nullopt;
+        if (gradient_cosine(a.gradient, b.gradient) > confirm_cosine) return std::nullopt;
         crawling = glm::length(b.position - a.position) > 0.75 * before;
     }
     // A bracket that did not shrink (the corrected midpoints jump between

@@ -6,6 +6,7 @@
 
 #include <glm/glm.hpp>
 
+#include <algorithm>
 #include <optional>
 
 namespace smarticles::agents {
@@ -42,6 +43,18 @@ SurfacePoint step_off(field::Evaluator& ev, const glm::dvec3& at, const glm::dve
 
 /// Angle between two gradients (0 when either vanishes).
 double gradient_angle(const glm::dvec3& a, const glm::dvec3& b);
+
+/// Its cosine (1 when either vanishes): to compare angles without the arc
+/// cosine, a larger cosine being a smaller angle.
+inline double gradient_cosine(const glm::dvec3& a, const glm::dvec3& b) {
+    const double l = glm::length(a) * glm::length(b);
+    return l > 0.0 ? std::clamp(glm::dot(a, b) / l, -1.0, 1.0) : 1.0;
+}
+
+/// Whether m's gradient is nearer a's than b's (in angle).
+inline bool resembles(const glm::dvec3& m, const glm::dvec3& a, const glm::dvec3& b) {
+    return gradient_cosine(m, a) > gradient_cosine(m, b);
+}
 
 /// The straddle function t(p, q) of §5.6.2: the gradients differ by more
 /// than the threshold angle.

@@ -10,8 +10,11 @@ void Voxel::add_gradient_direction(const glm::dvec3& g) {
     const double l = glm::length(g);
     if (!(l > 0.0) || gradient_directions.size() >= kMaxDirections) return;
     const glm::dvec3 u = g / l;
-    for (const glm::dvec3& d : gradient_directions)
-        priority.theta = std::max(priority.theta, std::acos(std::clamp(glm::dot(u, d), -1.0, 1.0)));
+    // The widest angle is the arc cosine of the smallest cosine.
+    double lowest = 1.0;
+    for (const glm::dvec3& d : gradient_directions) lowest = std::min(lowest, glm::dot(u, d));
+    if (!gradient_directions.empty())
+        priority.theta = std::max(priority.theta, std::acos(std::clamp(lowest, -1.0, 1.0)));
     gradient_directions.push_back(u);
 }
 

@@ -152,6 +152,23 @@ private:
     std::uint64_t created_ = 0;
 };
 
+// Applies items to their voxels in parallel, one task per voxel, each
+// voxel's items in their given order: what applying them one by one would
+// give, since no item touches another voxel.
+template <class Item, class Apply>
+void update_by_voxel(Blackboard& board, std::vector<std::pair<VoxelKey, Item>>& items, Apply apply) {
+    std::stable_sort(items.begin(), items.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+    std::vector<std::size_t> groups;
+    for (std::size_t g = 0; g < items.size(); ++g)
+        if (g == 0 || items[g].first != items[g - 1].first) groups.push_back(g);
+    groups.push_back(items.size());
+    tbb::parallel_for(std::size_t{0}, groups.size() - 1, [&](std::size_t g) {
+        board.update(items[groups[g]].first, [&](blackboard::Voxel& v) {
+            for (std::size_t q = groups[g]; q < groups[g + 1]; ++q) apply(v, items[q].second);
+        });
+    });
+}
+
 // Splits a traced line where it runs along lines traced before (two
 // smarticles of one iteration may have traced the same feature). Lines that
 // only cross or meet it (junctions) keep every point.
@@ -491,44 +508,21 @@ RunResult run(const field::Model& model, const field::Field& field, const Engine
         // Commit in task order (§3.6.3: the manager collates the reports).
         // The path reports go to their voxels in parallel, each voxel's in
         // task order, which is what committing them one by one would give.
-        struct ReportRef {
-            VoxelKey voxel;
-            std::uint32_t task, index;
-        };
-        std::vector<ReportRef> refs;
-        for (std::size_t i = 0; i < batch.size(); ++i)
-            for (std::size_t k = 0; k < results[i].reports.size(); ++k)
-                refs.push_back({results[i].reports[k].voxel, static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(k)});
-        std::stable_sort(refs.begin(), refs.end(), [](const ReportRef& a, const ReportRef& b) { return a.voxel < b.voxel; });
-        std::vector<std::size_t> groups;
-        for (std::size_t g = 0; g < refs.size(); ++g)
-            if (g == 0 || refs[g].voxel != refs[g - 1].voxel) groups.push_back(g);
-        groups.push_back(refs.size());
-        tbb::parallel_for(std::size_t{0}, groups.size() - 1, [&](std::size_t g) {
-            board.update(refs[groups[g]].voxel, [&](blackboard::Voxel& v) {
-                for (std::size_t q = groups[g]; q < groups[g + 1]; ++q) {
-                    agents::SegmentReport& rep = results[refs[q].task].reports[refs[q].index];
-                    ++v.tallies.smarticles_visited;
-                    v.tallies.samples += rep.segment.steps.size();
-                    for (const auto& st : rep.segment.steps) {
-                        v.path_stats.add(st.value, glm::length(st.gradient));
-                        v.add_gradient_direction(st.gradient);
-                    }
-                    v.segments.push_back(std::move(rep.segment));
-                }
-            });
+        std::vector<std::pair<VoxelKey, agents::SegmentReport*>> reports;
+        for (Result& r : results)
+            for (agents::SegmentReport& rep : r.reports) reports.push_back({rep.voxel, &rep});
+        update_by_voxel(board, reports, [](blackboard::Voxel& v, agents::SegmentReport* rep) {
+            ++v.tallies.smarticles_visited;
+            v.tallies.samples += rep->segment.steps.size();
+            for (const auto& st : rep->segment.steps) {
+                v.path_stats.add(st.value, glm::length(st.gradient));
+                v.add_gradient_direction(st.gradient);
+            }
+            v.segments.push_back(std::move(rep->segment));
         });
         for (std::size_t i = 0; i < batch.size(); ++i) {
             Result& r = results[i];
             stats.steps += r.steps;
-            for (const blackboard::FeaturePoint& fp : r.identified) {
-                board.update(board.key_of(fp.position), [&](blackboard::Voxel& v) {
-                    v.feature_points.push_back(fp);
-                    ++v.tallies.feature_points;
-                });
-                if (!traced.near(fp.kind, fp.position, skip_radius_of(fp.kind)))
-                    candidates.add(fp.kind, fp.position, priority_at(fp.position));
-            }
             if (batch[i].kind != TaskKind::explore && r.outcome.points.size() < 2) {
                 // Nothing to trace here: the candidates right around the seed
                 // would fail the same way.
@@ -547,6 +541,26 @@ RunResult run(const field::Model& model, const field::Field& field, const Engine
             pool.release(batch[i].ids[0]);
             if (batch[i].kind == TaskKind::trace_crease) pool.release(batch[i].ids[1]);
         }
+        // Feature points identified on the paths: onto the blackboard, and
+        // those no line of the batch or before covers become candidates,
+        // in task order.
+        std::vector<const blackboard::FeaturePoint*> found;
+        for (const Result& r : results)
+            for (const blackboard::FeaturePoint& fp : r.identified) found.push_back(&fp);
+        std::vector<char> fresh(found.size());
+        std::vector<double> phi(found.size());
+        tbb::parallel_for(std::size_t{0}, found.size(), [&](std::size_t q) {
+            fresh[q] = !traced.near(found[q]->kind, found[q]->position, skip_radius_of(found[q]->kind));
+            if (fresh[q]) phi[q] = priority_at(found[q]->position);
+        });
+        std::vector<std::pair<VoxelKey, const blackboard::FeaturePoint*>> points;
+        for (const auto* fp : found) points.push_back({board.key_of(fp->position), fp});
+        update_by_voxel(board, points, [](blackboard::Voxel& v, const blackboard::FeaturePoint* fp) {
+            v.feature_points.push_back(*fp);
+            ++v.tallies.feature_points;
+        });
+        for (std::size_t q = 0; q < found.size(); ++q)
+            if (fresh[q]) candidates.add(found[q]->kind, found[q]->position, phi[q]);
         stats.tasks += batch.size();
         ++stats.iterations;
         commit_s += since(t_commit);
