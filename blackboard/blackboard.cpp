@@ -1,5 +1,7 @@
 #include "blackboard/blackboard.hpp"
 
+#include <tbb/parallel_sort.h>
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -78,7 +80,7 @@ std::vector<VoxelKey> Blackboard::keys() const {
         std::shared_lock lock(s.mutex);
         for (const auto& [k, v] : s.voxels) out.push_back(k);
     }
-    std::sort(out.begin(), out.end());
+    tbb::parallel_sort(out.begin(), out.end());
     return out;
 }
 

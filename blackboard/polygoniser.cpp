@@ -4,6 +4,7 @@
 
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
 
 #include <algorithm>
 #include <array>
@@ -106,7 +107,7 @@ private:
         });
         std::vector<VoxelKey> all;
         for (auto& v : found) all.insert(all.end(), v.begin(), v.end());
-        std::sort(all.begin(), all.end());
+        tbb::parallel_sort(all.begin(), all.end());
         all.erase(std::unique(all.begin(), all.end()), all.end());
         return all;
     }
@@ -118,7 +119,7 @@ private:
                 const GridPoint g = corner_point(v, c);
                 if (!corners_.count(g)) need.push_back(g);
             }
-        std::sort(need.begin(), need.end());
+        tbb::parallel_sort(need.begin(), need.end());
         need.erase(std::unique(need.begin(), need.end()), need.end());
         std::vector<Corner> values(need.size());
         tbb::parallel_for(std::size_t{0}, need.size(), [&](std::size_t i) {
@@ -202,7 +203,7 @@ private:
         if (stats_.voxels + surface.size() > opt_.max_voxels)
             throw std::length_error("polygonisation: more than " + std::to_string(opt_.max_voxels) +
                                     " surface voxels (the voxel limit)");
-        std::sort(need.begin(), need.end());
+        tbb::parallel_sort(need.begin(), need.end());
         need.erase(std::unique(need.begin(), need.end()), need.end());
         std::vector<SamplePoint> crossings(need.size());
         tbb::parallel_for(std::size_t{0}, need.size(),
@@ -250,7 +251,7 @@ private:
         for (auto& n : next)
             for (const VoxelKey& k : n)
                 if (!visited_.count(k)) all.push_back(k);
-        std::sort(all.begin(), all.end());
+        tbb::parallel_sort(all.begin(), all.end());
         all.erase(std::unique(all.begin(), all.end()), all.end());
         visited_.insert(all.begin(), all.end());
         return all;

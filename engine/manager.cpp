@@ -44,6 +44,13 @@ int rank(FeatureKind k) {
     }
 }
 
+/// The key of the grid cell `cell` wide that holds p, offset by (di, dj, dk).
+std::uint64_t cell_key(const glm::dvec3& p, double cell, int di = 0, int dj = 0, int dk = 0) {
+    const glm::dvec3 c = glm::floor(p / cell);
+    return blackboard::grid_point(static_cast<std::int32_t>(c.x) + di, static_cast<std::int32_t>(c.y) + dj,
+                                  static_cast<std::int32_t>(c.z) + dk);
+}
+
 /// A place where a feature may be: a rough point, or a point a smarticle
 /// identified on its path.
 struct Candidate {
@@ -107,11 +114,7 @@ public:
     }
 
 private:
-    std::uint64_t cell_of(const glm::dvec3& p, int di, int dj, int dk) const {
-        const glm::dvec3 c = glm::floor(p / cell_);
-        return blackboard::grid_point(static_cast<std::int32_t>(c.x) + di, static_cast<std::int32_t>(c.y) + dj,
-                                      static_cast<std::int32_t>(c.z) + dk);
-    }
+    std::uint64_t cell_of(const glm::dvec3& p, int di, int dj, int dk) const { return cell_key(p, cell_, di, dj, dk); }
     double cell_;
     std::vector<Candidate> all_;
     std::vector<std::size_t> order_;
@@ -231,11 +234,7 @@ void link_end_points(std::vector<FeatureLine>& lines, double radius) {
             ends.push_back({i, true});
         }
     std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> grid;
-    auto cell = [&](const glm::dvec3& p, int di, int dj, int dk) {
-        const glm::dvec3 c = glm::floor(p / radius);
-        return blackboard::grid_point(static_cast<std::int32_t>(c.x) + di, static_cast<std::int32_t>(c.y) + dj,
-                                      static_cast<std::int32_t>(c.z) + dk);
-    };
+    auto cell = [&](const glm::dvec3& p, int di, int dj, int dk) { return cell_key(p, radius, di, dj, dk); };
     for (std::size_t e = 0; e < ends.size(); ++e) grid[cell(point(ends[e]), 0, 0, 0)].push_back(static_cast<std::uint32_t>(e));
     struct Pair {
         double distance;
