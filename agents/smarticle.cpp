@@ -31,14 +31,15 @@ void TracedIndex::add(FeatureKind kind, const std::vector<glm::dvec3>& points) {
 }
 
 bool TracedIndex::near(FeatureKind kind, const glm::dvec3& p, double radius, const glm::dvec3& direction) const {
-    const Key c = key(kind, p);
     const glm::dvec3 d = unit_or_zero(direction);
     const bool directed = glm::dot(d, d) > 0.0;
     constexpr double kCos30 = 0.8660254037844387;
-    for (std::int64_t dk = -1; dk <= 1; ++dk)
-        for (std::int64_t dj = -1; dj <= 1; ++dj)
-            for (std::int64_t di = -1; di <= 1; ++di) {
-                auto it = cells_.find({c.i + di, c.j + dj, c.k + dk, c.kind});
+    // Only the cells the ball of `radius` around p overlaps (one to eight).
+    const Key lo = key(kind, p - radius), hi = key(kind, p + radius);
+    for (std::int64_t k = lo.k; k <= hi.k; ++k)
+        for (std::int64_t j = lo.j; j <= hi.j; ++j)
+            for (std::int64_t i = lo.i; i <= hi.i; ++i) {
+                auto it = cells_.find({i, j, k, lo.kind});
                 if (it == cells_.end()) continue;
                 for (const Entry& e : it->second) {
                     if (glm::length(e.position - p) > radius) continue;
