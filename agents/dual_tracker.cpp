@@ -201,10 +201,36 @@ TraceOutcome DualTracker::trace(Smarticle& left, Smarticle& right, const glm::dv
     }
     left.stop();
     right.stop();
+    // Where the crease ended (a junction, most often), the creases that
+    // meet it there are feature points for other teams.
+    if (out.forward == Termination::feature_ended)
+        identify_branches(left, fwd.empty() ? team->feature : fwd.back());
+    if (out.backward == Termination::feature_ended)
+        identify_branches(left, bwd.empty() ? team->feature : bwd.back());
     out.points.assign(bwd.rbegin(), bwd.rend());
     out.points.push_back(team->feature);
     out.points.insert(out.points.end(), fwd.begin(), fwd.end());
     return out;
+}
+
+void DualTracker::identify_branches(Smarticle& sm, const SurfacePoint& end) const {
+    field::Evaluator& ev = sm.evaluator();
+    glm::dvec3 t1, t2;
+    tangent_basis(end.gradient, t1, t2);
+    constexpr int kProbes = 16;
+    SurfacePoint ring[kProbes];
+    for (int k = 0; k < kProbes; ++k) {
+        const double a = 2.0 * std::numbers::pi * k / kProbes;
+        ring[k] = correct_to_surface(ev, end.position + s_.step * (std::cos(a) * t1 + std::sin(a) * t2), s_.surface_steps);
+    }
+    const double iso = ev.field().iso();
+    for (int k = 0; k < kProbes; ++k) {
+        const SurfacePoint &a = ring[k], &b = ring[(k + 1) % kProbes];
+        if (std::abs(a.value - iso) > 1e-6 || std::abs(b.value - iso) > 1e-6) continue;
+        if (!straddles(a.gradient, b.gradient, s_.crease_angle)) continue;
+        if (const auto d = find_discontinuity(ev, a, b, s_.confirm_angle, s_.precision, s_.surface_steps))
+            sm.identify({d->point.position, FeatureKind::crease});
+    }
 }
 
 }  // namespace smarticles::agents

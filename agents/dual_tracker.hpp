@@ -44,6 +44,9 @@ private:
     Termination walk(Smarticle& left, Smarticle& right, Team team, glm::dvec3 dir,
                      std::vector<SurfacePoint>& out) const;
     void identify_silhouette(Smarticle& sm, const SurfacePoint& a, const SurfacePoint& b) const;
+    /// Crease points on a ring one step around a point where a crease
+    /// ended: the creases that branch there.
+    void identify_branches(Smarticle& sm, const SurfacePoint& end) const;
 
     const field::Camera& camera_;
     const TraceSettings& s_;

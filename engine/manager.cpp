@@ -397,22 +397,31 @@ RunResult run(const field::Model& model, const field::Field& field, const Engine
         auto t_choose = clock::now();
         candidates.update();
         std::vector<Task> batch;
-        for (const std::size_t i : candidates.order()) {
-            if (batch.size() >= opt.batch || stats.tasks + batch.size() >= opt.max_tasks) break;
-            Candidate& c = candidates[i];
-            if (c.done) continue;
-            if (traced.near(c.kind, c.point, skip_radius_of(c.kind))) {  // already traced: skip
+        // One task per feature neighbourhood: a batch that would be smaller
+        // than `few` (the last candidates crowd around junctions and small
+        // features) is filled again with a neighbourhood of one voxel, so
+        // that the cores have work; the rule does not depend on them.
+        constexpr std::size_t kFew = 16;
+        for (const double radius : {exclusion, voxel}) {
+            if (batch.size() >= kFew) break;
+            for (const std::size_t i : candidates.order()) {
+                if (batch.size() >= opt.batch || stats.tasks + batch.size() >= opt.max_tasks) break;
+                Candidate& c = candidates[i];
+                if (c.done) continue;
+                if (traced.near(c.kind, c.point, skip_radius_of(c.kind))) {  // already traced: skip
+                    c.done = true;
+                    continue;
+                }
+                bool crowded = false;
+                for (const Task& t : batch)
+                    crowded = crowded || (t.feature == c.kind && glm::length(t.seed - c.point) < radius);
+                if (crowded) continue;
                 c.done = true;
-                continue;
+                const TaskKind kind = c.kind == FeatureKind::silhouette ? TaskKind::trace_silhouette
+                                      : c.kind == FeatureKind::crease   ? TaskKind::trace_crease
+                                                                        : TaskKind::trace_curvature;
+                batch.push_back({kind, c.kind, c.point});
             }
-            bool crowded = false;
-            for (const Task& t : batch) crowded = crowded || (t.feature == c.kind && glm::length(t.seed - c.point) < exclusion);
-            if (crowded) continue;
-            c.done = true;
-            const TaskKind kind = c.kind == FeatureKind::silhouette ? TaskKind::trace_silhouette
-                                  : c.kind == FeatureKind::crease   ? TaskKind::trace_crease
-                                                                    : TaskKind::trace_curvature;
-            batch.push_back({kind, c.kind, c.point});
         }
         if (batch.empty()) {
             if (!explore_planned) {
