@@ -4,6 +4,23 @@
 
 namespace smarticles::agents {
 
+// The mean curvature changes sign between the last two samples of the
+// history (both taken on the surface, neither on a flat part): the zero is
+// interpolated linearly between them.
+void Explorer::identify_curvature(Smarticle& sm) const {
+    const auto& h = sm.history();
+    if (h.size() < 2) return;
+    const blackboard::SamplePoint &a = h[h.size() - 2], &b = h.back();
+    const double e = s_.flat_curvature;
+    auto flat = [e](const blackboard::SamplePoint& s) {
+        return std::abs(s.mean_curvature) < e && std::abs(s.gaussian_curvature) < e * e;
+    };
+    if ((a.mean_curvature < 0.0) == (b.mean_curvature < 0.0) || flat(a) || flat(b)) return;
+    if (straddles(a.gradient, b.gradient, s_.step_straddle_angle)) return;  // across a crease, not a zero of H
+    const double t = a.mean_curvature / (a.mean_curvature - b.mean_curvature);
+    sm.identify({a.position + t * (b.position - a.position), FeatureKind::curvature});
+}
+
 void Explorer::explore(Smarticle& sm, const glm::dvec3& start, double length) const {
     field::Evaluator& ev = sm.evaluator();
     const glm::dvec3 up(0.0, 1.0, 0.0);
@@ -39,6 +56,7 @@ void Explorer::explore(Smarticle& sm, const glm::dvec3& start, double length) co
                     sm.identify({p.position + (a / (a - b)) * (q.position - p.position), FeatureKind::silhouette});
             }
             sm.move(q);
+            identify_curvature(sm);
             walked += glm::length(q.position - p.position);
             prev = d;
             p = q;

@@ -5,7 +5,9 @@
 // surface and to the plane) across the voxel and a little beyond, sampling
 // as it goes, and identifies feature points along its path: a discontinuity
 // where the straddle function fires between two steps (located by §5.6.2's
-// bisection), a silhouette where n·V changes sign (§5.6.1). The manager turns
+// bisection), a silhouette where n·V changes sign (§5.6.1), a curvature
+// sign change where the mean curvature its history holds for every step
+// changes sign off flat parts (§5.6). The manager turns
 // the identified points that no traced line covers into tracing tasks, so
 // that features the rough polygonisation missed are found.
 
@@ -21,6 +23,8 @@ public:
     void explore(Smarticle& sm, const glm::dvec3& start, double length) const;
 
 private:
+    void identify_curvature(Smarticle& sm) const;
+
     const field::Camera& camera_;
     const TraceSettings& s_;
 };

@@ -90,13 +90,18 @@ void Smarticle::index_own(std::size_t i) {
     if (criteria.loop_radius > 0.0) own_cells_[own_cell(history_[i].position)].push_back(static_cast<std::uint32_t>(i));
 }
 
+SamplePoint Smarticle::record(const SurfacePoint& p) {
+    const field::Curvature k = ev_.curvature(p.position, {p.value, p.gradient});
+    return {p.position, p.value, p.gradient, k.mean, k.gaussian};
+}
+
 void Smarticle::start(const SurfacePoint& p) {
     own_cells_.clear();
     history_.clear();
     segment_begin_ = 0;
     travelled_ = 0.0;
     segment_voxel_ = board_.key_of(p.position);
-    history_.push_back({p.position, p.value, p.gradient, 0.0, 0.0});
+    history_.push_back(record(p));
     index_own(0);
 }
 
@@ -105,7 +110,7 @@ void Smarticle::jump(const SurfacePoint& p) {
     travelled_ = 0.0;
     segment_voxel_ = board_.key_of(p.position);
     segment_begin_ = history_.size();
-    history_.push_back({p.position, p.value, p.gradient, 0.0, 0.0});
+    history_.push_back(record(p));
     index_own(history_.size() - 1);
 }
 
@@ -164,7 +169,7 @@ void Smarticle::move(const SurfacePoint& p) {
         segment_begin_ = history_.size();
         segment_voxel_ = k;
     }
-    history_.push_back({p.position, p.value, p.gradient, 0.0, 0.0});
+    history_.push_back(record(p));
     index_own(history_.size() - 1);
 }
 

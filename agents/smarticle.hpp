@@ -159,6 +159,8 @@ public:
 
 private:
     void report_segment(std::size_t begin, std::size_t end);
+    /// A history sample of p: its value, gradient and curvature (§4.3.6).
+    SamplePoint record(const SurfacePoint& p);
 
     std::uint64_t id_;
     const blackboard::Blackboard& board_;

@@ -18,6 +18,9 @@ struct TraceSettings {
     double confirm_angle = 0.0524;        ///< 3°: a discontinuity still there at the bisection's precision
     double precision = 1e-6;       ///< bracket length at which a discontinuity is located
     double zero_tolerance = 1e-6;  ///< |n·V| (or |H| scaled) the correctors aim for
+    /// Curvature below which a part counts as flat (|H| and √|K|, 1/length):
+    /// the sign of H there means nothing.
+    double flat_curvature = 0.0;
     int surface_steps = 12;        ///< cap on Newton steps per surface correction
     int corrector_steps = 16;      ///< cap on corrector iterations per step
     Criteria criteria;             ///< termination criteria (max steps, loop, traced, bounds)

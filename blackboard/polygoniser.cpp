@@ -278,7 +278,8 @@ private:
             const SamplePoint& s = edges_.at(e);
             out.vertices.push_back(s);
             out.vertex_edges.push_back(e);
-            out.vertex_stats.add(s.value, glm::length(s.gradient));
+            if (opt_.curvature) out.vertex_stats.add(s.value, glm::length(s.gradient), s.mean_curvature);
+            else out.vertex_stats.add(s.value, glm::length(s.gradient));
             if (glm::length(s.gradient) > 0.0) out.gradient_directions.push_back(s.gradient);
             return static_cast<std::uint32_t>(out.vertices.size() - 1);
         };

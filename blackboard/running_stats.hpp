@@ -33,9 +33,14 @@ struct RunningStats {
 struct SampleStats {
     RunningStats value;
     RunningStats gradient;
+    RunningStats mean_curvature;  ///< of the samples that carry curvature
     void add(double v, double grad_norm) {
         value.add(v);
         gradient.add(grad_norm);
+    }
+    void add(double v, double grad_norm, double h) {
+        add(v, grad_norm);
+        mean_curvature.add(h);
     }
 };
 

@@ -355,6 +355,7 @@ RunResult run(const field::Model& model, const field::Field& field, const Engine
     ts.crease_angle = opt.crease_angle_deg * std::numbers::pi / 180.0;
     ts.precision = 1e-7 * diag;
     ts.zero_tolerance = 1e-7;
+    ts.flat_curvature = ppo.flat_curvature_scale / voxel;  // as polygon processing
     ts.criteria.max_steps = static_cast<std::size_t>(40.0 * diag / ts.step) + 100;
     ts.criteria.loop_radius = 1.5 * ts.step;
     ts.criteria.min_loop_length = 4.0 * ts.step;
@@ -523,7 +524,7 @@ RunResult run(const field::Model& model, const field::Field& field, const Engine
             ++v.tallies.smarticles_visited;
             v.tallies.samples += rep->segment.steps.size();
             for (const auto& st : rep->segment.steps) {
-                v.path_stats.add(st.value, glm::length(st.gradient));
+                v.path_stats.add(st.value, glm::length(st.gradient), st.mean_curvature);
                 v.add_gradient_direction(st.gradient);
             }
             v.segments.push_back(std::move(rep->segment));

@@ -225,9 +225,10 @@ Sample Evaluator::sample(const glm::dvec3& p) {
     return s;
 }
 
-Curvature Evaluator::curvature(const glm::dvec3& p) {
+Curvature Evaluator::curvature(const glm::dvec3& p) { return curvature(p, sample(p)); }
+
+Curvature Evaluator::curvature(const glm::dvec3& p, const Sample& s0) {
     Curvature c;
-    const Sample s0 = sample(p);
     c.value = s0.value;
     c.gradient = s0.gradient;
     const double h = field_.hessian_step();

@@ -100,6 +100,8 @@ public:
 
     /// Curvature of the iso-surface through p (7 evaluations).
     Curvature curvature(const glm::dvec3& p);
+    /// The same with the sample at p already known (six evaluations).
+    Curvature curvature(const glm::dvec3& p, const Sample& at_p);
     /// The primitives that contribute a non-zero value at p.
     std::vector<Contribution> contributions(const glm::dvec3& p);
     /// The attribute at p (§6.3.2).

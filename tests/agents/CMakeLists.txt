@@ -1,3 +1,3 @@
 smarticles_add_test(agents
-  SOURCES test_polygon_processor.cpp test_tracing.cpp
+  SOURCES test_polygon_processor.cpp test_tracing.cpp test_explorer.cpp
   LIBS smarticles::agents)

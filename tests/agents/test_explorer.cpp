@@ -1,0 +1,84 @@
+// An explorer on a torus (the iso-surface of a circle skeleton is exactly a
+// torus): its history holds the curvature of every sample, against the
+// closed form, and it identifies the two circles where the mean curvature
+// changes sign as it walks across the tube.
+
+#include "agents/explorer.hpp"
+#include "tests/util/tree_builder.hpp"
+
+#include <catch2/catch.hpp>
+
+#include <cmath>
+
+using namespace smarticles;
+
+namespace {
+
+const double kIsoRadius = std::sqrt(1.0 - std::cbrt(0.5));
+constexpr double kRing = 0.6;            // R, the circle skeleton's radius (in the xy-plane)
+const double kTube = kIsoRadius * 1.0;   // r, the iso-surface's tube radius (support radius 1)
+
+// Mean curvature of the torus with the outward normal, at a point whose
+// tube angle is v: H = (R + 2r cos v) / (2r (R + r cos v)); K = cos v / (r (R + r cos v)).
+struct TorusCurvature {
+    double mean, gaussian;
+};
+TorusCurvature torus_curvature(const glm::dvec3& p) {
+    const double rho = std::hypot(p.x, p.y);
+    const double v = std::atan2(p.z, rho - kRing);
+    const double c = std::cos(v);
+    return {(kRing + 2.0 * kTube * c) / (2.0 * kTube * (kRing + kTube * c)), c / (kTube * (kRing + kTube * c))};
+}
+
+}  // namespace
+
+TEST_CASE("an explorer's history holds curvature; it identifies the zeros of H across a torus") {
+    test::TreeBuilder b;
+    b.circle({0, 0, 0}, {0, 0, 1}, kRing, 1.0);
+    field::Model m = b.model();
+    m.camera.eye = {0.2, 0.3, 5.0};
+    m.camera.target = {0, 0, 0};
+    const field::Field f(m);
+    field::Evaluator ev(f, field::Restriction::full);
+    blackboard::Blackboard board(f.bounds(), {64, 20});
+    agents::TracedIndex traced(1.0);
+    agents::TraceSettings ts;
+    ts.step = 0.5 * board.voxel_size();
+    ts.precision = 1e-7;
+    ts.flat_curvature = 0.02 / board.voxel_size();
+    const agents::Explorer explorer(m.camera, ts);
+    agents::Smarticle sm(1, board, traced, ev);
+    sm.kind = blackboard::FeatureKind::user;
+    sm.criteria.bounds = f.support();
+    sm.criteria.max_steps = 10000;
+
+    // The explorer follows the horizontal plane through its start, y = 0,
+    // which holds the torus's axis: from the outer equator it walks around
+    // the tube's cross-section, v from 0 both ways.
+    const glm::dvec3 start(kRing + 0.9 * kTube, 0.0, 0.0);
+    explorer.explore(sm, start, 4.0 * kTube);
+    const auto& h = sm.history();
+    REQUIRE(h.size() > 20);
+    double worst_h = 0.0, worst_k = 0.0;
+    for (const auto& s : h) {
+        const TorusCurvature c = torus_curvature(s.position);
+        worst_h = std::max(worst_h, std::abs(s.mean_curvature - c.mean));
+        worst_k = std::max(worst_k, std::abs(s.gaussian_curvature - c.gaussian));
+    }
+    CAPTURE(h.size(), worst_h, worst_k);
+    CHECK(worst_h < 1e-5);  // central differences of the analytic gradient
+    CHECK(worst_k < 1e-5);
+
+    // H = 0 where cos v = −R / 2r (the inner side of the tube).
+    std::vector<glm::dvec3> zeros;
+    for (const auto& fp : sm.take_identified())
+        if (fp.kind == blackboard::FeatureKind::curvature) zeros.push_back(fp.position);
+    CAPTURE(zeros.size());
+    REQUIRE(!zeros.empty());
+    for (const glm::dvec3& z : zeros) {
+        const double rho = std::hypot(z.x, z.y);
+        const double v = std::atan2(z.z, rho - kRing);
+        CHECK(std::cos(v) == Approx(-kRing / (2.0 * kTube)).margin(0.02));
+        CHECK(std::hypot(rho - kRing, z.z) == Approx(kTube).margin(1e-3));  // on the surface, up to the chord
+    }
+}
