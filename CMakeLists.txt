@@ -12,6 +12,7 @@ endif()
 
 option(SMARTICLES_BUILD_TESTS "Build the Catch2 test suite" ON)
 option(SMARTICLES_BUILD_BENCH "Build the Google Benchmark suites" ON)
+option(SMARTICLES_BUILD_EXAMPLES "Build the embedding examples" ON)
 set(SMARTICLES_SANITIZE "" CACHE STRING "Sanitizer build: empty, 'address' (ASan+UBSan) or 'thread' (TSan)")
 # Extra configuration string for rtcNewDevice, e.g. "threads=1" for the TSan
 # build, where Embree (not instrumented) must not build scenes on many threads.
@@ -56,6 +57,13 @@ add_subdirectory(engine)
 add_subdirectory(render)
 add_subdirectory(cli)
 
+# smarticles::smarticles: the public API for embedders,
+# <smarticles/smarticles.hpp> and every module it needs.
+add_library(smarticles_api INTERFACE)
+add_library(smarticles::smarticles ALIAS smarticles_api)
+target_include_directories(smarticles_api INTERFACE $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>)
+target_link_libraries(smarticles_api INTERFACE smarticles::engine smarticles::render)
+
 if(SMARTICLES_BUILD_TESTS)
   find_package(Catch2 2 REQUIRED)
   enable_testing()
@@ -64,4 +72,7 @@ endif()
 if(SMARTICLES_BUILD_BENCH)
   find_package(benchmark REQUIRED)
   add_subdirectory(bench)
+endif()
+if(SMARTICLES_BUILD_EXAMPLES)
+  add_subdirectory(examples)
 endif()
