@@ -16,6 +16,14 @@
 // before, when it leaves the model or at the step limit; a line that does not
 // loop is traced both ways. Both smarticles sample on their own paths and
 // identify silhouette crossings there (n·V changing sign between steps).
+//
+// In a deep groove the moved straddle points fall onto one part: then they
+// are placed again, each in its own part's tangent plane perpendicular to D,
+// κ from the predicted feature point. A step whose sides' gradients turn by
+// more than 30° is refused (a third part close by took a side), so that the
+// team halves its step and closes in rather than follow another crease.
+// Where the crease ended, the creases branching off on a ring one step
+// around the end are identified for other teams.
 
 #include "agents/tracing.hpp"
 
