@@ -20,7 +20,18 @@ bool Visibility::visible(field::Evaluator& ev, const glm::dvec3& p) const {
     }
     const double iso = field_.iso();
     for (double t = offset_; t < t_exit; t += step_) {
-        if (ev.value(p + t * d) > iso) return false;
+        const field::Sample s = ev.sample(p + t * d);
+        if (s.value > iso) return false;
+        // Within a step of the surface (a grazing ray, near an occluding
+        // contour) an occluder thinner than the step could fall between two
+        // samples: the step around this sample is marched an eighth as long.
+        if (iso - s.value < glm::length(s.gradient) * step_) {
+            constexpr int kFine = 8;
+            for (int k = 1 - kFine; k < kFine; ++k) {
+                const double u = t + step_ * k / kFine;
+                if (k != 0 && u > offset_ && u < t_exit && ev.value(p + u * d) > iso) return false;
+            }
+        }
     }
     return true;
 }

@@ -3,7 +3,8 @@
 // point is visible when the segment from it to the eye stays outside the
 // surface. The segment is marched on the field (f > iso anywhere on it means
 // hidden), from just off the point to where it leaves the field's support,
-// with steps of a fraction of a voxel. The rough mesh is not consulted: it
+// with steps of a fraction of a voxel, an eighth as long within a step of
+// the surface (grazing rays). The rough mesh is not consulted: it
 // mis-classifies points near silhouettes, which is where lines are.
 
 #include "field/evaluator.hpp"
