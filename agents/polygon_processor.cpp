@@ -1,5 +1,7 @@
 #include "agents/polygon_processor.hpp"
 
+#include "blackboard/update_by_voxel.hpp"
+
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_invoke.h>
@@ -260,18 +262,9 @@ RoughFeatures process_polygons(const field::Field& field, Blackboard& board, con
     std::vector<std::pair<VoxelKey, blackboard::FeaturePoint>> reports;
     for (const Role* r : {&sil, &cre, &cur})
         for (const glm::dvec3& p : r->points) reports.push_back({board.key_of(p), {p, r->kind()}});
-    std::stable_sort(reports.begin(), reports.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
-    std::vector<std::size_t> starts;
-    for (std::size_t i = 0; i < reports.size(); ++i)
-        if (i == 0 || reports[i].first != reports[i - 1].first) starts.push_back(i);
-    starts.push_back(reports.size());
-    tbb::parallel_for(std::size_t{0}, starts.size() - 1, [&](std::size_t g) {
-        board.update(reports[starts[g]].first, [&](Voxel& v) {
-            for (std::size_t i = starts[g]; i < starts[g + 1]; ++i) {
-                v.feature_points.push_back(reports[i].second);
-                ++v.tallies.feature_points;
-            }
-        });
+    blackboard::update_by_voxel(board, reports, [](Voxel& v, const blackboard::FeaturePoint& fp) {
+        v.feature_points.push_back(fp);
+        ++v.tallies.feature_points;
     });
     return out;
 }

@@ -6,6 +6,7 @@
 #include "agents/polygon_processor.hpp"
 #include "blackboard/polygoniser.hpp"
 #include "blackboard/priority.hpp"
+#include "blackboard/update_by_voxel.hpp"
 #include "engine/visibility.hpp"
 
 #include <spdlog/spdlog.h>
@@ -31,6 +32,7 @@ using agents::TaskKind;
 using blackboard::Blackboard;
 using blackboard::FeatureKind;
 using blackboard::FeatureLine;
+using blackboard::update_by_voxel;
 using blackboard::VoxelKey;
 
 namespace {
@@ -154,23 +156,6 @@ private:
     std::vector<std::uint64_t> free_;
     std::uint64_t created_ = 0;
 };
-
-// Applies items to their voxels in parallel, one task per voxel, each
-// voxel's items in their given order: what applying them one by one would
-// give, since no item touches another voxel.
-template <class Item, class Apply>
-void update_by_voxel(Blackboard& board, std::vector<std::pair<VoxelKey, Item>>& items, Apply apply) {
-    std::stable_sort(items.begin(), items.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-    std::vector<std::size_t> groups;
-    for (std::size_t g = 0; g < items.size(); ++g)
-        if (g == 0 || items[g].first != items[g - 1].first) groups.push_back(g);
-    groups.push_back(items.size());
-    tbb::parallel_for(std::size_t{0}, groups.size() - 1, [&](std::size_t g) {
-        board.update(items[groups[g]].first, [&](blackboard::Voxel& v) {
-            for (std::size_t q = groups[g]; q < groups[g + 1]; ++q) apply(v, items[q].second);
-        });
-    });
-}
 
 // Splits a traced line where it runs along lines traced before (two
 // smarticles of one iteration may have traced the same feature). Lines that
