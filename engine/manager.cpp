@@ -383,10 +383,10 @@ RunResult run(const field::Model& model, const field::Field& field, const Engine
         auto t_choose = clock::now();
         candidates.update();
         std::vector<Task> batch;
-        // One task per feature neighbourhood: a batch that would be smaller
-        // than `few` (the last candidates crowd around junctions and small
-        // features) is filled again with a neighbourhood of one voxel, so
-        // that the cores have work; the rule does not depend on them.
+        // One task per feature neighbourhood: a batch that would hold fewer
+        // than kFew tasks (the last candidates crowd around junctions and
+        // small features) is filled again with a neighbourhood of one voxel,
+        // so that the cores have work; the rule does not depend on them.
         constexpr std::size_t kFew = 16;
         for (const double radius : {exclusion, voxel}) {
             if (batch.size() >= kFew) break;
