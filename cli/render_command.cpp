@@ -72,7 +72,10 @@ int run_render(const RenderOptions& o) {
     eo.lod = o.lod;
     eo.seed = o.seed;
     ProgressBar bar(!o.quiet);
-    eo.progress = [&](double fr, const std::string& stage) { bar(fr, stage); };
+    eo.progress = [&](double fr, const std::string& stage) {
+        bar(fr, stage);
+        return true;
+    };
     const engine::RunResult r = engine::run(loaded.model, f, eo);
 
     std::vector<render::LineInput> lines;

@@ -308,8 +308,27 @@ RunResult run(const field::Model& model, const field::Field& field, const Engine
     if (field.bounds().empty()) throw std::invalid_argument("the model has no surface (empty bounds)");
     const auto t0 = std::chrono::steady_clock::now();
     const std::uint64_t evals0 = field.evaluations();
+    // Stopping early (budgets, the host's flag, the progress callback): the
+    // run checks between stages and system iterations and, once stopped,
+    // skips the tracing still to do but keeps what was traced.
+    RunResult result;
+    double shown = 0.0;
     auto progress = [&](double f, const std::string& stage) {
-        if (opt.progress) opt.progress(f, stage);
+        shown = std::max(shown, f);
+        if (opt.progress && !opt.progress(shown, stage) && !result.partial) {
+            result.partial = true;
+            result.stop_reason = "stopped";
+        }
+    };
+    auto should_stop = [&] {
+        if (result.partial) return true;
+        if (opt.stop && opt.stop->load(std::memory_order_relaxed)) result.stop_reason = "stopped";
+        else if (opt.max_evals > 0 && field.evaluations() - evals0 >= opt.max_evals) result.stop_reason = "max_evals";
+        else if (opt.time_limit > 0.0 &&
+                 std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() >= opt.time_limit)
+            result.stop_reason = "time_limit";
+        result.partial = !result.stop_reason.empty();
+        return result.partial;
     };
     const field::Camera& camera = model.camera;
 
@@ -379,7 +398,7 @@ RunResult run(const field::Model& model, const field::Field& field, const Engine
     double choose_s = 0.0, run_s = 0.0, commit_s = 0.0;
     using clock = std::chrono::steady_clock;
     auto since = [](clock::time_point t) { return std::chrono::duration<double>(clock::now() - t).count(); };
-    while (stats.tasks < opt.max_tasks) {
+    while (stats.tasks < opt.max_tasks && !should_stop()) {
         auto t_choose = clock::now();
         candidates.update();
         std::vector<Task> batch;
@@ -529,6 +548,10 @@ RunResult run(const field::Model& model, const field::Field& field, const Engine
                               agents::to_string(r.outcome.forward), agents::to_string(r.outcome.backward));
                 for (FeatureLine& part : new_parts(r.outcome, batch[i].feature, traced, ts.criteria.traced_radius)) {
                     traced.add(part.kind, part.points);
+                    if (opt.on_line && !opt.on_line(part) && !result.partial) {
+                        result.partial = true;
+                        result.stop_reason = "stopped";
+                    }
                     traced_lines.push_back(std::move(part));
                 }
             }
@@ -569,7 +592,6 @@ RunResult run(const field::Model& model, const field::Field& field, const Engine
 
     // Hidden line removal on the field, every point of every line.
     progress(0.85, "hidden lines");
-    RunResult result;
     for (const FeatureLine& l : rough.lines) result.lines.push_back({l, {}});
     for (FeatureLine& l : traced_lines) result.lines.push_back({std::move(l), {}});
     std::vector<std::pair<std::size_t, std::size_t>> refs;

@@ -21,6 +21,7 @@
 #include "field/field.hpp"
 #include "field/model.hpp"
 
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -38,8 +39,23 @@ struct EngineOptions {
     std::size_t max_tasks = 20000; ///< budget: tasks over the whole run
     bool explore = true;           ///< explore under-sampled voxels after the outlines
     int neighbourhood = 3;         ///< n of the priority neighbourhood (§3.3)
-    /// Called with (fraction done, stage) from the manager's thread.
-    std::function<void(double, const std::string&)> progress;
+    /// Budget: field evaluations of the run (0: none). A run over budget
+    /// stops at the next check (between system iterations and stages) and
+    /// returns what it traced, marked partial.
+    std::uint64_t max_evals = 0;
+    /// Budget: wall-clock seconds (0: none); as max_evals.
+    double time_limit = 0.0;
+    /// Set by the host (another thread, a signal handler) to stop the run
+    /// gracefully; as max_evals. May be null.
+    const std::atomic<bool>* stop = nullptr;
+    /// Called with (fraction done, stage) from the manager's thread, with
+    /// fractions that never decrease; returning false stops the run as
+    /// `stop` does.
+    std::function<bool(double, const std::string&)> progress;
+    /// Called from the manager's thread for every traced line as it is
+    /// committed (before line ends are linked); returning false stops the
+    /// run as `stop` does.
+    std::function<bool(const blackboard::FeatureLine&)> on_line;
 };
 
 /// A line of the result with its per-point visibility (SPEC §5.1).
@@ -63,6 +79,10 @@ struct RunStats {
 struct RunResult {
     std::vector<OutputLine> lines;  ///< rough lines first, then traced ones
     RunStats stats;
+    /// The run stopped before it was done (budget, `stop`, or the progress
+    /// callback); `lines` hold what was traced until then, with visibility.
+    bool partial = false;
+    std::string stop_reason;  ///< why, when partial: "max_evals", "time_limit", "stopped"
 };
 
 /// @brief Runs the smarticle system on a model (automatic mode, §3.3: trace
