@@ -57,67 +57,78 @@ std::optional<SurfacePoint> ContourTracer::snap(field::Evaluator& ev, const glm:
     return q;
 }
 
-Termination ContourTracer::walk(Smarticle& sm, const SurfacePoint& start, glm::dvec3 dir,
-                                std::vector<SurfacePoint>& out) const {
-    field::Evaluator& ev = sm.evaluator();
-    SurfacePoint p = start;
-    while (true) {
-        const glm::dvec3 d = predictor(ev, p, dir);
+namespace {
+
+// One smarticle on the zero set: the predictor–corrector step is its
+// proposal.
+class ContourBehaviour final : public Behaviour {
+public:
+    ContourBehaviour(const ContourTracer& tracer, const TraceSettings& s) : t_(tracer), s_(s) {}
+
+    std::optional<SurfacePoint> begin(Team& team, const glm::dvec3& seed) override {
+        field::Evaluator& ev = team.evaluator();
+        const auto s0 = t_.snap(ev, seed, glm::dvec3(0.0));
+        if (!s0) return std::nullopt;
+        team[0].start(*s0);
+        start_ = p_ = *s0;
+        d0_ = dir_ = t_.predictor(ev, *s0, glm::dvec3(0.0));
+        return s0;
+    }
+    void turn(Team& team) override {
+        team[0].jump(start_);
+        p_ = start_;
+        dir_ = -d0_;
+    }
+    Proposal propose(Team& team, std::size_t) override {
+        field::Evaluator& ev = team.evaluator();
+        const glm::dvec3 d = t_.predictor(ev, p_, dir_);
+        d_ = d;
         Proposal prop;
         // The step halves where the surface turns fast (smooth but with a
         // wide angle between the two gradients) or the correctors fail.
         for (double step = s_.step, tries = 0; tries < 4; step *= 0.5, ++tries) {
             std::optional<SurfacePoint> q;
-            if (glm::dot(d, d) > 0.0) q = snap(ev, p.position + step * d, d);
+            if (glm::dot(d, d) > 0.0) q = t_.snap(ev, p_.position + step * d, d);
             // A corrector that jumped far (to another part of the surface) lost the feature.
-            prop.converged = q && glm::length(q->position - p.position) <= 3.0 * step;
+            prop.converged = q && glm::length(q->position - p_.position) <= 3.0 * step;
             prop.crease = false;
             if (!prop.converged) continue;
             prop.point = *q;
-            if (straddles(p.gradient, q->gradient, s_.step_straddle_angle)) {
-                // identify feature point: where the path met a discontinuity, if it is one.
-                if (auto c = find_discontinuity(ev, p, *q, s_.confirm_angle, s_.precision, s_.surface_steps)) {
-                    if (tries == 0) sm.identify({c->point.position, FeatureKind::crease});
+            if (straddles(p_.gradient, q->gradient, s_.step_straddle_angle)) {
+                // Where the path meets a discontinuity, if it is one, the
+                // smarticle notices a crease point.
+                if (auto c = find_discontinuity(ev, p_, *q, s_.confirm_angle, s_.precision, s_.surface_steps)) {
+                    if (tries == 0) team[0].notice({c->point.position, FeatureKind::crease});
                     prop.crease = true;
                     continue;  // a shorter step may still reach closer to the crease
                 }
             }
-            if (gradient_angle(p.gradient, q->gradient) <= 0.25) break;
+            if (gradient_angle(p_.gradient, q->gradient) <= 0.25) break;
         }
-        const Situation sit = sm.sense(prop);
-        const auto [action, why] = sm.decide(sit, prop);
-        if (why == Termination::looped) out.push_back(prop.point);  // the last point before the start
-        if (action != Action::move) return why;
-        sm.move(prop.point);
-        out.push_back(prop.point);
-        dir = set_ == ZeroSet::silhouette ? d : unit_or_zero(prop.point.position - p.position);
-        p = prop.point;
+        prop.line_point = prop.point;
+        return prop;
     }
-}
+    void moved(Team&, std::span<const Proposal> props) override {
+        const SurfacePoint& q = props[0].point;
+        dir_ = t_.set() == ZeroSet::silhouette ? d_ : unit_or_zero(q.position - p_.position);
+        p_ = q;
+    }
+
+private:
+    const ContourTracer t_;
+    const TraceSettings& s_;
+    SurfacePoint start_, p_;
+    glm::dvec3 d0_{0.0}, dir_{0.0}, d_{0.0};
+};
+
+}  // namespace
+
+std::unique_ptr<Behaviour> ContourTracer::behaviour() const { return std::make_unique<ContourBehaviour>(*this, s_); }
 
 TraceOutcome ContourTracer::trace(Smarticle& sm, const glm::dvec3& seed) const {
-    TraceOutcome out;
-    field::Evaluator& ev = sm.evaluator();
-    const auto s0 = snap(ev, seed, glm::dvec3(0.0));
-    if (!s0) {
-        out.forward = out.backward = Termination::lost;
-        return out;
-    }
-    sm.start(*s0);
-    const glm::dvec3 d0 = predictor(ev, *s0, glm::dvec3(0.0));
-    std::vector<SurfacePoint> fwd, bwd;
-    out.forward = walk(sm, *s0, d0, fwd);
-    if (out.forward == Termination::looped) {
-        out.closed = true;
-    } else {
-        sm.jump(*s0);
-        out.backward = walk(sm, *s0, -d0, bwd);
-    }
-    sm.stop();
-    out.points.assign(bwd.rbegin(), bwd.rend());
-    out.points.push_back(*s0);
-    out.points.insert(out.points.end(), fwd.begin(), fwd.end());
-    return out;
+    ContourBehaviour b(*this, s_);
+    Team team({&sm});
+    return run_team(team, b, seed);
 }
 
 }  // namespace smarticles::agents

@@ -16,7 +16,7 @@
 // at the step limit. A path that does not loop is traced both ways from its
 // seed.
 
-#include "agents/tracing.hpp"
+#include "agents/behaviour.hpp"
 
 #include <optional>
 
@@ -29,6 +29,7 @@ public:
     ContourTracer(ZeroSet set, const field::Camera& camera, const TraceSettings& settings)
         : set_(set), camera_(camera), s_(settings) {}
 
+    [[nodiscard]] ZeroSet set() const { return set_; }
     /// The scalar whose zero set is traced, at a surface point.
     double scalar(field::Evaluator& ev, const SurfacePoint& p) const;
 
@@ -36,13 +37,17 @@ public:
     /// direction, or zero to take the predictor's).
     std::optional<SurfacePoint> snap(field::Evaluator& ev, const glm::dvec3& p, glm::dvec3 dir) const;
 
-    /// Traces from a seed near the feature; the smarticle's history records
-    /// every sample and its outbox the reports.
+    /// The predictor's direction at p, oriented like `previous`.
+    glm::dvec3 predictor(field::Evaluator& ev, const SurfacePoint& p, const glm::dvec3& previous) const;
+
+    /// Traces from a seed near the feature with one smarticle, through the
+    /// smarticle's loop (run_team); its history records every sample.
     TraceOutcome trace(Smarticle& smarticle, const glm::dvec3& seed) const;
 
+    /// The behaviour of one task.
+    std::unique_ptr<Behaviour> behaviour() const;
+
 private:
-    glm::dvec3 predictor(field::Evaluator& ev, const SurfacePoint& p, const glm::dvec3& previous) const;
-    Termination walk(Smarticle& sm, const SurfacePoint& start, glm::dvec3 dir, std::vector<SurfacePoint>& out) const;
 
     ZeroSet set_;
     const field::Camera& camera_;

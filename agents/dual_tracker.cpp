@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <limits>
 #include <cmath>
 #include <numbers>
 
@@ -17,16 +18,16 @@ constexpr double kMaxSideTurn = std::numbers::pi / 6.0;  // 30°
 // own tangent plane and perpendicular to the feature (D = ∇f_l × ∇f_r), on
 // the side away from the other part: the groove between two parts pulls a
 // point moved any other way onto the crease itself.
-DualTracker::Team DualTracker::place(field::Evaluator& ev, const glm::dvec3& at, const glm::dvec3& g_left,
+DualTracker::Sides DualTracker::place(field::Evaluator& ev, const glm::dvec3& at, const glm::dvec3& g_left,
                                      const glm::dvec3& g_right, double kappa) const {
-    Team team;
+    Sides team;
     team.left = step_off(ev, at, g_left, g_right, kappa, s_.surface_steps);
     team.right = step_off(ev, at, g_right, g_left, kappa, s_.surface_steps);
     team.feature = correct_to_surface(ev, at, s_.surface_steps);
     return team;
 }
 
-std::optional<DualTracker::Team> DualTracker::first_straddle(field::Evaluator& ev, const glm::dvec3& seed,
+std::optional<DualTracker::Sides> DualTracker::first_straddle(field::Evaluator& ev, const glm::dvec3& seed,
                                                              std::mt19937_64& rng) const {
     const SurfacePoint c = correct_to_surface(ev, seed, s_.surface_steps);
     glm::dvec3 t1, t2;
@@ -55,7 +56,7 @@ std::optional<DualTracker::Team> DualTracker::first_straddle(field::Evaluator& e
             }
         if (best > s_.confirm_angle)
             if (auto d = find_discontinuity(ev, probe[bi], probe[bj], s_.confirm_angle, s_.precision, s_.surface_steps))
-                return Team{probe[bi], probe[bj], d->point};
+                return Sides{probe[bi], probe[bj], d->point};
         // In a groove the probes that cross the crease come back onto it,
         // not onto the other part; where they started, inside the other
         // part, its gradient shows.
@@ -66,9 +67,9 @@ std::optional<DualTracker::Team> DualTracker::first_straddle(field::Evaluator& e
             if (raw[k].value > ev.field().iso() && a > widest) { widest = a; other = k; }
         }
         if (other < 0) continue;
-        const Team t = place(ev, c.position, c.gradient, raw[other].gradient, radius);
+        const Sides t = place(ev, c.position, c.gradient, raw[other].gradient, radius);
         if (auto d = find_discontinuity(ev, t.left, t.right, s_.confirm_angle, s_.precision, s_.surface_steps))
-            return Team{t.left, t.right, d->point};
+            return Sides{t.left, t.right, d->point};
         spdlog::debug("dual tracker: no discontinuity between probes at radius {} (angle {})", radius, best);
     }
     spdlog::debug("dual tracker: no straddle around ({}, {}, {}), |f - iso| = {}", seed.x, seed.y, seed.z,
@@ -81,34 +82,61 @@ void DualTracker::identify_silhouette(Smarticle& sm, const SurfacePoint& a, cons
     const double sb = glm::dot(unit_or_zero(b.gradient), camera_.view_vector(b.position));
     if ((sa < 0.0) != (sb < 0.0) && !straddles(a.gradient, b.gradient, s_.step_straddle_angle)) {
         const double t = sa / (sa - sb);
-        sm.identify({a.position + t * (b.position - a.position), FeatureKind::silhouette});
+        sm.notice({a.position + t * (b.position - a.position), FeatureKind::silhouette});
     }
 }
 
-Termination DualTracker::walk(Smarticle& left, Smarticle& right, Team team, glm::dvec3 dir,
-                              std::vector<SurfacePoint>& out) const {
-    field::Evaluator& ev = left.evaluator();
-    // Near a junction the straddle points meet the third surface before the
-    // feature does: the team closes in (κ and the step shrink together) and
-    // goes on, down to a sixteenth of its size, before it gives up.
-    double scale = 1.0;
-    auto surface = [&](const glm::dvec3& p) { return correct_to_surface(ev, p, s_.surface_steps); };
-    while (true) {
-        const double kappa = scale * straddle_distance();
-        // Eq 5.14, normalised and oriented like the previous step.
-        glm::dvec3 d = unit_or_zero(glm::cross(team.left.gradient, team.right.gradient));
-        if (glm::dot(d, dir) < 0.0) d = -d;
-        Proposal prop;
-        prop.converged = false;
-        Team next = team;
-        // The step halves where the feature turns fast (the straddle points
-        // would leave it on the outside of the bend) or is lost.
-        for (double step = scale * s_.step, tries = 0; tries < 5 && !prop.converged && glm::dot(d, d) > 0.0;
-             step *= 0.5, ++tries) {
-            next = team;
-            const SurfacePoint from_left = next.left, from_right = next.right;
-            next.left = surface(from_left.position + step * d);
-            next.right = surface(from_right.position + step * d);
+namespace {
+
+// The team of two either side of the discontinuity. Each member proposes
+// its own step along D (eq 5.14) from the step's start; settle() applies
+// the corrections that need both (crossing, racetrack, the feature point
+// between them, W), or shortens the step, or closes in.
+class DualBehaviour final : public Behaviour {
+public:
+    DualBehaviour(const DualTracker& tracker, std::uint64_t seed)
+        : t_(tracker), s_(tracker.settings()), rng_(seed) {}
+
+    std::optional<SurfacePoint> begin(Team& team, const glm::dvec3& seed) override {
+        const auto sides = t_.first_straddle(team.evaluator(), seed, rng_);
+        if (!sides) return std::nullopt;
+        // The left smarticle decides for the team; the right one follows
+        // (it knows where its mate is) and has no criteria of its own.
+        team[1].criteria = Criteria{};
+        team[1].criteria.max_steps = std::numeric_limits<std::size_t>::max();
+        team[0].start(sides->left);
+        team[1].start(sides->right);
+        start_ = *sides;
+        d0_ = unit_or_zero(glm::cross(sides->left.gradient, sides->right.gradient));
+        reset(d0_);
+        return sides->feature;
+    }
+    void turn(Team& team) override {
+        team[0].jump(start_.left);
+        team[1].jump(start_.right);
+        reset(-d0_);
+    }
+    Proposal propose(Team& team, std::size_t member) override {
+        if (member == 0) {
+            d_ = unit_or_zero(glm::cross(sides_.left.gradient, sides_.right.gradient));
+            if (glm::dot(d_, dir_) < 0.0) d_ = -d_;
+        }
+        const double step = scale_ * s_.step * std::ldexp(1.0, -tries_);
+        const SurfacePoint& from = member == 0 ? sides_.left : sides_.right;
+        Proposal p;
+        p.point = surface(team, from.position + step * d_);
+        return p;
+    }
+    Settled settle(Team& team, std::span<Proposal> props) override {
+        field::Evaluator& ev = team.evaluator();
+        const double kappa = scale_ * t_.straddle_distance();
+        const double step = scale_ * s_.step * std::ldexp(1.0, -tries_);
+        bool converged = false;
+        DualTracker::Sides next = sides_;
+        if (glm::dot(d_, d_) > 0.0) {
+            next.left = props[0].point;
+            next.right = props[1].point;
+            const SurfacePoint &from_left = sides_.left, &from_right = sides_.right;
             // Crossing correction: a side that crossed the feature (its
             // gradient now resembles the other side's) goes back across it
             // along the line between the straddle points.
@@ -117,100 +145,113 @@ Termination DualTracker::walk(Smarticle& left, Smarticle& right, Team team, glm:
                 return gradient_angle(moved.gradient, other.gradient) < gradient_angle(moved.gradient, own.gradient);
             };
             for (int k = 0; k < 2 && crossed(next.left, from_left, from_right); ++k)
-                next.left = surface(next.left.position + across);
+                next.left = surface(team, next.left.position + across);
             for (int k = 0; k < 2 && crossed(next.right, from_right, from_left); ++k)
-                next.right = surface(next.right.position - across);
+                next.right = surface(team, next.right.position - across);
             // Racetrack correction: right into the plane through left ⟂ D.
-            next.right = surface(next.right.position - glm::dot(next.right.position - next.left.position, d) * d);
+            next.right = surface(team, next.right.position - glm::dot(next.right.position - next.left.position, d_) * d_);
             auto f = find_discontinuity(ev, next.left, next.right, s_.confirm_angle, s_.precision, s_.surface_steps);
             if (!f) {
                 // The sides fell onto one part (a groove): place them again
                 // around the predicted feature point.
-                next = place(ev, team.feature.position + step * d, team.left.gradient, team.right.gradient, kappa);
+                next = t_.place(ev, sides_.feature.position + step * d_, sides_.left.gradient, sides_.right.gradient, kappa);
                 f = find_discontinuity(ev, next.left, next.right, s_.confirm_angle, s_.precision, s_.surface_steps);
             }
-            if (!f) continue;
-            next.feature = f->point;
-            // Straddle corrector W (eq 5.15), then back to the surface (eq 5.16).
-            const Team before = next;
-            for (SurfacePoint* side : {&next.left, &next.right}) {
-                const glm::dvec3 to_f = next.feature.position - side->position;
-                const double l = glm::length(to_f);
-                if (l > 0.0) *side = surface(side->position + (to_f / l) * (l - kappa));
-            }
-            if (!straddles(next.left.gradient, next.right.gradient, s_.confirm_angle)) {
-                next = place(ev, next.feature.position, before.left.gradient, before.right.gradient, kappa);
+            if (f) {
                 next.feature = f->point;
+                // Straddle corrector W (eq 5.15), then back to the surface (eq 5.16).
+                const DualTracker::Sides before = next;
+                for (SurfacePoint* side : {&next.left, &next.right}) {
+                    const glm::dvec3 to_f = next.feature.position - side->position;
+                    const double l = glm::length(to_f);
+                    if (l > 0.0) *side = surface(team, side->position + (to_f / l) * (l - kappa));
+                }
+                if (!straddles(next.left.gradient, next.right.gradient, s_.confirm_angle)) {
+                    next = t_.place(ev, next.feature.position, before.left.gradient, before.right.gradient, kappa);
+                    next.feature = f->point;
+                }
+                // The same two parts still meet there: where a third part
+                // comes close, a side may land on it and the team would
+                // follow the crease it shares with that part.
+                const bool same_parts = gradient_angle(f->left.gradient, sides_.left.gradient) <= kMaxSideTurn &&
+                                        gradient_angle(f->right.gradient, sides_.right.gradient) <= kMaxSideTurn;
+                converged = same_parts && glm::length(next.feature.position - sides_.feature.position) <= 3.0 * step;
             }
-            // The same two parts still meet there: where a third part comes
-            // close, a side may land on it and the team would follow the
-            // crease it shares with that part.
-            const bool same_parts = gradient_angle(f->left.gradient, team.left.gradient) <= kMaxSideTurn &&
-                                    gradient_angle(f->right.gradient, team.right.gradient) <= kMaxSideTurn;
-            prop.converged = same_parts && glm::length(next.feature.position - team.feature.position) <= 3.0 * step;
-            prop.point = next.feature;
         }
-        if (!prop.converged) {
-            if (scale <= 1.0 / 16.0) return Termination::feature_ended;
-            scale *= 0.25;
-            for (SurfacePoint* side : {&team.left, &team.right}) {
-                const glm::dvec3 to_side = side->position - team.feature.position;
-                const double l = glm::length(to_side);
-                if (l > 0.0) *side = surface(team.feature.position + (scale * straddle_distance() / l) * to_side);
-            }
-            continue;
+        if (converged) {
+            props[0].point = next.left;
+            props[1].point = next.right;
+            props[0].line_point = props[1].line_point = next.feature;
+            next_ = next;
+            return Settled::ok;
         }
-        // The left smarticle decides for the team; the right one follows
-        // (communicate: it knows where its mate is).
-        const Situation sit = left.sense(prop);
-        const auto [action, why] = left.decide(sit, prop);
-        if (why == Termination::looped) out.push_back(next.feature);  // the last point before the start
-        if (action != Action::move) return why;
-        left.move(next.left);
-        right.move(next.right);
-        identify_silhouette(left, team.left, next.left);
-        identify_silhouette(right, team.right, next.right);
-        out.push_back(next.feature);
-        dir = d;
-        team = next;
+        // The step halves where the feature turns fast (the straddle points
+        // would leave it on the outside of the bend) or is lost.
+        if (++tries_ < 5 && glm::dot(d_, d_) > 0.0) return Settled::retry;
+        // Near a junction the straddle points meet the third surface before
+        // the feature does: the team closes in (κ and the step shrink
+        // together) and goes on, down to a sixteenth of its size, before it
+        // gives up.
+        tries_ = 0;
+        if (scale_ <= 1.0 / 16.0) {
+            props[0].ended = Termination::feature_ended;
+            return Settled::lost;
+        }
+        scale_ *= 0.25;
+        for (SurfacePoint* side : {&sides_.left, &sides_.right}) {
+            const glm::dvec3 to_side = side->position - sides_.feature.position;
+            const double l = glm::length(to_side);
+            if (l > 0.0) *side = surface(team, sides_.feature.position + (scale_ * t_.straddle_distance() / l) * to_side);
+        }
+        return Settled::retry;
     }
+    void moved(Team& team, std::span<const Proposal>) override {
+        t_.identify_silhouette(team[0], sides_.left, next_.left);
+        t_.identify_silhouette(team[1], sides_.right, next_.right);
+        dir_ = d_;
+        sides_ = next_;
+        tries_ = 0;
+        end_ = next_.feature;
+    }
+    void finish(Team& team, Termination why) override {
+        // Where the crease ended (a junction, most often), the creases that
+        // meet it there are feature points for other teams.
+        if (why == Termination::feature_ended) t_.identify_branches(team[0], end_);
+    }
+
+private:
+    void reset(const glm::dvec3& dir) {
+        sides_ = start_;
+        dir_ = dir;
+        scale_ = 1.0;
+        tries_ = 0;
+        end_ = start_.feature;
+    }
+    SurfacePoint surface(Team& team, const glm::dvec3& p) const {
+        return correct_to_surface(team.evaluator(), p, s_.surface_steps);
+    }
+
+    const DualTracker t_;
+    const TraceSettings& s_;
+    std::mt19937_64 rng_;
+    DualTracker::Sides start_, sides_, next_;
+    SurfacePoint end_;
+    glm::dvec3 d0_{0.0}, dir_{0.0}, d_{0.0};
+    double scale_ = 1.0;
+    int tries_ = 0;
+};
+
+}  // namespace
+
+std::unique_ptr<Behaviour> DualTracker::behaviour(std::uint64_t seed) const {
+    return std::make_unique<DualBehaviour>(*this, seed);
 }
 
 TraceOutcome DualTracker::trace(Smarticle& left, Smarticle& right, const glm::dvec3& seed,
                                 std::mt19937_64& rng) const {
-    TraceOutcome out;
-    field::Evaluator& ev = left.evaluator();
-    const auto team = first_straddle(ev, seed, rng);
-    if (!team) {
-        out.forward = out.backward = Termination::lost;
-        return out;
-    }
-    left.start(team->left);
-    right.start(team->right);
-    left.mate = &right;
-    right.mate = &left;
-    const glm::dvec3 d0 = unit_or_zero(glm::cross(team->left.gradient, team->right.gradient));
-    std::vector<SurfacePoint> fwd, bwd;
-    out.forward = walk(left, right, *team, d0, fwd);
-    if (out.forward == Termination::looped) {
-        out.closed = true;
-    } else {
-        left.jump(team->left);
-        right.jump(team->right);
-        out.backward = walk(left, right, *team, -d0, bwd);
-    }
-    left.stop();
-    right.stop();
-    // Where the crease ended (a junction, most often), the creases that
-    // meet it there are feature points for other teams.
-    if (out.forward == Termination::feature_ended)
-        identify_branches(left, fwd.empty() ? team->feature : fwd.back());
-    if (out.backward == Termination::feature_ended)
-        identify_branches(left, bwd.empty() ? team->feature : bwd.back());
-    out.points.assign(bwd.rbegin(), bwd.rend());
-    out.points.push_back(team->feature);
-    out.points.insert(out.points.end(), fwd.begin(), fwd.end());
-    return out;
+    DualBehaviour b(*this, rng());
+    Team team({&left, &right});
+    return run_team(team, b, seed);
 }
 
 void DualTracker::identify_branches(Smarticle& sm, const SurfacePoint& end) const {
@@ -229,7 +270,7 @@ void DualTracker::identify_branches(Smarticle& sm, const SurfacePoint& end) cons
         if (std::abs(a.value - iso) > 1e-6 || std::abs(b.value - iso) > 1e-6) continue;
         if (!straddles(a.gradient, b.gradient, s_.crease_angle)) continue;
         if (const auto d = find_discontinuity(ev, a, b, s_.confirm_angle, s_.precision, s_.surface_steps))
-            sm.identify({d->point.position, FeatureKind::crease});
+            sm.notice({d->point.position, FeatureKind::crease});
     }
 }
 

@@ -25,7 +25,7 @@
 // Where the crease ended, the creases branching off on a ring one step
 // around the end are identified for other teams.
 
-#include "agents/tracing.hpp"
+#include "agents/behaviour.hpp"
 
 #include <random>
 
@@ -35,27 +35,31 @@ class DualTracker {
 public:
     DualTracker(const field::Camera& camera, const TraceSettings& settings) : camera_(camera), s_(settings) {}
 
-    /// Traces the crease nearest a seed with the team (left, right); `rng`
-    /// jitters the probes that find the first straddle points.
+    /// Traces the crease nearest a seed with the team (left, right), through
+    /// the smarticle's loop (run_team); `rng` jitters the probes that find
+    /// the first straddle points.
     TraceOutcome trace(Smarticle& left, Smarticle& right, const glm::dvec3& seed, std::mt19937_64& rng) const;
+
+    /// The behaviour of one task, its probes jittered from `seed`.
+    std::unique_ptr<Behaviour> behaviour(std::uint64_t seed) const;
 
     /// κ_dist: how far each straddle point keeps from the feature.
     [[nodiscard]] double straddle_distance() const { return 0.25 * s_.step; }
 
-private:
-    struct Team {
+    /// The straddle points either side of the feature, and the feature point between.
+    struct Sides {
         SurfacePoint left, right, feature;
     };
-    Team place(field::Evaluator& ev, const glm::dvec3& at, const glm::dvec3& g_left, const glm::dvec3& g_right,
+    Sides place(field::Evaluator& ev, const glm::dvec3& at, const glm::dvec3& g_left, const glm::dvec3& g_right,
                double kappa) const;
-    std::optional<Team> first_straddle(field::Evaluator& ev, const glm::dvec3& seed, std::mt19937_64& rng) const;
-    Termination walk(Smarticle& left, Smarticle& right, Team team, glm::dvec3 dir,
-                     std::vector<SurfacePoint>& out) const;
+    std::optional<Sides> first_straddle(field::Evaluator& ev, const glm::dvec3& seed, std::mt19937_64& rng) const;
     void identify_silhouette(Smarticle& sm, const SurfacePoint& a, const SurfacePoint& b) const;
     /// Crease points on a ring one step around a point where a crease
     /// ended: the creases that branch there.
     void identify_branches(Smarticle& sm, const SurfacePoint& end) const;
+    const TraceSettings& settings() const { return s_; }
 
+private:
     const field::Camera& camera_;
     const TraceSettings& s_;
 };

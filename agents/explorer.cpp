@@ -18,51 +18,100 @@ void Explorer::identify_curvature(Smarticle& sm) const {
     if ((a.mean_curvature < 0.0) == (b.mean_curvature < 0.0) || flat(a) || flat(b)) return;
     if (straddles(a.gradient, b.gradient, s_.step_straddle_angle)) return;  // across a crease, not a zero of H
     const double t = a.mean_curvature / (a.mean_curvature - b.mean_curvature);
-    sm.identify({a.position + t * (b.position - a.position), FeatureKind::curvature});
+    sm.notice({a.position + t * (b.position - a.position), FeatureKind::curvature});
+}
+
+namespace {
+
+// Path following on the horizontal plane through the start (§5.4.3), a
+// given length each way.
+class ExploreBehaviour final : public Behaviour {
+public:
+    ExploreBehaviour(const Explorer& explorer, double length)
+        : e_(explorer), s_(explorer.settings()), length_(length), step_(0.5 * explorer.settings().step) {}
+
+    std::optional<SurfacePoint> begin(Team& team, const glm::dvec3& start) override {
+        field::Evaluator& ev = team.evaluator();
+        const SurfacePoint s0 = correct_to_surface(ev, start, s_.surface_steps);
+        if (std::abs(s0.value - ev.field().iso()) > 1e-6) return std::nullopt;  // not near the surface
+        // An explorer samples where no path went: it crosses lines and its
+        // own path freely, and stops where paths sampled before.
+        Criteria& c = team[0].criteria;
+        c.traced_radius = 0.0;
+        c.loop_radius = 0.0;
+        c.stop_in_sampled = true;
+        team[0].start(s0);
+        s0_ = p_ = s0;
+        return s0;
+    }
+    void turn(Team& team) override {
+        team[0].jump(s0_);
+        p_ = s0_;
+        prev_ = glm::dvec3(0.0);
+        walked_ = 0.0;
+        sign_ = -1.0;
+    }
+    Proposal propose(Team& team, std::size_t) override {
+        Proposal prop;
+        if (walked_ >= length_) {
+            prop.ended = Termination::done;
+            return prop;
+        }
+        field::Evaluator& ev = team.evaluator();
+        const glm::dvec3 up(0.0, 1.0, 0.0);
+        d_ = unit_or_zero(glm::cross(p_.gradient, up));  // contour of the horizontal plane
+        if (glm::dot(d_, d_) == 0.0) {
+            prop.ended = Termination::lost;
+            return prop;
+        }
+        if (glm::dot(prev_, prev_) > 0.0 ? glm::dot(d_, prev_) < 0.0 : sign_ < 0.0) d_ = -d_;
+        glm::dvec3 x = p_.position + step_ * d_;
+        x.y = s0_.position.y;
+        prop.point = prop.line_point = correct_to_surface(ev, x, s_.surface_steps);
+        prop.converged = std::abs(prop.point.value - ev.field().iso()) < 1e-6 &&
+                         glm::length(prop.point.position - p_.position) < 3.0 * step_;
+        return prop;
+    }
+    void moved(Team& team, std::span<const Proposal> props) override {
+        const SurfacePoint& q = props[0].point;
+        Smarticle& sm = team[0];
+        // Feature points along the path (§5.6).
+        if (straddles(p_.gradient, q.gradient, s_.step_straddle_angle)) {
+            if (auto c = find_discontinuity(team.evaluator(), p_, q, s_.confirm_angle, s_.precision, s_.surface_steps))
+                sm.notice({c->point.position, FeatureKind::crease});
+        } else {
+            const field::Camera& cam = e_.camera();
+            const double a = glm::dot(unit_or_zero(p_.gradient), cam.view_vector(p_.position));
+            const double b = glm::dot(unit_or_zero(q.gradient), cam.view_vector(q.position));
+            if ((a < 0.0) != (b < 0.0))
+                sm.notice({p_.position + (a / (a - b)) * (q.position - p_.position), FeatureKind::silhouette});
+        }
+        e_.identify_curvature(sm);
+        walked_ += glm::length(q.position - p_.position);
+        prev_ = d_;
+        p_ = q;
+    }
+
+private:
+    const Explorer e_;
+    const TraceSettings& s_;
+    double length_, step_;
+    SurfacePoint s0_, p_;
+    glm::dvec3 prev_{0.0}, d_{0.0};
+    double walked_ = 0.0;
+    double sign_ = 1.0;
+};
+
+}  // namespace
+
+std::unique_ptr<Behaviour> Explorer::behaviour(double length) const {
+    return std::make_unique<ExploreBehaviour>(*this, length);
 }
 
 void Explorer::explore(Smarticle& sm, const glm::dvec3& start, double length) const {
-    field::Evaluator& ev = sm.evaluator();
-    const glm::dvec3 up(0.0, 1.0, 0.0);
-    const SurfacePoint s0 = correct_to_surface(ev, start, s_.surface_steps);
-    if (std::abs(s0.value - ev.field().iso()) > 1e-6) return;  // not near the surface
-    sm.start(s0);
-    const double step = 0.5 * s_.step;
-    for (const double sign : {1.0, -1.0}) {
-        if (sign < 0.0) sm.jump(s0);
-        SurfacePoint p = s0;
-        glm::dvec3 prev(0.0);
-        for (double walked = 0.0; walked < length;) {
-            glm::dvec3 d = unit_or_zero(glm::cross(p.gradient, up));  // contour of the horizontal plane
-            if (glm::dot(d, d) == 0.0) break;
-            if (glm::dot(prev, prev) > 0.0 ? glm::dot(d, prev) < 0.0 : sign < 0.0) d = -d;
-            glm::dvec3 x = p.position + step * d;
-            x.y = s0.position.y;
-            SurfacePoint q = correct_to_surface(ev, x, s_.surface_steps);
-            Proposal prop;
-            prop.point = q;
-            prop.converged = std::abs(q.value - ev.field().iso()) < 1e-6 && glm::length(q.position - p.position) < 3.0 * step;
-            const Situation sit = sm.sense(prop);
-            const auto [action, why] = sm.decide(sit, prop);
-            if (action != Action::move) break;
-            // identify feature point along the path (§5.6).
-            if (straddles(p.gradient, q.gradient, s_.step_straddle_angle)) {
-                if (auto c = find_discontinuity(ev, p, q, s_.confirm_angle, s_.precision, s_.surface_steps))
-                    sm.identify({c->point.position, FeatureKind::crease});
-            } else {
-                const double a = glm::dot(unit_or_zero(p.gradient), camera_.view_vector(p.position));
-                const double b = glm::dot(unit_or_zero(q.gradient), camera_.view_vector(q.position));
-                if ((a < 0.0) != (b < 0.0))
-                    sm.identify({p.position + (a / (a - b)) * (q.position - p.position), FeatureKind::silhouette});
-            }
-            sm.move(q);
-            identify_curvature(sm);
-            walked += glm::length(q.position - p.position);
-            prev = d;
-            p = q;
-        }
-    }
-    sm.stop();
+    ExploreBehaviour b(*this, length);
+    Team team({&sm});
+    run_team(team, b, start);
 }
 
 }  // namespace smarticles::agents

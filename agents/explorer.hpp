@@ -11,7 +11,7 @@
 // the identified points that no traced line covers into tracing tasks, so
 // that features the rough polygonisation missed are found.
 
-#include "agents/tracing.hpp"
+#include "agents/behaviour.hpp"
 
 namespace smarticles::agents {
 
@@ -19,11 +19,20 @@ class Explorer {
 public:
     Explorer(const field::Camera& camera, const TraceSettings& settings) : camera_(camera), s_(settings) {}
 
-    /// Walks from `start` for at most `length` both ways along the contour.
+    /// Walks from `start` for at most `length` both ways along the contour,
+    /// through the smarticle's loop (run_team).
     void explore(Smarticle& sm, const glm::dvec3& start, double length) const;
 
-private:
+    /// The behaviour of one task, walking at most `length` each way.
+    std::unique_ptr<Behaviour> behaviour(double length) const;
+
+    /// Notices a mean-curvature sign change between the last two samples of
+    /// the smarticle's history.
     void identify_curvature(Smarticle& sm) const;
+    const field::Camera& camera() const { return camera_; }
+    const TraceSettings& settings() const { return s_; }
+
+private:
 
     const field::Camera& camera_;
     const TraceSettings& s_;

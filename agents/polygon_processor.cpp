@@ -133,7 +133,7 @@ private:
 
     field::Evaluator& evaluator() {
         auto& e = evaluators_.local();
-        if (!e) e = std::make_unique<field::Evaluator>(field_);
+        if (!e) e = std::make_unique<field::Evaluator>(field_, opt_.counter);
         return *e;
     }
 

@@ -29,6 +29,8 @@ struct PolygonProcessingOptions {
     int surface_steps = 8;           ///< cap on Newton steps back to the surface (SPEC §2.4)
     /// |H| below this over the voxel size counts as flat (no sign to change).
     double flat_curvature_scale = 0.02;
+    /// A run's own evaluation counter (null: only the Field's).
+    field::EvaluationCounter* counter = nullptr;
 };
 
 struct RoughFeatures {

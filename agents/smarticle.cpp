@@ -71,13 +71,35 @@ std::string_view to_string(Termination t) {
     case Termination::feature_ended: return "feature ended";
     case Termination::max_steps: return "max steps";
     case Termination::left_model: return "left the model";
+    case Termination::reached_sampled: return "reached a sampled voxel";
+    case Termination::done: return "done";
     }
     return "?";
 }
 
-Smarticle::Smarticle(std::uint64_t id, const blackboard::Blackboard& board, const TracedIndex& traced,
+Smarticle::Smarticle(std::uint64_t id, blackboard::Blackboard& board, const TracedIndex& traced,
                      field::Evaluator& evaluator)
-    : id_(id), board_(board), traced_(traced), ev_(evaluator) {}
+    : id_(id), board_(board), traced_(traced), ev_(&evaluator) {}
+
+Smarticle::Smarticle(std::uint64_t id, blackboard::Blackboard& board, const TracedIndex& traced)
+    : id_(id), board_(board), traced_(traced), ev_(nullptr) {}
+
+void Smarticle::assign(field::Evaluator& evaluator, std::uint64_t task, std::uint32_t member) {
+    ev_ = &evaluator;
+    order_base_ = inbox_order(task, member);
+    sequence_ = 0;
+    mates_.clear();
+    history_.clear();
+    own_cells_.clear();
+    noticed_.clear();
+    told_.reset();
+    segment_begin_ = 0;
+    travelled_ = 0.0;
+    in_voxel_ = false;
+    std::vector<Decision>* trace = log_.trace;
+    log_ = {};
+    log_.trace = trace;
+}
 
 std::uint64_t Smarticle::own_cell(const glm::dvec3& p, int di, int dj, int dk) const {
     const double cell = std::max(criteria.loop_radius, 1e-12);
@@ -91,16 +113,26 @@ void Smarticle::index_own(std::size_t i) {
 }
 
 SamplePoint Smarticle::record(const SurfacePoint& p) {
-    const field::Curvature k = ev_.curvature(p.position, {p.value, p.gradient});
+    if (!sample_curvature) return {p.position, p.value, p.gradient, 0.0, 0.0};
+    const field::Curvature k = ev_->curvature(p.position, {p.value, p.gradient});
     return {p.position, p.value, p.gradient, k.mean, k.gaussian};
 }
 
+// Entering (+1) or leaving (−1) a voxel: a live count, under the shard's
+// lock; additions commute, so the count is exact whatever the order.
+void Smarticle::enter(const VoxelKey& k, int delta) {
+    board_.update_existing(k, [&](blackboard::Voxel& v) { v.tallies.smarticles_present += delta; });
+}
+
 void Smarticle::start(const SurfacePoint& p) {
+    if (in_voxel_) stop();
     own_cells_.clear();
     history_.clear();
     segment_begin_ = 0;
     travelled_ = 0.0;
     segment_voxel_ = board_.key_of(p.position);
+    enter(segment_voxel_, +1);
+    in_voxel_ = true;
     history_.push_back(record(p));
     index_own(0);
 }
@@ -109,7 +141,10 @@ void Smarticle::jump(const SurfacePoint& p) {
     stop();
     travelled_ = 0.0;
     segment_voxel_ = board_.key_of(p.position);
+    enter(segment_voxel_, +1);
+    in_voxel_ = true;
     segment_begin_ = history_.size();
+    told_.reset();
     history_.push_back(record(p));
     index_own(history_.size() - 1);
 }
@@ -118,8 +153,16 @@ Situation Smarticle::sense(const Proposal& proposal) const {
     Situation s;
     const glm::dvec3& p = proposal.point.position;
     s.voxel = board_.key_of(p);
-    s.voxel_known = board_.read(s.voxel, [&](const blackboard::Voxel& v) { s.voxel_samples = v.tallies.samples; });
+    s.left_voxel = s.voxel != segment_voxel_;
+    // Committed data only: the inbox is not read before the manager's commit.
+    s.voxel_known = board_.read(s.voxel, [&](const blackboard::Voxel& v) {
+        s.voxel_samples = v.tallies.samples;
+        s.voxel_priority = v.priority.phi;
+    });
     s.travelled = travelled_ + (history_.empty() ? 0.0 : glm::length(p - history_.back().position));
+    s.mates = mates_.size();
+    s.mates_informed = mates_.empty() || (told_ && *told_ == p);
+    s.noticed = noticed_.size();
     if (criteria.traced_radius > 0.0)
         s.traced_nearby = traced_.near(kind, p, criteria.traced_radius,
                                        history_.empty() ? glm::dvec3(0.0) : p - history_.back().position);
@@ -144,53 +187,98 @@ Situation Smarticle::sense(const Proposal& proposal) const {
     return s;
 }
 
-std::pair<Action, Termination> Smarticle::decide(const Situation& sit, const Proposal& proposal) const {
-    if (!proposal.converged) return {Action::stop, Termination::lost};
-    if (proposal.crease) return {Action::stop, Termination::hit_crease};
+// f_Ag (§4.3.7): the first action that applies, in this order. Feature
+// points it noticed are identified first (they stay valid whether it moves
+// or not); then the termination criteria; then, before moving, the report
+// of the voxel it leaves and its team's information; then the move.
+Decision Smarticle::decide(const Situation& sit, const Proposal& proposal) const {
+    auto stop_for = [](Termination t, std::string_view why) { return Decision{Action::stop, t, why}; };
+    if (sit.noticed > 0) return {Action::identify_feature, Termination::none, "noticed a feature point"};
+    if (proposal.ended != Termination::none) return stop_for(proposal.ended, "the behaviour lost its feature");
+    if (!proposal.converged) return stop_for(Termination::lost, "the correctors did not converge");
+    if (proposal.crease) return stop_for(Termination::hit_crease, "the step crossed a discontinuity");
     if (!criteria.bounds.empty() && !criteria.bounds.contains(proposal.point.position))
-        return {Action::stop, Termination::left_model};
+        return stop_for(Termination::left_model, "outside the model's bounds");
     // A loop closes at its closest approach to the start: the closing
     // segment then spans at most a third of the loop radius or one step.
     if (sit.own_start_nearby && sit.travelled >= criteria.min_loop_length && !sit.nearing_start)
-        return {Action::stop, Termination::looped};
-    if (sit.own_path_nearby) return {Action::stop, Termination::hit_traced};
-    if (sit.traced_nearby) return {Action::stop, Termination::hit_traced};
-    if (history_.size() >= criteria.max_steps) return {Action::stop, Termination::max_steps};
-    return {Action::move, Termination::none};
+        return stop_for(Termination::looped, "back at its start");
+    if (sit.own_path_nearby) return stop_for(Termination::hit_traced, "ran into its own path");
+    if (sit.traced_nearby) return stop_for(Termination::hit_traced, "ran into a committed line");
+    if (criteria.stop_in_sampled && sit.left_voxel && sit.voxel_samples > 0)
+        return stop_for(Termination::reached_sampled, "entered a voxel sampled before");
+    if (history_.size() >= criteria.max_steps) return stop_for(Termination::max_steps, "step limit");
+    if (sit.left_voxel) return {Action::report, Termination::none, "its path leaves the voxel"};
+    if (!sit.mates_informed) return {Action::communicate, Termination::none, "its team moves together"};
+    return {Action::move, Termination::none, "on the feature"};
 }
 
-void Smarticle::move(const SurfacePoint& p) {
-    travelled_ += glm::length(p.position - history_.back().position);
-    ++steps_;
-    const VoxelKey k = board_.key_of(p.position);
-    if (k != segment_voxel_) {
-        // The path left a voxel: report that sub-segment to it (§4.3.1).
+void Smarticle::act(const Decision& d, const Proposal& proposal, Situation& sit) {
+    ++log_.actions[static_cast<std::size_t>(d.action)];
+    if (log_.trace) log_.trace->push_back(d);
+    switch (d.action) {
+    case Action::identify_feature:
+        // Into the inbox of the voxel that holds each point.
+        for (const blackboard::FeaturePoint& fp : noticed_) {
+            const VoxelKey k = board_.key_of(fp.position);
+            const std::uint64_t order = next_order();
+            board_.update(k, [&](blackboard::Voxel& v) { v.inbox.points.push_back({order, fp}); });
+            log_.touched.push_back(k);
+        }
+        noticed_.clear();
+        sit.noticed = 0;
+        break;
+    case Action::report:
+        // The path leaves the voxel: its sub-segment there (§4.3.1).
         report_segment(segment_begin_, history_.size());
         segment_begin_ = history_.size();
-        segment_voxel_ = k;
+        enter(segment_voxel_, -1);
+        segment_voxel_ = sit.voxel;
+        enter(segment_voxel_, +1);
+        sit.left_voxel = false;
+        break;
+    case Action::communicate:
+        told_ = proposal.point.position;
+        sit.mates_informed = true;
+        break;
+    case Action::move: {
+        travelled_ += glm::length(proposal.point.position - history_.back().position);
+        ++log_.steps;
+        history_.push_back(record(proposal.point));
+        index_own(history_.size() - 1);
+        break;
     }
-    history_.push_back(record(p));
-    index_own(history_.size() - 1);
+    case Action::stop: stop(); break;
+    }
 }
 
 void Smarticle::stop() {
     if (segment_begin_ < history_.size()) report_segment(segment_begin_, history_.size());
     segment_begin_ = history_.size();
+    if (in_voxel_) enter(segment_voxel_, -1);
+    in_voxel_ = false;
 }
 
 void Smarticle::report_segment(std::size_t begin, std::size_t end) {
-    SegmentReport r;
-    r.voxel = segment_voxel_;
-    r.segment.smarticle = id_;
-    r.segment.kind = kind;
-    r.segment.steps.assign(history_.begin() + static_cast<std::ptrdiff_t>(begin),
-                           history_.begin() + static_cast<std::ptrdiff_t>(end));
-    reports_.push_back(std::move(r));
+    blackboard::PathSegment seg;
+    seg.smarticle = id_;
+    seg.kind = kind;
+    seg.steps.assign(history_.begin() + static_cast<std::ptrdiff_t>(begin),
+                     history_.begin() + static_cast<std::ptrdiff_t>(end));
+    const std::uint64_t order = next_order();
+    board_.update(segment_voxel_, [&](blackboard::Voxel& v) { v.inbox.segments.push_back({order, std::move(seg)}); });
+    log_.touched.push_back(segment_voxel_);
 }
 
-std::optional<glm::dvec3> Smarticle::mate_position() const {
-    if (!mate || mate->history_.empty()) return std::nullopt;
-    return mate->history_.back().position;
+std::optional<glm::dvec3> Smarticle::told_position() const {
+    if (told_) return told_;
+    if (history_.empty()) return std::nullopt;
+    return history_.back().position;
+}
+
+std::optional<glm::dvec3> Smarticle::mate_position(std::size_t mate) const {
+    if (mate >= mates_.size()) return std::nullopt;
+    return mates_[mate]->told_position();
 }
 
 }  // namespace smarticles::agents

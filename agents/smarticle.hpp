@@ -7,17 +7,22 @@
 //   f_Ag the decision function: termination criteria checked before each
 //        move (§4.3.7) — see Smarticle::decide
 //
-// Threading: a smarticle runs inside one TBB task and owns its evaluator and
-// its data. It reads the blackboard and the committed traced lines, which do
-// not change while it runs; what it reports (path sub-segments when its path
-// leaves a voxel, feature points it identifies) goes to its outbox, which the
-// manager commits in a fixed order after the iteration (§3.6.3: smarticles
-// talk to the blackboard through the manager).
+// Threading: a smarticle runs inside one TBB task with the evaluator it is
+// bound to. What it reports (path sub-segments when its path leaves a voxel,
+// feature points it identifies) it writes into the voxels' inboxes while it
+// runs, under their shards' locks, and it enters and leaves voxels
+// (smarticles_present). What it decides on it reads only from what the
+// manager committed before the iteration: the voxels' committed data and
+// the traced lines, which do not change while it runs. Every inbox entry
+// carries an order key (task, member, sequence), so that the manager's
+// commit puts the inboxes in one order whatever the threads did
+// (docs/architecture.md).
 
 #include "agents/surface_probe.hpp"
 #include "blackboard/blackboard.hpp"
 #include "blackboard/feature.hpp"
 
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <string_view>
@@ -66,6 +71,7 @@ private:
 
 enum class Action : std::uint8_t { move, stop, report, communicate, identify_feature };
 std::string_view to_string(Action a);
+inline constexpr std::size_t kActions = 5;
 
 /// Why a path ended.
 enum class Termination : std::uint8_t {
@@ -77,35 +83,46 @@ enum class Termination : std::uint8_t {
     feature_ended,  ///< the straddle points no longer straddle (creases)
     max_steps,
     left_model,     ///< left the model's bounds
+    reached_sampled,  ///< entered a voxel that paths sampled before (exploration)
+    done,           ///< the behaviour's own goal reached (a length walked, a target)
 };
 std::string_view to_string(Termination t);
 
-/// The task a smarticle is given by the manager (§3.4, §4.3).
-enum class TaskKind : std::uint8_t { trace_silhouette, trace_crease, trace_curvature, explore };
-
-/// Sit: what a smarticle sees before it decides.
+/// Sit: what a smarticle sees before it decides (§4.3.3).
 struct Situation {
+    // Its voxel on the blackboard, as committed before the iteration.
     VoxelKey voxel;
-    bool voxel_known = false;      ///< the voxel is on the blackboard
+    bool voxel_known = false;       ///< the voxel is on the blackboard
+    bool left_voxel = false;        ///< the proposal lies in another voxel than the path's current one
     std::uint64_t voxel_samples = 0;
-    bool traced_nearby = false;    ///< a committed line of the task's kind is near the proposal
-    bool own_start_nearby = false; ///< the proposal came back to the path's start
-    bool nearing_start = false;    ///< ... and is still closing in on it (closer than the last step, not yet close)
-    bool own_path_nearby = false;  ///< the proposal runs into the path's own earlier steps
-    double travelled = 0.0;        ///< path length so far
+    double voxel_priority = 0.0;    ///< Φ
+    // The committed traced lines and its own path.
+    bool traced_nearby = false;     ///< a committed line of its kind is near the proposal
+    bool own_start_nearby = false;  ///< the proposal came back to the path's start
+    bool nearing_start = false;     ///< ... and is still closing in on it (closer than the last step, not yet close)
+    bool own_path_nearby = false;   ///< the proposal runs into the path's own earlier steps
+    double travelled = 0.0;         ///< path length so far
+    // Its team.
+    std::size_t mates = 0;          ///< team mates
+    bool mates_informed = true;     ///< the mates know its proposed position (communicated)
+    // What it noticed and has not yet identified.
+    std::size_t noticed = 0;
 };
 
 /// A proposed move, as a behaviour computed it.
 struct Proposal {
-    SurfacePoint point;
-    bool converged = true;  ///< the correctors held the feature
-    bool crease = false;    ///< the step crossed a discontinuity
+    SurfacePoint point;               ///< where the member moves
+    SurfacePoint line_point;          ///< the point the line records (the leader's proposal)
+    bool converged = true;            ///< the correctors held the feature
+    bool crease = false;              ///< the step crossed a discontinuity
+    Termination ended = Termination::none;  ///< why the feature is lost, when settle() says so
 };
 
-/// What the smarticle reports when its path leaves a voxel.
-struct SegmentReport {
-    VoxelKey voxel;
-    blackboard::PathSegment segment;
+/// A decision of f_Ag: the action and why.
+struct Decision {
+    Action action = Action::move;
+    Termination stop = Termination::none;  ///< for Action::stop
+    std::string_view reason;               ///< a fixed text, for logs and tests
 };
 
 /// Termination criteria of a task (§4.3.7, §5.4.4).
@@ -114,69 +131,105 @@ struct Criteria {
     double loop_radius = 0.0;     ///< closes a loop when back within this of the start
     double min_loop_length = 0.0; ///< ... after travelling at least this far
     double traced_radius = 0.0;   ///< stops within this of a committed line of its kind (0: never)
+    bool stop_in_sampled = false; ///< stops on entering a voxel that paths sampled before
     field::Box bounds;            ///< stops outside these
+};
+
+/// What a smarticle did: decisions by action, steps, voxels it wrote to.
+struct SmarticleLog {
+    std::array<std::uint64_t, kActions> actions{};
+    std::uint64_t steps = 0;
+    std::vector<VoxelKey> touched;   ///< voxels whose inbox it wrote to (may repeat)
+    std::vector<Decision>* trace = nullptr;  ///< every decision, when set (tests, debugging)
 };
 
 class Smarticle {
 public:
-    Smarticle(std::uint64_t id, const blackboard::Blackboard& board, const TracedIndex& traced,
+    Smarticle(std::uint64_t id, blackboard::Blackboard& board, const TracedIndex& traced,
               field::Evaluator& evaluator);
+    /// A smarticle for the free pool: it gets its evaluator with each task (assign).
+    Smarticle(std::uint64_t id, blackboard::Blackboard& board, const TracedIndex& traced);
 
     // Dat
     std::uint64_t id() const { return id_; }
-    TaskKind task = TaskKind::trace_silhouette;
     FeatureKind kind = FeatureKind::silhouette;  ///< the feature it traces
-    int team = -1;                               ///< team id, -1 when alone
-    const Smarticle* mate = nullptr;             ///< its team mate (communicate)
     Criteria criteria;
     [[nodiscard]] const std::vector<SamplePoint>& history() const { return history_; }
-    [[nodiscard]] std::uint64_t steps() const { return steps_; }
+    [[nodiscard]] std::uint64_t steps() const { return log_.steps; }
+    [[nodiscard]] const SmarticleLog& log() const { return log_; }
+    SmarticleLog& log() { return log_; }
+    /// Needs curvature in its samples (mean and Gaussian curvature, §4.3.6).
+    bool sample_curvature = true;
 
-    field::Evaluator& evaluator() { return ev_; }
+    field::Evaluator& evaluator() { return *ev_; }
     const blackboard::Blackboard& board() const { return board_; }
 
-    /// Starts a path at p (the first sample of the history).
+    /// A new task for a smarticle from the free pool: its evaluator, its
+    /// team (mates, itself included, in member order) and its order key.
+    void assign(field::Evaluator& evaluator, std::uint64_t task, std::uint32_t member);
+    /// Its team mates (itself excluded).
+    void set_team(std::vector<const Smarticle*> mates) { mates_ = std::move(mates); }
+    [[nodiscard]] std::size_t mates() const { return mates_.size(); }
+
+    /// Starts a path at p (the first sample of the history); enters its voxel.
     void start(const SurfacePoint& p);
     /// Continues the path from p without travelling there (tracing the other
     /// way from a seed): reports the current sub-segment first.
     void jump(const SurfacePoint& p);
-    /// Sit: its view of the blackboard and the traced lines around a proposal.
-    Situation sense(const Proposal& proposal) const;
-    /// f_Ag: the action for a proposal in a situation, and why it stops.
-    std::pair<Action, Termination> decide(const Situation& sit, const Proposal& proposal) const;
-    /// move: appends the sample, reporting the sub-segment of the voxel it left.
-    void move(const SurfacePoint& p);
-    /// stop: reports what is left of the path.
-    void stop();
-    /// identify feature point: a point the manager may turn into a task.
-    void identify(const blackboard::FeaturePoint& p) { identified_.push_back(p); }
-    /// communicate: the team mate's last position (nullopt when alone).
-    std::optional<glm::dvec3> mate_position() const;
 
-    // The outbox, committed by the manager.
-    std::vector<SegmentReport> take_reports() { return std::move(reports_); }
-    std::vector<blackboard::FeaturePoint> take_identified() { return std::move(identified_); }
+    /// A feature point it perceived (sense); it identifies it when it decides to.
+    void notice(const blackboard::FeaturePoint& p) { noticed_.push_back(p); }
+    [[nodiscard]] std::size_t noticed() const { return noticed_.size(); }
+
+    /// Sit: its view of the blackboard, the traced lines and its team around a proposal.
+    Situation sense(const Proposal& proposal) const;
+    /// f_Ag: the next action for a proposal in a situation, and why.
+    Decision decide(const Situation& sit, const Proposal& proposal) const;
+    /// Carries out a decision (move, report, communicate, identify); for
+    /// stop, reports what is left of the path and leaves its voxel. Updates
+    /// `sit` to what the action changed.
+    void act(const Decision& d, const Proposal& proposal, Situation& sit);
+    /// stop: reports what is left of the path and leaves its voxel.
+    void stop();
+
+    /// communicate: the position it last told its team (its last sample when
+    /// it did not tell one since).
+    [[nodiscard]] std::optional<glm::dvec3> told_position() const;
+    /// communicate: a team mate's told position (nullopt when alone).
+    std::optional<glm::dvec3> mate_position(std::size_t mate = 0) const;
 
 private:
     void report_segment(std::size_t begin, std::size_t end);
+    void enter(const VoxelKey& k, int delta);
     /// A history sample of p: its value, gradient and curvature (§4.3.6).
     SamplePoint record(const SurfacePoint& p);
+    std::uint64_t next_order() { return order_base_ | sequence_++; }
 
     std::uint64_t id_;
-    const blackboard::Blackboard& board_;
+    blackboard::Blackboard& board_;
     const TracedIndex& traced_;
-    field::Evaluator& ev_;
+    field::Evaluator* ev_;
+    std::vector<const Smarticle*> mates_;
+    std::uint64_t order_base_ = 0;
+    std::uint64_t sequence_ = 0;
     std::vector<SamplePoint> history_;
     std::size_t segment_begin_ = 0;
     VoxelKey segment_voxel_;
+    bool in_voxel_ = false;
     double travelled_ = 0.0;
-    std::uint64_t steps_ = 0;
-    std::vector<SegmentReport> reports_;
-    std::vector<blackboard::FeaturePoint> identified_;
+    std::optional<glm::dvec3> told_;
+    std::vector<blackboard::FeaturePoint> noticed_;
+    SmarticleLog log_;
     // The fine spatial grid of its own path (§2.4.1): history indices by cell.
     std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> own_cells_;
     std::uint64_t own_cell(const glm::dvec3& p, int di = 0, int dj = 0, int dk = 0) const;
     void index_own(std::size_t i);
 };
+
+/// The order key of an inbox entry: task, member, then the smarticle's own
+/// sequence (at most 2^20 entries a task member).
+constexpr std::uint64_t inbox_order(std::uint64_t task, std::uint32_t member) {
+    return (task << 24) | (static_cast<std::uint64_t>(member & 0xfu) << 20);
+}
 
 }  // namespace smarticles::agents

@@ -23,6 +23,7 @@ struct TraceSettings {
     double flat_curvature = 0.0;
     int surface_steps = 12;        ///< cap on Newton steps per surface correction
     int corrector_steps = 16;      ///< cap on corrector iterations per step
+    double explore_length = 0.1;   ///< how far an explorer walks each way
     Criteria criteria;             ///< termination criteria (max steps, loop, traced, bounds)
 };
 

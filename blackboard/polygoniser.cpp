@@ -20,9 +20,9 @@ namespace {
 
 using Evaluators = tbb::enumerable_thread_specific<std::unique_ptr<field::Evaluator>>;
 
-field::Evaluator& local_evaluator(Evaluators& evs, const field::Field& f) {
+field::Evaluator& local_evaluator(Evaluators& evs, const field::Field& f, field::EvaluationCounter& counter) {
     auto& e = evs.local();
-    if (!e) e = std::make_unique<field::Evaluator>(f);
+    if (!e) e = std::make_unique<field::Evaluator>(f, &counter);
     return *e;
 }
 
@@ -42,7 +42,6 @@ public:
     Run(const field::Field& f, Blackboard& b, const PolygoniserOptions& o) : field_(f), board_(b), opt_(o) {}
 
     PolygonisationStats go() {
-        const std::uint64_t evals0 = field_.evaluations();
         std::vector<VoxelKey> frontier = seeds();
         stats_.seeds = frontier.size();
         visited_.insert(frontier.begin(), frontier.end());
@@ -51,7 +50,9 @@ public:
             frontier = round(frontier);
         }
         stats_.vertices = edges_.size();
-        stats_.field_evaluations = field_.evaluations() - evals0;
+        evs_.clear();  // every evaluator's count is in counter_ once it is gone
+        stats_.field_evaluations = counter_.total();
+        if (opt_.counter) opt_.counter->add(stats_.field_evaluations);
         return stats_;
     }
 
@@ -78,7 +79,7 @@ private:
         Evaluators evs;
         const double step = 0.5 * board_.voxel_size();
         tbb::parallel_for(std::size_t{0}, n, [&](std::size_t p) {
-            field::Evaluator& ev = local_evaluator(evs, field_);
+            field::Evaluator& ev = local_evaluator(evs, field_, counter_);
             auto& out = found.local();
             const glm::dvec3 a = field_.primitive_anchor(static_cast<std::uint32_t>(p));
             const double reach = field_.primitive_support(static_cast<std::uint32_t>(p)).diagonal();
@@ -123,7 +124,7 @@ private:
         need.erase(std::unique(need.begin(), need.end()), need.end());
         std::vector<Corner> values(need.size());
         tbb::parallel_for(std::size_t{0}, need.size(), [&](std::size_t i) {
-            const field::Sample s = local_evaluator(evs_, field_).sample(point_of(need[i]));
+            const field::Sample s = local_evaluator(evs_, field_, counter_).sample(point_of(need[i]));
             values[i] = {s.value, s.gradient};
         });
         for (std::size_t i = 0; i < need.size(); ++i) corners_.emplace(need[i], values[i]);
@@ -207,7 +208,7 @@ private:
         need.erase(std::unique(need.begin(), need.end()), need.end());
         std::vector<SamplePoint> crossings(need.size());
         tbb::parallel_for(std::size_t{0}, need.size(),
-                          [&](std::size_t i) { crossings[i] = crossing(local_evaluator(evs_, field_), need[i]); });
+                          [&](std::size_t i) { crossings[i] = crossing(local_evaluator(evs_, field_, counter_), need[i]); });
         for (std::size_t i = 0; i < need.size(); ++i) edges_.emplace(need[i], crossings[i]);
 
         // Build and insert the voxels concurrently; collect the neighbours
@@ -315,6 +316,7 @@ private:
     Blackboard& board_;
     const PolygoniserOptions& opt_;
     PolygonisationStats stats_;
+    field::EvaluationCounter counter_;  // this polygonisation's evaluations
     std::unordered_set<VoxelKey, VoxelKeyHash> visited_;
     std::unordered_map<GridPoint, Corner> corners_;
     std::unordered_map<GridEdge, SamplePoint, GridEdgeHash> edges_;

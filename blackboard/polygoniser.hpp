@@ -32,6 +32,8 @@ struct PolygoniserOptions {
     double refine_tolerance = 1e-12; ///< stop when |f − iso| falls below this
     bool curvature = true;          ///< mean and Gaussian curvature at vertices (7 evaluations each)
     std::size_t max_voxels = 4'000'000;  ///< explicit limit; exceeding it throws
+    /// A run's own evaluation counter (null: only the Field's).
+    field::EvaluationCounter* counter = nullptr;
 };
 
 struct PolygonisationStats {

@@ -38,9 +38,22 @@ struct PathSegment {
     std::vector<SamplePoint> steps;
 };
 
+/// What smarticles wrote into a voxel while they ran (§3.6.3), each entry
+/// with its order key (task, team member, sequence). Written concurrently
+/// under the shard's lock, in whatever order the threads reach it; the
+/// manager's commit sorts it by the keys and folds it into the voxel, and
+/// nobody decides on it before.
+struct Inbox {
+    std::vector<std::pair<std::uint64_t, PathSegment>> segments;
+    std::vector<std::pair<std::uint64_t, FeaturePoint>> points;
+    [[nodiscard]] bool empty() const { return segments.empty() && points.empty(); }
+};
+
 /// Tallies of what happened in a voxel (§3.5.2).
 struct Tallies {
-    std::uint32_t smarticles_present = 0;  ///< smarticles in the voxel now
+    /// Smarticles in the voxel now: changed live as smarticles enter and
+    /// leave (it is back to 0 between system iterations); never decided on.
+    std::int32_t smarticles_present = 0;
     std::uint64_t smarticles_visited = 0;  ///< smarticles that ever entered
     std::uint64_t samples = 0;             ///< field samples taken inside
     std::uint64_t feature_points = 0;      ///< feature points identified inside
@@ -79,6 +92,7 @@ struct Voxel {
     /// number of path steps), for θ_i.
     std::vector<glm::dvec3> gradient_directions;
     Tallies tallies;
+    Inbox inbox;
     double lod = 0.5;  ///< local level of detail, normalised to [0, 1]
     PriorityTerms priority;
 

@@ -2,25 +2,29 @@
 // The manager (§3): initialises the blackboard (rough polygonisation and
 // the polygon-processing team, §3.6.4), turns the rough feature points into
 // a prioritised task list (§3.5.3's default order: silhouettes, then
-// creases, then curvature lines, then under-sampled voxels), assigns
-// smarticles and teams of two from a free-smarticle pool (§3.4), skips
-// features already traced, collates the smarticles' reports into the
-// blackboard, and finally removes hidden lines.
+// creases, then curvature lines, then under-sampled voxels), hands
+// smarticles and teams from a free-smarticle pool (§3.4) to behaviours it
+// knows by name (agents/behaviour.hpp), skips features already traced,
+// commits what the smarticles wrote into the blackboard, updates the
+// priorities from it, and finally removes hidden lines.
 //
 // Scheduling and determinism (docs/architecture.md): the work runs in
 // system iterations. Each iteration takes a batch of tasks chosen from what
-// was committed before it, runs every smarticle (or team) of the batch as
-// its own oneTBB task, each with its own evaluator, reading only committed
-// state; then the manager commits the results in task order. The batch is
-// chosen without regard to the thread count, so the output is the same for
-// any number of threads.
+// was committed before it and runs every smarticle (or team) of the batch
+// as its own oneTBB task, each with its own evaluator; the smarticles write
+// their reports into the voxels' inboxes as they go and decide only on
+// committed state; then the manager commits the inboxes in key order. The
+// batch is chosen without regard to the thread count, so the output is the
+// same for any number of threads.
 
+#include "agents/behaviour.hpp"
 #include "agents/smarticle.hpp"
 #include "blackboard/blackboard.hpp"
 #include "blackboard/feature.hpp"
 #include "field/field.hpp"
 #include "field/model.hpp"
 
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <functional>
@@ -28,6 +32,12 @@
 #include <vector>
 
 namespace smarticles::engine {
+
+/// A task the host asks for: a registered behaviour started at a point.
+struct UserTask {
+    std::string behaviour;
+    glm::dvec3 seed{0.0};
+};
 
 /// @brief How a run is done. The defaults are the CLI's.
 struct EngineOptions {
@@ -39,6 +49,17 @@ struct EngineOptions {
     std::size_t max_tasks = 20000; ///< budget: tasks over the whole run
     bool explore = true;           ///< explore under-sampled voxels after the outlines
     int neighbourhood = 3;         ///< n of the priority neighbourhood (§3.3)
+    /// The behaviours the run may schedule (null: the built-in ones). The
+    /// automatic run needs "silhouette", "crease", "curvature" and
+    /// "explore"; a missing one is not scheduled.
+    const agents::BehaviourRegistry* behaviours = nullptr;
+    /// The host's own tasks, scheduled with the others by their behaviour's rank.
+    std::vector<UserTask> tasks;
+    /// Follow the rough features and explore (automatic mode, §3.3); false:
+    /// run only `tasks`.
+    bool automatic = true;
+    /// Keep every smarticle's decisions (RunResult::decisions); for tests.
+    bool record_decisions = false;
     /// Budget: field evaluations of the run (0: none). A run over budget
     /// stops at the next check (between system iterations and stages) and
     /// returns what it traced, marked partial.
@@ -74,6 +95,20 @@ struct RunStats {
     std::size_t voxels = 0;
     std::size_t tasks = 0;         ///< tasks run
     std::size_t iterations = 0;    ///< system iterations
+    /// Decisions taken, by action (agents::Action: move, stop, report,
+    /// communicate, identify feature point).
+    std::array<std::uint64_t, agents::kActions> actions{};
+};
+
+/// A task as it ran: which behaviour, from where, its first candidate's
+/// priority when it was chosen, and what became of it.
+struct TaskRecord {
+    std::string behaviour;
+    glm::dvec3 seed{0.0};
+    double priority = 0.0;
+    std::size_t iteration = 0;
+    std::size_t points = 0;  ///< points of its path's line (0: nothing found)
+    agents::Termination forward = agents::Termination::none, backward = agents::Termination::none;
 };
 
 struct RunResult {
@@ -83,6 +118,9 @@ struct RunResult {
     /// callback); `lines` hold what was traced until then, with visibility.
     bool partial = false;
     std::string stop_reason;  ///< why, when partial: "max_evals", "time_limit", "stopped"
+    std::vector<TaskRecord> tasks;  ///< every task, in the order they were chosen
+    /// Every decision of every smarticle, task by task (with record_decisions).
+    std::vector<std::vector<agents::Decision>> decisions;
 };
 
 /// @brief Runs the smarticle system on a model (automatic mode, §3.3: trace

@@ -7,8 +7,13 @@
 // the surface (grazing rays). The rough mesh is not consulted: it
 // mis-classifies points near silhouettes, which is where lines are.
 
+#include "blackboard/feature.hpp"
 #include "field/evaluator.hpp"
 #include "field/model.hpp"
+
+#include <functional>
+#include <span>
+#include <vector>
 
 namespace smarticles::engine {
 
@@ -28,5 +33,11 @@ private:
     double step_;
     double offset_;  ///< where the march starts, off the point itself
 };
+
+/// The visibility of every point of every line, in parallel; `evaluator`
+/// gives the calling thread's own evaluator.
+std::vector<std::vector<bool>> visible_points(const Visibility& visibility,
+                                              std::span<const blackboard::FeatureLine* const> lines,
+                                              const std::function<field::Evaluator&()>& evaluator);
 
 }  // namespace smarticles::engine

@@ -33,7 +33,13 @@ public:
         std::lock_guard lock(mutex_);
         free_.push_back(s);
     }
-    /// Evaluations counted so far by all evaluators of this field.
+    /// Adds n evaluations counted elsewhere (e.g. by a stage's own counter).
+    void add(std::uint64_t n) {
+        Slot* s = acquire();
+        s->add(n);
+        release(s);
+    }
+    /// Evaluations counted so far by all evaluators of this counter.
     [[nodiscard]] std::uint64_t total() const {
         std::lock_guard lock(mutex_);
         std::uint64_t sum = 0;

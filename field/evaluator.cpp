@@ -19,7 +19,14 @@ constexpr std::int64_t kCellLimit = std::int64_t{1} << 20;  // cells per axis th
 Evaluator::Evaluator(const Field& field, Restriction restriction)
     : field_(field), restriction_(restriction), slot_(field.counter().acquire()) {}
 
-Evaluator::~Evaluator() { field_.counter().release(slot_); }
+Evaluator::Evaluator(const Field& field, EvaluationCounter* run, Restriction restriction)
+    : field_(field), restriction_(restriction), slot_(field.counter().acquire()), run_(run),
+      run_slot_(run ? run->acquire() : nullptr) {}
+
+Evaluator::~Evaluator() {
+    field_.counter().release(slot_);
+    if (run_) run_->release(run_slot_);
+}
 
 Sample Evaluator::run(const Tape& tape, const glm::dvec3& p, std::vector<Contribution>* contributions) {
     if (tape.empty()) return {};

@@ -84,6 +84,9 @@ struct Region {
 class Evaluator {
 public:
     explicit Evaluator(const Field& field, Restriction restriction = Restriction::region);
+    /// An evaluator that also counts into `run` (a run's own counter, so that
+    /// runs sharing one Field each count their own evaluations).
+    Evaluator(const Field& field, EvaluationCounter* run, Restriction restriction = Restriction::region);
     ~Evaluator();
     Evaluator(const Evaluator&) = delete;
     Evaluator& operator=(const Evaluator&) = delete;
@@ -123,11 +126,14 @@ private:
     void count(std::uint64_t n) {
         own_count_ += n;
         slot_->add(n);
+        if (run_slot_) run_slot_->add(n);
     }
 
     const Field& field_;
     Restriction restriction_;
     EvaluationCounter::Slot* slot_;
+    EvaluationCounter* run_ = nullptr;
+    EvaluationCounter::Slot* run_slot_ = nullptr;
     std::uint64_t own_count_ = 0;
     std::uint64_t regions_built_ = 0;
 

@@ -71,8 +71,12 @@ TEST_CASE("an explorer's history holds curvature; it identifies the zeros of H a
 
     // H = 0 where cos v = −R / 2r (the inner side of the tube).
     std::vector<glm::dvec3> zeros;
-    for (const auto& fp : sm.take_identified())
-        if (fp.kind == blackboard::FeatureKind::curvature) zeros.push_back(fp.position);
+    // What it identified it wrote into the voxels' inboxes.
+    for (const blackboard::VoxelKey& k : board.keys())
+        board.read(k, [&](const blackboard::Voxel& v) {
+            for (const auto& [order, fp] : v.inbox.points)
+                if (fp.kind == blackboard::FeatureKind::curvature) zeros.push_back(fp.position);
+        });
     CAPTURE(zeros.size());
     REQUIRE(!zeros.empty());
     for (const glm::dvec3& z : zeros) {

@@ -1,0 +1,35 @@
+// The built-in behaviours, registered by name.
+
+#include "agents/behaviour.hpp"
+#include "agents/contour_tracer.hpp"
+#include "agents/dual_tracker.hpp"
+#include "agents/explorer.hpp"
+
+namespace smarticles::agents {
+
+void register_builtin_behaviours(BehaviourRegistry& registry) {
+    // §3.5.3's default order: silhouettes, creases, curvature lines, then
+    // under-sampled voxels.
+    registry.add({"silhouette", 1, FeatureKind::silhouette, true, 0, [](const BehaviourContext& c) {
+                      return ContourTracer(ZeroSet::silhouette, c.camera, c.settings).behaviour();
+                  }});
+    registry.add({"crease", 2, FeatureKind::crease, true, 1,
+                  [](const BehaviourContext& c) { return DualTracker(c.camera, c.settings).behaviour(c.seed); }});
+    registry.add({"curvature", 1, FeatureKind::curvature, true, 2, [](const BehaviourContext& c) {
+                      return ContourTracer(ZeroSet::mean_curvature, c.camera, c.settings).behaviour();
+                  }});
+    registry.add({"explore", 1, FeatureKind::user, false, 3, [](const BehaviourContext& c) {
+                      return Explorer(c.camera, c.settings).behaviour(c.settings.explore_length);
+                  }});
+}
+
+const BehaviourRegistry& builtin_behaviours() {
+    static const BehaviourRegistry registry = [] {
+        BehaviourRegistry r;
+        register_builtin_behaviours(r);
+        return r;
+    }();
+    return registry;
+}
+
+}  // namespace smarticles::agents

@@ -1,0 +1,33 @@
+#include "engine/batch.hpp"
+
+#include <algorithm>
+
+namespace smarticles::engine {
+
+std::vector<Task> choose_batch(TaskList& list, const agents::TracedIndex& traced, const BatchRules& rules,
+                               std::size_t limit) {
+    std::vector<Task> batch;
+    const std::size_t most = std::min(rules.size, limit);
+    for (const double radius : {rules.exclusion, rules.fill_exclusion}) {
+        if (batch.size() >= rules.few) break;
+        for (const std::size_t i : list.order()) {
+            if (batch.size() >= most) break;
+            const Candidate& c = list[i];
+            if (c.done) continue;
+            const blackboard::FeatureKind kind = c.behaviour->kind;
+            if (traced.near(kind, c.point, rules.covered_radius(kind))) {  // already traced: skip
+                list.mark_done(i);
+                continue;
+            }
+            const bool crowded = std::any_of(batch.begin(), batch.end(), [&](const Task& t) {
+                return t.behaviour->kind == kind && glm::length(t.seed - c.point) < radius;
+            });
+            if (crowded) continue;
+            list.mark_done(i);
+            batch.push_back({c.behaviour, c.point, c.priority, 0, {}});
+        }
+    }
+    return batch;
+}
+
+}  // namespace smarticles::engine

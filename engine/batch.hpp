@@ -1,0 +1,41 @@
+#pragma once
+// Choosing a system iteration's batch of tasks from the task list, in the
+// list's order: a candidate a committed line of its kind already covers is
+// skipped (done), and one task per feature neighbourhood, so that two tasks
+// of a batch do not start on the same feature. The choice reads only what
+// was committed before the iteration and does not depend on the threads.
+
+#include "engine/task_list.hpp"
+
+#include <functional>
+#include <vector>
+
+namespace smarticles::engine {
+
+/// A task: a behaviour, the seed it starts from, and its team.
+struct Task {
+    const agents::BehaviourInfo* behaviour = nullptr;
+    glm::dvec3 seed{0.0};
+    double priority = 0.0;                   ///< its candidate's Φ when chosen
+    std::uint64_t number = 0;                ///< the run's task number (the inbox order key)
+    std::vector<agents::Smarticle*> members; ///< from the free pool
+};
+
+struct BatchRules {
+    std::size_t size = 128;    ///< tasks per iteration at most
+    /// A batch that would hold fewer than this many tasks (the last
+    /// candidates crowd around junctions and small features) is filled again
+    /// with the smaller neighbourhood, so that the cores have work; the rule
+    /// does not depend on them.
+    std::size_t few = 16;
+    double exclusion = 1.0;    ///< one task per feature neighbourhood of this radius ...
+    double fill_exclusion = 0.25;  ///< ... or this one when filling again
+    /// How close a committed line of the candidate's kind covers it.
+    std::function<double(blackboard::FeatureKind)> covered_radius;
+};
+
+/// Takes at most `limit` tasks from the list (marking them done) into a batch.
+std::vector<Task> choose_batch(TaskList& list, const agents::TracedIndex& traced, const BatchRules& rules,
+                               std::size_t limit);
+
+}  // namespace smarticles::engine

@@ -1,0 +1,161 @@
+#include "engine/line_linking.hpp"
+
+#include <algorithm>
+#include <tuple>
+#include <unordered_map>
+
+namespace smarticles::engine {
+
+using agents::SurfacePoint;
+using blackboard::FeatureKind;
+using blackboard::FeatureLine;
+
+std::uint64_t cell_key(const glm::dvec3& p, double cell, int di, int dj, int dk) {
+    const glm::dvec3 c = glm::floor(p / cell);
+    return blackboard::grid_point(static_cast<std::int32_t>(c.x) + di, static_cast<std::int32_t>(c.y) + dj,
+                                  static_cast<std::int32_t>(c.z) + dk);
+}
+
+// Splits a traced line where it runs along lines traced before (two
+// smarticles of one iteration may have traced the same feature). Lines that
+// only cross or meet it (junctions) keep every point.
+std::vector<FeatureLine> new_parts(const agents::TraceOutcome& o, FeatureKind kind, const agents::TracedIndex& traced,
+                                   double radius) {
+    std::vector<FeatureLine> parts;
+    FeatureLine cur{kind, blackboard::Stage::traced, false, {}};
+    bool all_kept = true;
+    const std::size_t n = o.points.size();
+    auto along = [&](std::size_t i) {
+        return traced.near(kind, o.points[i].position, radius,
+                           o.points[i + 1 < n ? i + 1 : i].position - o.points[i > 0 ? i - 1 : i].position);
+    };
+    for (std::size_t i = 0; i < n; ++i) {
+        const SurfacePoint& p = o.points[i];
+        if (along(i)) {
+            all_kept = false;
+            if (cur.points.size() >= 2) parts.push_back(cur);
+            cur.points.clear();
+        } else {
+            cur.points.push_back(p.position);
+        }
+    }
+    if (cur.points.size() >= 2) parts.push_back(cur);
+    if (o.closed && all_kept && parts.size() == 1) parts[0].closed = true;
+    // A closed line cut somewhere: its last part continues into its first.
+    if (o.closed && !all_kept && parts.size() >= 2 && !along(0) && !along(n - 1)) {
+        parts.front().points.insert(parts.front().points.begin(), parts.back().points.begin(), parts.back().points.end());
+        parts.pop_back();
+    }
+    return parts;
+}
+
+// Joins open traced lines of one kind whose ends are close (§2.4.1: "link
+// the endpoints from any two silhouette chains that are within a certain
+// distance"), and closes lines whose own ends meet. Two ends are linked
+// when each line heads for the other end (within 60°), nearest pairs first,
+// each end at most once: at a junction an end takes the line it continues,
+// not whichever came first.
+void link_end_points(std::vector<FeatureLine>& lines, double radius) {
+    struct End {
+        std::size_t line;
+        bool back;
+    };
+    const std::size_t n = lines.size();
+    auto open = [&](std::size_t i) { return !lines[i].closed && lines[i].points.size() >= 2; };
+    auto point = [&](const End& e) -> const glm::dvec3& {
+        const auto& p = lines[e.line].points;
+        return e.back ? p.back() : p.front();
+    };
+    auto outward = [&](const End& e) {
+        const auto& p = lines[e.line].points;
+        return e.back ? agents::unit_or_zero(p[p.size() - 1] - p[p.size() - 2]) : agents::unit_or_zero(p[0] - p[1]);
+    };
+    // Candidate pairs through a grid of cells `radius` wide.
+    std::vector<End> ends;
+    for (std::size_t i = 0; i < n; ++i)
+        if (open(i)) {
+            ends.push_back({i, false});
+            ends.push_back({i, true});
+        }
+    std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> grid;
+    auto cell = [&](const glm::dvec3& p, int di, int dj, int dk) { return cell_key(p, radius, di, dj, dk); };
+    for (std::size_t e = 0; e < ends.size(); ++e) grid[cell(point(ends[e]), 0, 0, 0)].push_back(static_cast<std::uint32_t>(e));
+    struct Pair {
+        double distance;
+        std::uint32_t a, b;
+    };
+    std::vector<Pair> pairs;
+    constexpr double kCos60 = 0.5;
+    for (std::size_t e = 0; e < ends.size(); ++e)
+        for (int dk = -1; dk <= 1; ++dk)
+            for (int dj = -1; dj <= 1; ++dj)
+                for (int di = -1; di <= 1; ++di) {
+                    auto it = grid.find(cell(point(ends[e]), di, dj, dk));
+                    if (it == grid.end()) continue;
+                    for (const std::uint32_t f : it->second) {
+                        if (f <= e) continue;
+                        const End &x = ends[e], &y = ends[f];
+                        if (lines[x.line].kind != lines[y.line].kind) continue;
+                        if (x.line == y.line && lines[x.line].points.size() <= 3) continue;
+                        const glm::dvec3 v = point(y) - point(x);
+                        const double d = glm::length(v);
+                        if (d > radius) continue;
+                        const bool heads = d <= 1e-3 * radius || (glm::dot(outward(x), v) >= kCos60 * d &&
+                                                                  glm::dot(outward(y), -v) >= kCos60 * d);
+                        if (heads) pairs.push_back({d, static_cast<std::uint32_t>(e), f});
+                    }
+                }
+    std::sort(pairs.begin(), pairs.end(), [](const Pair& p, const Pair& q) {
+        return std::tie(p.distance, p.a, p.b) < std::tie(q.distance, q.a, q.b);
+    });
+    constexpr std::uint32_t kNone = ~0u;
+    std::vector<std::uint32_t> link(ends.size(), kNone);
+    for (const Pair& p : pairs)
+        if (link[p.a] == kNone && link[p.b] == kNone) {
+            link[p.a] = p.b;
+            link[p.b] = p.a;
+        }
+    // Ends e are 2k (front) and 2k + 1 (back) of the k-th open line.
+    std::vector<std::size_t> index_of(n, 0);
+    for (std::size_t e = 0; e < ends.size(); e += 2) index_of[ends[e].line] = e;
+    std::vector<char> used(n, 0);
+    std::vector<FeatureLine> out;
+    // Follows the links from line `first`, entered at end `entry`.
+    auto chain = [&](std::size_t first, std::uint32_t entry) {
+        FeatureLine joined{lines[first].kind, lines[first].stage, false, {}};
+        std::size_t line = first;
+        std::uint32_t in = entry;
+        while (true) {
+            used[line] = 1;
+            const auto& p = lines[line].points;
+            if (ends[in].back) joined.points.insert(joined.points.end(), p.rbegin(), p.rend());
+            else joined.points.insert(joined.points.end(), p.begin(), p.end());
+            const std::uint32_t exit = in ^ 1u;
+            const std::uint32_t next = link[exit];
+            if (next == kNone) break;
+            if (ends[next].line == first && next == entry) {
+                joined.closed = true;
+                break;
+            }
+            if (used[ends[next].line]) break;
+            line = ends[next].line;
+            in = next;
+        }
+        out.push_back(std::move(joined));
+    };
+    for (std::size_t i = 0; i < n; ++i) {
+        if (!open(i)) continue;
+        const auto f = static_cast<std::uint32_t>(index_of[i]);
+        if (!used[i] && link[f] == kNone) chain(i, f);
+        else if (!used[i] && link[f + 1] == kNone) chain(i, f + 1);
+    }
+    for (std::size_t i = 0; i < n; ++i) {  // what is left are loops of lines
+        if (!open(i) || used[i]) continue;
+        chain(i, static_cast<std::uint32_t>(index_of[i]));
+    }
+    for (std::size_t i = 0; i < n; ++i)
+        if (!open(i)) out.push_back(std::move(lines[i]));
+    lines = std::move(out);
+}
+
+}  // namespace smarticles::engine

@@ -1,0 +1,26 @@
+#pragma once
+// Line linking (§2.4.1): traced lines cut where they run along lines traced
+// before, and open lines of one kind joined where their ends meet.
+
+#include "agents/smarticle.hpp"
+#include "agents/tracing.hpp"
+#include "blackboard/feature.hpp"
+
+#include <vector>
+
+namespace smarticles::engine {
+
+/// The parts of a traced line that no line traced before runs along (two
+/// smarticles of one iteration may have traced the same feature); lines that
+/// only cross or meet it (junctions) keep every point.
+std::vector<blackboard::FeatureLine> new_parts(const agents::TraceOutcome& outcome, blackboard::FeatureKind kind,
+                                               const agents::TracedIndex& traced, double radius);
+
+/// Joins open lines of one kind whose ends are within `radius` and head for
+/// each other, nearest pairs first, and closes lines whose own ends meet.
+void link_end_points(std::vector<blackboard::FeatureLine>& lines, double radius);
+
+/// The key of the grid cell `cell` wide that holds p, offset by (di, dj, dk).
+std::uint64_t cell_key(const glm::dvec3& p, double cell, int di = 0, int dj = 0, int dk = 0);
+
+}  // namespace smarticles::engine

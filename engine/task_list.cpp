@@ -1,0 +1,66 @@
+#include "engine/task_list.hpp"
+
+#include "engine/line_linking.hpp"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+
+namespace smarticles::engine {
+
+void TaskList::add(const agents::BehaviourInfo& behaviour, const glm::dvec3& p) {
+    const std::size_t i = all_.size();
+    all_.push_back({&behaviour, p, 0.0, i});
+    order_.push_back(i);
+    grid_[cell_key(p, cell_)].push_back(i);
+}
+
+void TaskList::mark_done(std::size_t i) {
+    if (!all_[i].done) ++done_;
+    all_[i].done = true;
+}
+
+void TaskList::refresh(const blackboard::Blackboard& board) {
+    std::erase_if(order_, [&](std::size_t i) { return all_[i].done; });
+    tbb::parallel_for(std::size_t{0}, order_.size(), [&](std::size_t q) {
+        Candidate& c = all_[order_[q]];
+        board.read(board.key_of(c.point), [&](const blackboard::Voxel& v) { c.priority = v.priority.phi; });
+    });
+    std::sort(order_.begin(), order_.end(), [&](std::size_t a, std::size_t b) {
+        const Candidate &x = all_[a], &y = all_[b];
+        if (x.behaviour->rank != y.behaviour->rank) return x.behaviour->rank < y.behaviour->rank;
+        if (x.priority != y.priority) return x.priority > y.priority;
+        return x.order < y.order;
+    });
+}
+
+void TaskList::mark_around(const agents::BehaviourInfo* behaviour, const glm::dvec3& p, double radius) {
+    for (int dk = -1; dk <= 1; ++dk)
+        for (int dj = -1; dj <= 1; ++dj)
+            for (int di = -1; di <= 1; ++di) {
+                auto it = grid_.find(cell_key(p, cell_, di, dj, dk));
+                if (it == grid_.end()) continue;
+                for (const std::size_t i : it->second)
+                    if (!all_[i].done && all_[i].behaviour == behaviour && glm::length(all_[i].point - p) <= radius)
+                        mark_done(i);
+            }
+}
+
+std::vector<blackboard::VoxelKey> under_sampled(const blackboard::Blackboard& board,
+                                                const std::vector<blackboard::VoxelKey>& keys,
+                                                const std::vector<char>& explored, std::size_t limit) {
+    std::vector<std::pair<double, std::size_t>> open;
+    for (std::size_t i = 0; i < keys.size(); ++i) {
+        if (explored[i]) continue;
+        board.read(keys[i], [&](const blackboard::Voxel& v) {
+            if (v.tallies.samples == 0 && !v.vertices.empty()) open.push_back({-v.priority.phi, i});
+        });
+    }
+    const std::size_t n = std::min(limit, open.size());
+    std::partial_sort(open.begin(), open.begin() + static_cast<std::ptrdiff_t>(n), open.end());
+    std::vector<blackboard::VoxelKey> out;
+    for (std::size_t q = 0; q < n; ++q) out.push_back(keys[open[q].second]);
+    return out;
+}
+
+}  // namespace smarticles::engine

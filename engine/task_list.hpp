@@ -1,0 +1,62 @@
+#pragma once
+// The prioritised task list (§3.5.3): places where a feature may be (rough
+// points, points smarticles identified, the host's own tasks), each with
+// the behaviour that follows it there, ordered by the behaviour's rank, then
+// by the priority Φ of the voxel that holds it (eqs 3.1–3.6), then by age.
+// Priorities follow the work: refresh() reads every open task's Φ again
+// from the blackboard after each commit, so that voxels where work was done
+// fall back and the others come forward.
+
+#include "agents/behaviour.hpp"
+#include "blackboard/blackboard.hpp"
+
+#include <cstdint>
+#include <unordered_map>
+#include <vector>
+
+namespace smarticles::engine {
+
+/// A place where a behaviour may find work.
+struct Candidate {
+    const agents::BehaviourInfo* behaviour = nullptr;
+    glm::dvec3 point{0.0};
+    double priority = 0.0;   ///< Φ of its voxel, as last refreshed
+    std::uint64_t order = 0; ///< age: the order it was added in
+    bool done = false;       ///< tried, or found covered by a traced line
+};
+
+class TaskList {
+public:
+    /// @param cell the grid cell for mark_around (at least its radius)
+    explicit TaskList(double cell) : cell_(cell) {}
+
+    void add(const agents::BehaviourInfo& behaviour, const glm::dvec3& p);
+    /// Reads every open candidate's Φ from the board and puts the open ones
+    /// in the list's order (rank, Φ descending, age); drops the done ones.
+    void refresh(const blackboard::Blackboard& board);
+    /// The open candidates in order, as of the last refresh().
+    [[nodiscard]] const std::vector<std::size_t>& order() const { return order_; }
+    Candidate& operator[](std::size_t i) { return all_[i]; }
+    const Candidate& operator[](std::size_t i) const { return all_[i]; }
+    [[nodiscard]] std::size_t size() const { return all_.size(); }
+    [[nodiscard]] std::size_t done() const { return done_; }
+    void mark_done(std::size_t i);
+    /// Marks done the candidates of a behaviour within `radius` (≤ cell) of p.
+    void mark_around(const agents::BehaviourInfo* behaviour, const glm::dvec3& p, double radius);
+
+private:
+    double cell_;
+    std::vector<Candidate> all_;
+    std::vector<std::size_t> order_;
+    std::size_t done_ = 0;
+    std::unordered_map<std::uint64_t, std::vector<std::size_t>> grid_;
+};
+
+/// Exploration targets (§3.5.3's last priority, §5.6): the surface voxels no
+/// path has sampled yet and no explorer has been sent to, by Φ descending
+/// (then by key), at most `limit`. Reads committed data only.
+std::vector<blackboard::VoxelKey> under_sampled(const blackboard::Blackboard& board,
+                                                const std::vector<blackboard::VoxelKey>& keys,
+                                                const std::vector<char>& explored, std::size_t limit);
+
+}  // namespace smarticles::engine
