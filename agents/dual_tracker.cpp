@@ -136,18 +136,7 @@ public:
         if (glm::dot(d_, d_) > 0.0) {
             next.left = props[0].point;
             next.right = props[1].point;
-            const SurfacePoint &from_left = sides_.left, &from_right = sides_.right;
-            // Crossing correction: a side that crossed the feature (its
-            // gradient now resembles the other side's) goes back across it
-            // along the line between the straddle points.
-            const glm::dvec3 across = from_left.position - from_right.position;
-            auto crossed = [](const SurfacePoint& moved, const SurfacePoint& own, const SurfacePoint& other) {
-                return gradient_angle(moved.gradient, other.gradient) < gradient_angle(moved.gradient, own.gradient);
-            };
-            for (int k = 0; k < 2 && crossed(next.left, from_left, from_right); ++k)
-                next.left = surface(team, next.left.position + across);
-            for (int k = 0; k < 2 && crossed(next.right, from_right, from_left); ++k)
-                next.right = surface(team, next.right.position - across);
+            t_.cross_back(ev, sides_.left, sides_.right, next.left, next.right);
             // Racetrack correction: right into the plane through left ⟂ D.
             next.right = surface(team, next.right.position - glm::dot(next.right.position - next.left.position, d_) * d_);
             auto f = find_discontinuity(ev, next.left, next.right, s_.confirm_angle, s_.precision, s_.surface_steps);
@@ -252,6 +241,18 @@ TraceOutcome DualTracker::trace(Smarticle& left, Smarticle& right, const glm::dv
     DualBehaviour b(*this, rng());
     Team team({&left, &right});
     return run_team(team, b, seed);
+}
+
+void DualTracker::cross_back(field::Evaluator& ev, const SurfacePoint& from_left, const SurfacePoint& from_right,
+                             SurfacePoint& left, SurfacePoint& right) const {
+    const glm::dvec3 across = from_left.position - from_right.position;
+    auto crossed = [](const SurfacePoint& moved, const SurfacePoint& own, const SurfacePoint& other) {
+        return gradient_angle(moved.gradient, other.gradient) < gradient_angle(moved.gradient, own.gradient);
+    };
+    for (int k = 0; k < 2 && crossed(left, from_left, from_right); ++k)
+        left = correct_to_surface(ev, left.position + across, s_.surface_steps);
+    for (int k = 0; k < 2 && crossed(right, from_right, from_left); ++k)
+        right = correct_to_surface(ev, right.position - across, s_.surface_steps);
 }
 
 void DualTracker::identify_branches(Smarticle& sm, const SurfacePoint& end) const {

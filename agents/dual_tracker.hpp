@@ -53,6 +53,12 @@ public:
     Sides place(field::Evaluator& ev, const glm::dvec3& at, const glm::dvec3& g_left, const glm::dvec3& g_right,
                double kappa) const;
     std::optional<Sides> first_straddle(field::Evaluator& ev, const glm::dvec3& seed, std::mt19937_64& rng) const;
+    /// The crossing correction: a side that crossed the feature since the
+    /// step's start (its gradient now resembles the other side's more than
+    /// its own) goes back across it along the line between the straddle
+    /// points, at most twice.
+    void cross_back(field::Evaluator& ev, const SurfacePoint& from_left, const SurfacePoint& from_right,
+                    SurfacePoint& left, SurfacePoint& right) const;
     void identify_silhouette(Smarticle& sm, const SurfacePoint& a, const SurfacePoint& b) const;
     /// Crease points on a ring one step around a point where a crease
     /// ended: the creases that branch there.

@@ -121,7 +121,7 @@ SamplePoint Smarticle::record(const SurfacePoint& p) {
 // Entering (+1) or leaving (−1) a voxel: a live count, under the shard's
 // lock; additions commute, so the count is exact whatever the order.
 void Smarticle::enter(const VoxelKey& k, int delta) {
-    board_.update_existing(k, [&](blackboard::Voxel& v) { v.tallies.smarticles_present += delta; });
+    board_.update(k, [&](blackboard::Voxel& v) { v.tallies.smarticles_present += delta; });
 }
 
 void Smarticle::start(const SurfacePoint& p) {

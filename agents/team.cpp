@@ -37,11 +37,12 @@ Termination walk(Team& team, Behaviour& b, std::vector<SurfacePoint>& line) {
         if (settled != Settled::ok && props[0].ended == Termination::none) props[0].ended = Termination::lost;
         if (const Termination own = b.terminates(team, props); own != Termination::none && props[0].ended == Termination::none)
             props[0].ended = own;
-        // Sense, decide, act: each member acts until it decides to move or
-        // to stop; the team moves only when every member decided to move.
+        // Sense, decide, act: each member, the leader first, acts until it
+        // decides to move or to stop; the team stops as soon as one member
+        // decides to, and moves only when every member decided to move.
         bool stop = false;
         Termination why = Termination::none;
-        for (std::size_t i = 0; i < n; ++i) {
+        for (std::size_t i = 0; i < n && !stop; ++i) {
             sits[i] = team[i].sense(props[i]);
             for (std::size_t k = 0; k <= kActions; ++k) {
                 decisions[i] = team[i].decide(sits[i], props[i]);

@@ -24,7 +24,7 @@ std::vector<Task> choose_batch(TaskList& list, const agents::TracedIndex& traced
             });
             if (crowded) continue;
             list.mark_done(i);
-            batch.push_back({c.behaviour, c.point, c.priority, 0, {}});
+            batch.push_back({c.behaviour, c.point, c.priority, c.first_priority, 0, {}});
         }
     }
     return batch;

@@ -17,6 +17,7 @@ struct Task {
     const agents::BehaviourInfo* behaviour = nullptr;
     glm::dvec3 seed{0.0};
     double priority = 0.0;                   ///< its candidate's Φ when chosen
+    double first_priority = 0.0;             ///< ... and when it was first listed
     std::uint64_t number = 0;                ///< the run's task number (the inbox order key)
     std::vector<agents::Smarticle*> members; ///< from the free pool
 };

@@ -44,17 +44,6 @@ struct TaskResult {
     std::array<std::uint64_t, agents::kActions> actions{};
 };
 
-/// The voxels within n of any of `keys` that exist: whose priority terms
-/// depend on what changed in `keys`.
-std::vector<VoxelKey> affected(const Blackboard& board, const std::vector<VoxelKey>& keys, int n) {
-    std::vector<VoxelKey> out;
-    for (const VoxelKey& k : keys)
-        for (const VoxelKey& q : board.neighbourhood(k, n)) out.push_back(q);
-    std::sort(out.begin(), out.end());
-    out.erase(std::unique(out.begin(), out.end()), out.end());
-    return out;
-}
-
 }  // namespace
 
 RunResult run(const field::Model& model, const field::Field& field, const EngineOptions& opt) {
@@ -176,7 +165,7 @@ RunResult run(const field::Model& model, const field::Field& field, const Engine
             for (const VoxelKey& k : under_sampled(board, keys, explored, std::min(opt.batch, opt.max_tasks - stats.tasks))) {
                 explored[key_index.at(k)] = 1;
                 board.read(k, [&](const blackboard::Voxel& v) {
-                    batch.push_back({explorer, v.vertices.front().position, v.priority.phi, 0, {}});
+                    batch.push_back({explorer, v.vertices.front().position, v.priority.phi, v.priority.phi, 0, {}});
                 });
             }
         }
@@ -238,8 +227,8 @@ RunResult run(const field::Model& model, const field::Field& field, const Engine
             TaskResult& r = results[i];
             stats.steps += r.steps;
             for (std::size_t a = 0; a < agents::kActions; ++a) stats.actions[a] += r.actions[a];
-            result.tasks.push_back({t.behaviour->name, t.seed, t.priority, stats.iterations, r.outcome.points.size(),
-                                    r.outcome.forward, r.outcome.backward});
+            result.tasks.push_back({t.behaviour->name, t.seed, t.priority, t.first_priority, stats.iterations,
+                                    r.outcome.points.size(), r.outcome.forward, r.outcome.backward});
             for (agents::Smarticle* m : t.members) {
                 m->log().trace = nullptr;
                 pool.release(m);
@@ -275,7 +264,7 @@ RunResult run(const field::Model& model, const field::Field& field, const Engine
         }
         // Priorities follow the work (§3.5): the terms of every voxel whose
         // neighbourhood holds a voxel that changed.
-        blackboard::update_priorities(board, affected(board, committed.voxels, opt.neighbourhood), opt.neighbourhood);
+        if (!committed.voxels.empty()) blackboard::update_priorities(board, board.keys(), opt.neighbourhood);
         stats.tasks += batch.size();
         ++stats.iterations;
         commit_s += since(t_commit);

@@ -105,7 +105,8 @@ struct RunStats {
 struct TaskRecord {
     std::string behaviour;
     glm::dvec3 seed{0.0};
-    double priority = 0.0;
+    double priority = 0.0;        ///< Φ of its seed's voxel when the task was chosen
+    double first_priority = 0.0;  ///< ... when its candidate was first listed
     std::size_t iteration = 0;
     std::size_t points = 0;  ///< points of its path's line (0: nothing found)
     agents::Termination forward = agents::Termination::none, backward = agents::Termination::none;

@@ -25,6 +25,8 @@ void TaskList::refresh(const blackboard::Blackboard& board) {
     tbb::parallel_for(std::size_t{0}, order_.size(), [&](std::size_t q) {
         Candidate& c = all_[order_[q]];
         board.read(board.key_of(c.point), [&](const blackboard::Voxel& v) { c.priority = v.priority.phi; });
+        if (!c.refreshed) c.first_priority = c.priority;
+        c.refreshed = true;
     });
     std::sort(order_.begin(), order_.end(), [&](std::size_t a, std::size_t b) {
         const Candidate &x = all_[a], &y = all_[b];

@@ -21,6 +21,8 @@ struct Candidate {
     const agents::BehaviourInfo* behaviour = nullptr;
     glm::dvec3 point{0.0};
     double priority = 0.0;   ///< Φ of its voxel, as last refreshed
+    double first_priority = 0.0;  ///< ... as at the first refresh after it was added
+    bool refreshed = false;
     std::uint64_t order = 0; ///< age: the order it was added in
     bool done = false;       ///< tried, or found covered by a traced line
 };

@@ -1,0 +1,211 @@
+// The smarticle's loop (agents/behaviour.hpp): lockstep team steps, the
+// actions of §4.2 decided one by one with their reasons, the behaviour
+// registry, and the dual tracker's crossing correction.
+
+#include "agents/behaviour.hpp"
+#include "agents/dual_tracker.hpp"
+#include "tests/util/tree_builder.hpp"
+
+#include <catch2/catch.hpp>
+
+#include <cmath>
+
+using namespace smarticles;
+using agents::Action;
+using agents::Proposal;
+using agents::SurfacePoint;
+using agents::Termination;
+
+namespace {
+
+const double kIsoRadius = std::sqrt(1.0 - std::cbrt(0.5));
+
+// A team that closes in: each member proposes the point a quarter of the
+// way to its mate's position, for a fixed number of steps. Lockstep makes every
+// proposal from the step's start, so two members stay symmetric about
+// their midpoint; a member that moved before its mate proposed would pull
+// the mate past the midpoint.
+class CloseIn final : public agents::Behaviour {
+public:
+    explicit CloseIn(int steps) : steps_(steps) {}
+    std::optional<SurfacePoint> begin(agents::Team& team, const glm::dvec3&) override {
+        for (std::size_t i = 0; i < team.size(); ++i) {
+            const double x = i == 0 ? -1.0 : 1.0;
+            team[i].start({{x, 0.0, 0.0}, 0.0, {0.0, 0.0, 1.0}});
+        }
+        return SurfacePoint{};
+    }
+    bool both_ways() const override { return false; }
+    void turn(agents::Team&) override {}
+    Proposal propose(agents::Team& team, std::size_t m) override {
+        const glm::dvec3 own = team[m].history().back().position;
+        const glm::dvec3 mate = *team[m].mate_position();
+        Proposal p;
+        p.point = {own + 0.25 * (mate - own), 0.0, {0.0, 0.0, 1.0}};
+        p.line_point = p.point;
+        return p;
+    }
+    Termination terminates(const agents::Team&, std::span<const Proposal>) const override {
+        return taken_ >= steps_ ? Termination::done : Termination::none;
+    }
+    void moved(agents::Team&, std::span<const Proposal>) override { ++taken_; }
+
+private:
+    int steps_;
+    int taken_ = 0;
+};
+
+struct Scene {
+    field::Model model;
+    std::unique_ptr<field::Field> field;
+    std::unique_ptr<field::Evaluator> ev;
+    std::unique_ptr<blackboard::Blackboard> board;
+    agents::TracedIndex traced{1.0};
+    explicit Scene(field::Model m) : model(std::move(m)) {
+        field = std::make_unique<field::Field>(model);
+        ev = std::make_unique<field::Evaluator>(*field, field::Restriction::full);
+        board = std::make_unique<blackboard::Blackboard>(field->bounds(), blackboard::BlackboardOptions{64, 10});
+    }
+};
+
+field::Model one_sphere() {
+    test::TreeBuilder b;
+    b.point({0, 0, 0}, 2.0);
+    return b.model();
+}
+
+}  // namespace
+
+TEST_CASE("a team steps in lockstep: all members propose, then all move") {
+    Scene s(one_sphere());
+    agents::Smarticle a(1, *s.board, s.traced, *s.ev), b(2, *s.board, s.traced, *s.ev);
+    for (agents::Smarticle* m : {&a, &b}) {
+        m->sample_curvature = false;
+        m->criteria.max_steps = 100;
+    }
+    agents::Team team({&a, &b});
+    CloseIn behaviour(1);
+    agents::run_team(team, behaviour, {0, 0, 0});
+    REQUIRE(a.history().size() == 2);
+    REQUIRE(b.history().size() == 2);
+    // Both from (∓1, 0, 0), a quarter of the way to the other's start: ∓0.5
+    // (had a moved first, b would have gone to 0.625).
+    CHECK(a.history().back().position.x == Approx(-0.5));
+    CHECK(b.history().back().position.x == Approx(0.5));
+}
+
+TEST_CASE("the loop decides the actions of §4.2 one by one, each with a reason") {
+    Scene s(one_sphere());
+    agents::Smarticle a(1, *s.board, s.traced, *s.ev), b(2, *s.board, s.traced, *s.ev);
+    std::vector<agents::Decision> trace_a, trace_b;
+    a.log().trace = &trace_a;
+    b.log().trace = &trace_b;
+    for (agents::Smarticle* m : {&a, &b}) {
+        m->sample_curvature = false;
+        m->criteria.max_steps = 100;
+    }
+    agents::Team team({&a, &b});
+    // Noticed before the first step: identified before anything else.
+    a.notice({{0.3, 0.0, 0.0}, blackboard::FeatureKind::crease});
+    CloseIn behaviour(3);
+    agents::run_team(team, behaviour, {0, 0, 0});
+
+    REQUIRE(!trace_a.empty());
+    CHECK(trace_a.front().action == Action::identify_feature);
+    CHECK(trace_a.front().reason == "noticed a feature point");
+    // Each step a member of a team tells its mates before it moves.
+    std::size_t moves = 0, communicates = 0;
+    for (std::size_t i = 0; i < trace_b.size(); ++i) {
+        moves += trace_b[i].action == Action::move;
+        communicates += trace_b[i].action == Action::communicate;
+        if (trace_b[i].action == Action::move) {
+            REQUIRE(i > 0);
+            CHECK(trace_b[i - 1].action == Action::communicate);
+        }
+    }
+    CHECK(moves == 3);
+    CHECK(communicates == 3);
+    // The team stopped for the behaviour's reason.
+    CHECK(trace_a.back().action == Action::stop);
+    CHECK(trace_a.back().stop == Termination::done);
+    for (const auto& d : trace_a) CHECK(!d.reason.empty());
+    // The identified point went into its voxel's inbox, with its order key.
+    std::size_t inbox = 0;
+    s.board->read(s.board->key_of({0.3, 0.0, 0.0}), [&](const blackboard::Voxel& v) { inbox = v.inbox.points.size(); });
+    CHECK(inbox == 1);
+    CHECK(a.log().actions[static_cast<std::size_t>(Action::identify_feature)] == 1);
+}
+
+TEST_CASE("a path that leaves a voxel reports its sub-segment there before it moves on") {
+    Scene s(one_sphere());
+    agents::Smarticle a(1, *s.board, s.traced, *s.ev), b(2, *s.board, s.traced, *s.ev);
+    for (agents::Smarticle* m : {&a, &b}) m->sample_curvature = false;
+    agents::Team team({&a, &b});
+    CloseIn behaviour(4);
+    agents::run_team(team, behaviour, {0, 0, 0});
+    // a walks −1 → −0.5 → −0.25 → −0.125 → −0.0625: the segments in the inboxes hold every
+    // sample of its path exactly once.
+    std::size_t samples = 0, segments = 0;
+    for (const blackboard::VoxelKey& k : s.board->keys())
+        s.board->read(k, [&](const blackboard::Voxel& v) {
+            for (const auto& [order, seg] : v.inbox.segments)
+                if (seg.smarticle == 1) {
+                    samples += seg.steps.size();
+                    ++segments;
+                    for (const auto& st : seg.steps) CHECK(s.board->key_of(st.position) == k);
+                }
+            CHECK(v.tallies.smarticles_present == 0);  // everyone left when the path ended
+        });
+    CHECK(samples == a.history().size());
+    CHECK(segments >= 2);
+    CHECK(a.log().actions[static_cast<std::size_t>(Action::report)] + 1 == segments);  // + the stop's report
+}
+
+TEST_CASE("behaviours are registered and found by name") {
+    const agents::BehaviourRegistry& builtin = agents::builtin_behaviours();
+    for (const char* name : {"silhouette", "crease", "curvature", "explore"}) CHECK(builtin.find(name) != nullptr);
+    CHECK(builtin.at("crease").team_size == 2);
+    CHECK(builtin.tracer_for(blackboard::FeatureKind::crease)->name == "crease");
+    CHECK(builtin.tracer_for(blackboard::FeatureKind::user) == nullptr);  // explorers keep no lines
+    CHECK_THROWS_WITH(builtin.at("nope"), Catch::Contains("no behaviour named 'nope'"));
+
+    agents::BehaviourRegistry r;
+    agents::register_builtin_behaviours(r);
+    r.add({"close_in", 2, blackboard::FeatureKind::user, true, 5,
+           [](const agents::BehaviourContext&) { return std::make_unique<CloseIn>(1); }});
+    CHECK(r.find("close_in") != nullptr);
+    CHECK_THROWS_WITH(r.add({"close_in", 1, blackboard::FeatureKind::user, true, 5, r.at("close_in").make}),
+                      Catch::Contains("registered already"));
+    CHECK_THROWS(r.add({"empty", 0, blackboard::FeatureKind::user, true, 5, r.at("close_in").make}));
+}
+
+TEST_CASE("the crossing correction puts a side that crossed the crease back on its own part") {
+    // Two spheres of iso radius r meeting in the plane x = 0.
+    const double R = 1.0, r = kIsoRadius * R, c = 0.6 * r;
+    test::TreeBuilder b;
+    b.op(field::NodeKind::union_, {b.point({-c, 0, 0}, R), b.point({c, 0, 0}, R)});
+    Scene s(b.model());
+    agents::TraceSettings ts;
+    ts.step = 0.05;
+    ts.precision = 1e-9;
+    const agents::DualTracker tracker(s.model.camera, ts);
+    field::Evaluator& ev = *s.ev;
+    auto on_sphere = [&](double centre_x, double angle) {
+        // A point of the sphere centred at (centre_x, 0, 0), at `angle` in the xz-plane.
+        return agents::correct_to_surface(ev, {centre_x + r * std::cos(angle), 0.0, r * std::sin(angle)}, 20);
+    };
+    // The crease circle lies at x = 0, radius sqrt(r² − c²). The straddle
+    // points start either side of it (left on the left sphere, just off the
+    // crease), then the left one is moved across onto the right sphere.
+    const double a0 = std::acos(c / r);  // the crease's angle seen from the right sphere's centre
+    const SurfacePoint from_left = on_sphere(-c, std::numbers::pi - a0 - 0.05);
+    const SurfacePoint from_right = on_sphere(c, a0 + 0.05);
+    SurfacePoint left = on_sphere(c, a0 + 0.02);   // crossed: on the right sphere now
+    SurfacePoint right = on_sphere(c, a0 + 0.08);  // stayed on its own part
+    REQUIRE(left.position.x > 0.0);
+    tracker.cross_back(ev, from_left, from_right, left, right);
+    CHECK(left.position.x < 0.0);  // back on the left sphere
+    CHECK(std::abs(glm::length(left.position - glm::dvec3(-c, 0, 0)) - r) < 1e-6);
+    CHECK(right.position.x > 0.0);
+    CHECK(std::abs(glm::length(right.position - glm::dvec3(c, 0, 0)) - r) < 1e-6);
+}
