@@ -1,0 +1,251 @@
+// The manager's mechanisms one by one, each in a test that fails without
+// it: line-end linking, the skip of covered candidates, priorities that
+// follow the work, the commit's key order under concurrent writes, hidden
+// line removal's fine march near occluders, per-run evaluation counts.
+
+#include "blackboard/priority.hpp"
+#include "engine/batch.hpp"
+#include "engine/commit.hpp"
+#include "engine/line_linking.hpp"
+#include "engine/manager.hpp"
+#include "engine/task_list.hpp"
+#include "engine/visibility.hpp"
+#include "tests/util/random_models.hpp"
+#include "tests/util/tree_builder.hpp"
+
+#include <catch2/catch.hpp>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <sstream>
+#include <thread>
+
+using namespace smarticles;
+using blackboard::FeatureKind;
+using blackboard::FeatureLine;
+using blackboard::Stage;
+
+namespace {
+
+const double kIsoRadius = std::sqrt(1.0 - std::cbrt(0.5));
+
+FeatureLine line(std::vector<glm::dvec3> points, FeatureKind kind = FeatureKind::silhouette) {
+    return {kind, Stage::traced, false, std::move(points)};
+}
+
+field::Model two_spheres() {
+    test::TreeBuilder b;
+    // Iso radius 0.68 each, centres 1.005 apart: one crease circle.
+    b.op(field::NodeKind::union_, {b.point({-0.5, 0, 0}, 1.5), b.point({0.5, 0.1, 0}, 1.5)});
+    field::Model m = b.model();
+    m.camera.eye = {0.3, 0.5, 4.0};
+    m.camera.target = {0, 0, 0};
+    return m;
+}
+
+}  // namespace
+
+TEST_CASE("link_end_points joins lines whose ends meet and head for each other") {
+    SECTION("two pieces of one line") {
+        std::vector<FeatureLine> lines{line({{0, 0, 0}, {1, 0, 0}, {2, 0, 0}}), line({{4, 0, 0}, {3, 0, 0}, {2.01, 0, 0}})};
+        engine::link_end_points(lines, 0.1);
+        REQUIRE(lines.size() == 1);
+        CHECK(lines[0].points.size() == 6);
+        CHECK(!lines[0].closed);
+        CHECK(std::abs(lines[0].points.front().x - lines[0].points.back().x) == Approx(4.0));
+    }
+    SECTION("three arcs of a circle close it") {
+        std::vector<glm::dvec3> circle;
+        for (int i = 0; i < 30; ++i) circle.push_back({std::cos(i * 2.0 * M_PI / 30), std::sin(i * 2.0 * M_PI / 30), 0.0});
+        std::vector<FeatureLine> lines;
+        for (int a = 0; a < 3; ++a) lines.push_back(line({circle.begin() + 10 * a, circle.begin() + 10 * a + 10}));
+        std::reverse(lines[1].points.begin(), lines[1].points.end());  // traced the other way
+        engine::link_end_points(lines, 0.25);  // the points are 0.209 apart
+        REQUIRE(lines.size() == 1);
+        CHECK(lines[0].closed);
+        CHECK(lines[0].points.size() == 30);
+    }
+    SECTION("ends that turn away, ends too far apart and lines of other kinds stay apart") {
+        std::vector<FeatureLine> lines{line({{0, 0, 0}, {1, 0, 0}}), line({{1.05, 0, 0}, {0.5, 1, 0}}),
+                                       line({{5, 0, 0}, {6, 0, 0}}), line({{6.5, 0, 0}, {7, 0, 0}}),
+                                       line({{10, 0, 0}, {11, 0, 0}}), line({{11.01, 0, 0}, {12, 0, 0}}, FeatureKind::crease)};
+        engine::link_end_points(lines, 0.1);
+        CHECK(lines.size() == 6);
+    }
+}
+
+TEST_CASE("choose_batch skips candidates a committed line covers and keeps one task per neighbourhood") {
+    const agents::BehaviourRegistry& reg = agents::builtin_behaviours();
+    const agents::BehaviourInfo& sil = reg.at("silhouette");
+    engine::TaskList list(1.0);
+    list.add(sil, {0, 0, 0});      // on a traced line
+    list.add(sil, {0.1, 0, 0});    // crowded by the next one's task? no: covered too
+    list.add(sil, {5, 0, 0});      // free
+    list.add(sil, {5.5, 0, 0});    // free, but within the exclusion radius of the one before
+    list.add(sil, {20, 0, 0});     // free
+    blackboard::Blackboard board(field::Box{{-1, -1, -1}, {30, 1, 1}}, {64, 10});
+    list.refresh(board);
+    agents::TracedIndex traced(1.0);
+    traced.add(FeatureKind::silhouette, std::vector<glm::dvec3>{{-1, 0, 0}, {0, 0, 0}, {1, 0, 0}});
+    engine::BatchRules rules{128, 1, 2.0, 0.25, [](FeatureKind) { return 0.5; }};
+    const std::vector<engine::Task> batch = engine::choose_batch(list, traced, rules, 100);
+    std::vector<double> xs;
+    for (const engine::Task& t : batch) xs.push_back(t.seed.x);
+    CHECK(xs == std::vector<double>{5.0, 20.0});
+    CHECK(list[0].done);
+    CHECK(list[1].done);
+    CHECK(!list[3].done);  // crowded out of this batch, left for the next
+}
+
+TEST_CASE("priorities follow the work: a voxel worked on falls back in the task list (§3.5.4)") {
+    // Two neighbouring voxels, the first with more workload (ψᶜ 1 against 0.75).
+    blackboard::Blackboard board(field::Box{{0, 0, 0}, {10, 10, 10}}, {64, 10});
+    const blackboard::VoxelKey a{2, 2, 2}, b{3, 2, 2};
+    for (const auto& [k, inside] : {std::pair{a, 4}, std::pair{b, 3}})
+        board.update(k, [&](blackboard::Voxel& v) {
+            v.corners_inside = inside;
+            v.priority.theta = 0.5;
+        });
+    const std::vector<blackboard::VoxelKey> keys = board.keys();
+    blackboard::update_priorities(board, keys, 3);
+    const agents::BehaviourInfo& sil = agents::builtin_behaviours().at("silhouette");
+    engine::TaskList list(1.0);
+    list.add(sil, board.voxel_origin(a) + 0.5);
+    list.add(sil, board.voxel_origin(b) + 0.5);
+    list.refresh(board);
+    REQUIRE(list.order() == std::vector<std::size_t>{0, 1});
+    CHECK(list[0].priority > list[1].priority);
+
+    // A smarticle's path samples the first voxel; the commit folds its
+    // inbox in and the priorities are updated: the second comes first.
+    blackboard::PathSegment seg;
+    seg.smarticle = 7;
+    seg.steps.assign(5, blackboard::SamplePoint{board.voxel_origin(a) + 0.5, 0.5, {0, 0, -1}, 0.0, 0.0});
+    board.update(a, [&](blackboard::Voxel& v) { v.inbox.segments.push_back({agents::inbox_order(0, 0), seg}); });
+    const engine::Committed committed = engine::commit_inboxes(board, {a});
+    CHECK(committed.voxels == std::vector<blackboard::VoxelKey>{a});
+    blackboard::update_priorities(board, board.keys(), 3);
+    list.refresh(board);
+    CHECK(list.order() == std::vector<std::size_t>{1, 0});
+    CHECK(list[0].priority == 0.0);  // Φ = ψ′ − ψ′σ with σ = 1
+    CHECK(list[0].first_priority > list[1].priority);
+}
+
+TEST_CASE("the commit puts concurrent inbox writes in key order: the same blackboard for any interleaving") {
+    // 64 writers (tasks) write segments and feature points into 20 shared
+    // voxels at once, in a shuffled order, on 1 or 4 threads.
+    auto run = [](unsigned shuffle, int threads) {
+        blackboard::Blackboard board(field::Box{{0, 0, 0}, {1, 1, 1}}, {8, 10});
+        std::vector<int> order(64);
+        for (int i = 0; i < 64; ++i) order[i] = i;
+        std::shuffle(order.begin(), order.end(), std::mt19937(shuffle));
+        std::vector<std::vector<blackboard::VoxelKey>> touched(64);
+        tbb::task_arena arena(threads);
+        arena.execute([&] {
+            tbb::parallel_for(0, 64, [&](int q) {
+                const int task = order[q];
+                std::mt19937 rng(static_cast<unsigned>(task));
+                std::uniform_real_distribution<double> u(0.0, 1.0);
+                for (std::uint64_t s = 0; s < 30; ++s) {
+                    const blackboard::VoxelKey k{static_cast<std::int32_t>(rng() % 5), static_cast<std::int32_t>(rng() % 4), 0};
+                    blackboard::PathSegment seg;
+                    seg.smarticle = static_cast<std::uint64_t>(task);
+                    for (int st = 0; st < 3; ++st)
+                        seg.steps.push_back({{u(rng), u(rng), u(rng)}, u(rng), {u(rng), u(rng), 1.0}, u(rng) - 0.5, 0.0});
+                    const std::uint64_t key = agents::inbox_order(static_cast<std::uint64_t>(task), 0) | s;
+                    board.update(k, [&](blackboard::Voxel& v) {
+                        v.inbox.segments.push_back({key, seg});
+                        v.inbox.points.push_back({key, {{u(rng), 0.0, 0.0}, FeatureKind::crease}});
+                    });
+                    touched[static_cast<std::size_t>(task)].push_back(k);
+                }
+            });
+        });
+        std::vector<blackboard::VoxelKey> all;
+        for (const auto& t : touched) all.insert(all.end(), t.begin(), t.end());
+        std::ostringstream out;
+        out.precision(17);
+        const engine::Committed c = engine::commit_inboxes(board, all);
+        for (const auto& fp : c.points) out << fp.position.x << ' ';
+        for (const blackboard::VoxelKey& k : board.keys())
+            board.read(k, [&](const blackboard::Voxel& v) {
+                out << '\n' << v.path_stats.value.count << ' ' << v.path_stats.value.mean << ' ' << v.path_stats.value.m2 << ' '
+                    << v.path_stats.mean_curvature.mean
+                    << ' ' << v.tallies.samples << ' ' << v.gradient_directions.size() << ':';
+                for (const auto& seg : v.segments) out << seg.smarticle << ',' << seg.steps.front().value << ' ';
+                CHECK(v.inbox.empty());
+            });
+        return out.str();
+    };
+    const std::string first = run(1, 1);
+    REQUIRE(first.size() > 1000);
+    for (unsigned shuffle : {2u, 3u, 4u}) CHECK(run(shuffle, 4) == first);
+}
+
+TEST_CASE("hidden line removal finds an occluder a grazing ray crosses between two steps") {
+    // A point on top of a sphere, seen from above; a small sphere beside the
+    // ray cuts a chord of 0.154 out of it, shorter than the march step 0.2,
+    // centred between two steps.
+    const double step = 0.2, rho = 0.3;
+    const double top = kIsoRadius * 2.0;
+    const double tc = 1e-3 * step + 5.5 * step;  // the march samples at tc ± step / 2
+    auto scene = [&](double h) {
+        test::TreeBuilder b;
+        b.op(field::NodeKind::union_, {b.point({0, 0, 0}, 2.0), b.point({h, 0, top + tc}, rho / kIsoRadius)});
+        field::Model m = b.model();
+        m.camera.eye = {0, 0, 10};
+        m.camera.target = {0, 0, 0};
+        return m;
+    };
+    for (const auto& [h, seen] : {std::pair{0.29, false}, std::pair{0.35, true}}) {
+        const field::Model m = scene(h);
+        const field::Field f(m);
+        field::Evaluator ev(f, field::Restriction::full);
+        const engine::Visibility vis(f, m.camera, step);
+        const glm::dvec3 p(0, 0, top);
+        REQUIRE(std::abs(ev.value(p) - f.iso()) < 1e-9);
+        bool brute = true;
+        for (double t = 1e-3; t < 9.0; t += 1e-3) brute = brute && ev.value(p + glm::dvec3(0, 0, t)) <= f.iso();
+        CAPTURE(h);
+        REQUIRE(brute == seen);
+        CHECK(vis.visible(ev, p) == seen);
+    }
+}
+
+TEST_CASE("each run counts its own evaluations, also beside another run on the same Field") {
+    const field::Model m = two_spheres();
+    const field::Field f(m);
+    const std::uint64_t alone = engine::run(m, f).stats.field_evals;
+    REQUIRE(alone > 10000);
+    std::uint64_t a = 0, b = 0;
+    std::thread ta([&] { a = engine::run(m, f).stats.field_evals; });
+    std::thread tb([&] { b = engine::run(m, f).stats.field_evals; });
+    ta.join();
+    tb.join();
+    CHECK(a == alone);
+    CHECK(b == alone);
+}
+
+TEST_CASE("a run's smarticles decide every action of §4.2, and the order of work follows the priorities") {
+    const field::Model m = test::sphere_cluster(12, 5);
+    const field::Field f(m);
+    engine::EngineOptions opt;
+    opt.batch = 4;  // many iterations: the later tasks are chosen after work was done
+    const engine::RunResult r = engine::run(m, f, opt);
+    using agents::Action;
+    for (const Action a : {Action::move, Action::stop, Action::report, Action::communicate, Action::identify_feature}) {
+        CAPTURE(agents::to_string(a));
+        CHECK(r.stats.actions[static_cast<std::size_t>(a)] > 0);
+    }
+    // Tasks chosen after the first iteration see priorities that the work
+    // done before them changed; within a rank the list hands out the
+    // highest Φ first.
+    REQUIRE(r.stats.iterations >= 2);
+    std::size_t changed = 0;
+    for (const engine::TaskRecord& t : r.tasks) changed += t.priority != t.first_priority;
+    CAPTURE(r.tasks.size(), changed);
+    CHECK(changed > 0);
+}
