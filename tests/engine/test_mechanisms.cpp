@@ -249,3 +249,47 @@ TEST_CASE("a run's smarticles decide every action of §4.2, and the order of wor
     CAPTURE(r.tasks.size(), changed);
     CHECK(changed > 0);
 }
+
+TEST_CASE("exploration finds creases the rough polygonisation missed") {
+    // A sphere with twelve bumps of a third of a voxel: the rough mesh sees
+    // few of their crease circles; explorers sent to the under-sampled
+    // voxels cross more of them and identify crease points for teams to
+    // trace. Four layouts of the bumps.
+    long total_with = 0, total_without = 0;
+    for (const double phase : {0.0, 0.37, 0.71, 0.9}) {
+        const double Rb = 3.0 * kIsoRadius, rb = 0.1;
+        test::TreeBuilder b;
+        std::vector<std::uint32_t> kids{b.point({0, 0, 0}, 3.0)};
+        std::vector<glm::dvec3> bumps;
+        for (int i = 0; i < 12; ++i) {
+            const double th = 0.3 + 0.9 * std::fmod(i * 0.618 + phase, 1.0), ph = i * 2.39996 + phase;
+            bumps.push_back(Rb * glm::dvec3(std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph), std::cos(th)));
+            kids.push_back(b.point(bumps.back(), rb / kIsoRadius));
+        }
+        b.op(field::NodeKind::union_, kids);
+        field::Model m = b.model();
+        m.camera.eye = {0.2, 0.3, 8.0};
+        m.camera.target = {0, 0, 0};
+        const field::Field f(m);
+        auto bumps_traced = [&](bool explore) {
+            engine::EngineOptions opt;
+            opt.explore = explore;
+            const engine::RunResult r = engine::run(m, f, opt);
+            std::vector<char> found(bumps.size(), 0);
+            for (const auto& l : r.lines) {
+                if (l.line.stage != Stage::traced || l.line.kind != FeatureKind::crease) continue;
+                for (const glm::dvec3& p : l.line.points)
+                    for (std::size_t i = 0; i < bumps.size(); ++i)
+                        if (std::abs(glm::length(p) - Rb) < 1e-4 && std::abs(glm::length(p - bumps[i]) - rb) < 1e-4) found[i] = 1;
+            }
+            return std::count(found.begin(), found.end(), 1);
+        };
+        const auto with = bumps_traced(true), without = bumps_traced(false);
+        CAPTURE(phase, with, without);
+        CHECK(with >= without);
+        total_with += with;
+        total_without += without;
+    }
+    CAPTURE(total_with, total_without);
+    CHECK(total_with >= total_without + 4);  // measured: 33 of 48 against 28
+}
