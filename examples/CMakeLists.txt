@@ -9,3 +9,13 @@ if(SMARTICLES_BUILD_TESTS)
     ENVIRONMENT "${SMARTICLES_TEST_ENV}"
     PASS_REGULAR_EXPRESSION "crease: 1 traced, 1 closed\nsilhouette: 2 traced, 0 closed\n")
 endif()
+
+# A behaviour registered from outside the library: path following on a plane
+# through a sphere, which must close into the circle the plane cuts out.
+add_executable(example_custom_behaviour custom_behaviour.cpp)
+target_link_libraries(example_custom_behaviour PRIVATE smarticles::smarticles)
+target_compile_options(example_custom_behaviour PRIVATE ${SMARTICLES_WARNINGS})
+if(SMARTICLES_BUILD_TESTS)
+  add_test(NAME example_custom_behaviour COMMAND example_custom_behaviour)
+  set_tests_properties(example_custom_behaviour PROPERTIES ENVIRONMENT "${SMARTICLES_TEST_ENV}")
+endif()
