@@ -79,6 +79,29 @@ public:
     virtual void finish(Team& team, Termination why) {}
 };
 
+/// What a polygon-processing role needs (§5.3).
+struct PolygonRoleContext {
+    const field::Camera& camera;
+    double crease_angle = 0.5236;   ///< gradient angle above which an edge may cross a discontinuity (radians)
+    double confirm_angle = 0.0524;  ///< ... confirmed when the bisection's final bracket keeps this angle
+    double flat_curvature = 0.0;    ///< |H| (and √|K|) below this is flat: no sign to change (1/length)
+    int surface_steps = 8;
+    int crease_steps = 24;
+};
+
+/// A polygon-processing role (§3.6.4, §5.3): the smarticle of the first team
+/// that scans the rough mesh's edges for one kind of feature. Its sense is
+/// the edge's two vertex samples, its decision whether its feature crosses
+/// the edge, its act identifying the crossing.
+class PolygonRole {
+public:
+    virtual ~PolygonRole() = default;
+    /// The crossing of its feature on the mesh edge from p to q (p the
+    /// edge's lower end, so that both triangles get the same point), if any.
+    virtual std::optional<glm::dvec3> cross(field::Evaluator& ev, const blackboard::SamplePoint& p,
+                                            const blackboard::SamplePoint& q) const = 0;
+};
+
 /// What a factory gets to make a behaviour for one task.
 struct BehaviourContext {
     const field::Camera& camera;
@@ -97,7 +120,10 @@ struct BehaviourInfo {
     bool keeps_line = true;
     /// The order of the prioritised task list (§3.5.3): lower ranks first.
     int rank = 10;
+    /// A path behaviour's factory (tasks on the task list) ...
     std::function<std::unique_ptr<Behaviour>(const BehaviourContext&)> make;
+    /// ... or a polygon-processing role's (the first team, before any task).
+    std::function<std::unique_ptr<PolygonRole>(const PolygonRoleContext&)> make_role = nullptr;
 };
 
 /// Names to behaviours. The built-in ones are in builtin_behaviours();
@@ -110,9 +136,11 @@ public:
     [[nodiscard]] const BehaviourInfo* find(std::string_view name) const;
     /// @throw std::out_of_range naming the behaviour when it is not registered
     [[nodiscard]] const BehaviourInfo& at(std::string_view name) const;
-    /// The behaviour that traces lines of a kind: the lowest-ranked one
+    /// The path behaviour that traces lines of a kind: the lowest-ranked one
     /// registered with that kind and keeps_line (null if none).
     [[nodiscard]] const BehaviourInfo* tracer_for(FeatureKind kind) const;
+    /// The polygon-processing roles, by rank (then name).
+    [[nodiscard]] std::vector<const BehaviourInfo*> polygon_roles() const;
     [[nodiscard]] std::vector<std::string> names() const;
 
 private:
@@ -120,8 +148,9 @@ private:
 };
 
 /// The built-in behaviours: "silhouette" (contour tracing of n·V = 0),
-/// "curvature" (H = 0), "crease" (dual tracking, a team of two) and
-/// "explore" (under-sampled voxels).
+/// "curvature" (H = 0), "crease" (dual tracking, a team of two), "explore"
+/// (under-sampled voxels), and the polygon-processing roles
+/// "polygon_silhouette", "polygon_crease" and "polygon_curvature".
 const BehaviourRegistry& builtin_behaviours();
 /// The built-in behaviours registered into a registry (to extend them).
 void register_builtin_behaviours(BehaviourRegistry& registry);

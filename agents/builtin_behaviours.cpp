@@ -7,7 +7,10 @@
 
 namespace smarticles::agents {
 
+void register_polygon_roles(BehaviourRegistry& registry);  // polygon_roles.cpp
+
 void register_builtin_behaviours(BehaviourRegistry& registry) {
+    register_polygon_roles(registry);
     // §3.5.3's default order: silhouettes, creases, curvature lines, then
     // under-sampled voxels.
     registry.add({"silhouette", 1, FeatureKind::silhouette, true, 0, [](const BehaviourContext& c) {

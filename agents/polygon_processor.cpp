@@ -50,14 +50,13 @@ struct Found {
     std::vector<Segment> segments;
 };
 
+// One role of the first team scanning the mesh: the registered role decides
+// on each edge, this scan chains its crossings.
 class Role {
 public:
-    Role(FeatureKind kind, const field::Field& f, Blackboard& b, const field::Camera& cam,
+    Role(const BehaviourInfo& info, const PolygonRoleContext& context, const field::Field& f, Blackboard& b,
          const PolygonProcessingOptions& o)
-        : kind_(kind), field_(f), board_(b), camera_(cam), opt_(o),
-          crease_angle_(o.crease_angle_deg * std::numbers::pi / 180.0),
-          confirm_angle_(o.confirm_angle_deg * std::numbers::pi / 180.0),
-          flat_curvature_(o.flat_curvature_scale / b.voxel_size()) {}
+        : kind_(info.kind), role_(info.make_role(context)), field_(f), board_(b), opt_(o) {}
 
     std::vector<glm::dvec3> points;  ///< distinct crossings of the last scan, in edge order
     [[nodiscard]] FeatureKind kind() const { return kind_; }
@@ -93,44 +92,6 @@ public:
     }
 
 private:
-    // The crossing of this role's feature on a mesh edge, if any; computed
-    // from the edge's lower end so that both triangles get the same point.
-    std::optional<glm::dvec3> cross(field::Evaluator& ev, const SamplePoint& p, const SamplePoint& q) const {
-        const bool wide = gradient_angle(p.gradient, q.gradient) > crease_angle_;
-        if (kind_ == FeatureKind::crease) return wide ? discontinuity(ev, p, q) : std::nullopt;
-        double s0, s1;
-        if (kind_ == FeatureKind::silhouette) {
-            s0 = glm::dot(glm::normalize(p.gradient), camera_.view_vector(p.position));
-            s1 = glm::dot(glm::normalize(q.gradient), camera_.view_vector(q.position));
-        } else {
-            // Flat parts (a disc's faces) have H = 0 up to rounding, whose
-            // sign means nothing: an end is flat when both H and K are
-            // below `flat_curvature_` (and its square); a saddle on the
-            // zero set of H has K well below zero and counts.
-            s0 = p.mean_curvature;
-            s1 = q.mean_curvature;
-            const double e = flat_curvature_;
-            auto flat = [e](const SamplePoint& v) {
-                return std::abs(v.mean_curvature) < e && std::abs(v.gaussian_curvature) < e * e;
-            };
-            if (flat(p) && flat(q)) return std::nullopt;
-        }
-        if (!((s0 < 0.0 && s1 >= 0.0) || (s0 >= 0.0 && s1 < 0.0))) return std::nullopt;
-        if (wide && discontinuity(ev, p, q)) return std::nullopt;  // the crease's, not this feature's (§5.3.2)
-        const double alpha = (0.0 - s0) / (s1 - s0);  // eqs 5.2 / 5.4
-        return (1.0 - alpha) * p.position + alpha * q.position;  // eq 5.3
-    }
-
-    // Whether the gradient jumps between the edge's end points, and where
-    // (§5.6.2), to a thousandth of the edge.
-    std::optional<glm::dvec3> discontinuity(field::Evaluator& ev, const SamplePoint& p, const SamplePoint& q) const {
-        const double precision = 1e-3 * glm::length(q.position - p.position);
-        const auto d = find_discontinuity(ev, {p.position, p.value, p.gradient}, {q.position, q.value, q.gradient},
-                                          confirm_angle_, precision, opt_.surface_steps, opt_.crease_steps);
-        if (!d) return std::nullopt;
-        return d->point.position;
-    }
-
     field::Evaluator& evaluator() {
         auto& e = evaluators_.local();
         if (!e) e = std::make_unique<field::Evaluator>(field_, opt_.counter);
@@ -149,7 +110,7 @@ private:
                 if (v.vertex_edges[j] < v.vertex_edges[i]) std::swap(i, j);
                 const MeshEdge me{v.vertex_edges[i], v.vertex_edges[j]};
                 auto [it, fresh] = seen.try_emplace(me);
-                if (fresh) it->second = cross(ev, v.vertices[i], v.vertices[j]);
+                if (fresh) it->second = role_->cross(ev, v.vertices[i], v.vertices[j]);
                 if (const auto& x = it->second) {
                     out.crossings.push_back({me, *x});
                     hit[n++] = me;
@@ -230,13 +191,10 @@ private:
     }
 
     FeatureKind kind_;
+    std::unique_ptr<PolygonRole> role_;
     const field::Field& field_;
     Blackboard& board_;
-    const field::Camera& camera_;
     const PolygonProcessingOptions& opt_;
-    double crease_angle_;
-    double confirm_angle_;
-    double flat_curvature_;
     tbb::enumerable_thread_specific<std::unique_ptr<field::Evaluator>> evaluators_;
 };
 
@@ -245,22 +203,37 @@ private:
 RoughFeatures process_polygons(const field::Field& field, Blackboard& board, const field::Camera& camera,
                                const PolygonProcessingOptions& options) {
     const std::vector<VoxelKey> keys = board.keys();
-    Role sil(FeatureKind::silhouette, field, board, camera, options);
-    Role cur(FeatureKind::curvature, field, board, camera, options);
-    Role cre(FeatureKind::crease, field, board, camera, options);
-    std::vector<FeatureLine> ls, lc, lk;
-    tbb::parallel_invoke([&] { ls = sil.scan(keys); }, [&] { lc = cur.scan(keys); }, [&] { lk = cre.scan(keys); });
+    const BehaviourRegistry& registry = options.behaviours ? *options.behaviours : builtin_behaviours();
+    PolygonRoleContext context{camera};
+    context.crease_angle = options.crease_angle_deg * std::numbers::pi / 180.0;
+    context.confirm_angle = options.confirm_angle_deg * std::numbers::pi / 180.0;
+    context.flat_curvature = options.flat_curvature_scale / board.voxel_size();
+    context.surface_steps = options.surface_steps;
+    context.crease_steps = options.crease_steps;
+    // The first team: one smarticle per registered role, all scanning at once.
+    std::vector<std::unique_ptr<Role>> roles;
+    for (const BehaviourInfo* info : registry.polygon_roles())
+        roles.push_back(std::make_unique<Role>(*info, context, field, board, options));
+    std::vector<std::vector<FeatureLine>> found(roles.size());
+    tbb::parallel_for(std::size_t{0}, roles.size(), [&](std::size_t r) { found[r] = roles[r]->scan(keys); },
+                      tbb::simple_partitioner());
     RoughFeatures out;
-    out.silhouette_points = sil.points.size();
-    out.curvature_points = cur.points.size();
-    out.crease_points = cre.points.size();
-    for (auto* v : {&ls, &lk, &lc}) out.lines.insert(out.lines.end(), v->begin(), v->end());
+    for (std::size_t r = 0; r < roles.size(); ++r) {
+        out.lines.insert(out.lines.end(), found[r].begin(), found[r].end());
+        const std::size_t n = roles[r]->points.size();
+        switch (roles[r]->kind()) {
+        case FeatureKind::silhouette: out.silhouette_points += n; break;
+        case FeatureKind::crease: out.crease_points += n; break;
+        case FeatureKind::curvature: out.curvature_points += n; break;
+        default: break;
+        }
+    }
 
     // Each crossing becomes a feature point of the voxel that contains it,
-    // grouped by voxel and in a fixed order of kinds, so that every voxel's
-    // list is the same for any thread count.
+    // grouped by voxel and in the roles' order, so that every voxel's list
+    // is the same for any thread count.
     std::vector<std::pair<VoxelKey, blackboard::FeaturePoint>> reports;
-    for (const Role* r : {&sil, &cre, &cur})
+    for (const auto& r : roles)
         for (const glm::dvec3& p : r->points) reports.push_back({board.key_of(p), {p, r->kind()}});
     blackboard::update_by_voxel(board, reports, [](Voxel& v, const blackboard::FeaturePoint& fp) {
         v.feature_points.push_back(fp);

@@ -1,7 +1,7 @@
 #pragma once
-// The first team of smarticles (§3.6.4, §5.3): three roles scan the rough
-// polygonisation's triangles in parallel and write feature points into
-// their voxels:
+// The first team of smarticles (§3.6.4, §5.3): the registered polygon roles
+// (agents/behaviour.hpp; built in, three) scan the rough polygonisation's
+// triangles in parallel and write feature points into their voxels:
 //   silhouette finder  edges where n·V changes sign (eqs 5.1–5.3, V eq 2.17)
 //   curvature finder   edges where the mean curvature changes sign (eq 5.4)
 //   crease finder      edges whose end points' gradients differ by more
@@ -11,6 +11,7 @@
 // treated as the crease (§5.3.2). Crossings are chained across neighbouring
 // triangles (which share mesh edges) into polylines of stage `rough`.
 
+#include "agents/behaviour.hpp"
 #include "blackboard/blackboard.hpp"
 #include "blackboard/feature.hpp"
 #include "agents/surface_probe.hpp"
@@ -31,6 +32,8 @@ struct PolygonProcessingOptions {
     double flat_curvature_scale = 0.02;
     /// A run's own evaluation counter (null: only the Field's).
     field::EvaluationCounter* counter = nullptr;
+    /// Where the roles come from (null: the built-in ones).
+    const BehaviourRegistry* behaviours = nullptr;
 };
 
 struct RoughFeatures {

@@ -1,5 +1,6 @@
 #include "agents/behaviour.hpp"
 
+#include <algorithm>
 #include <stdexcept>
 
 namespace smarticles::agents {
@@ -107,7 +108,8 @@ TraceOutcome run_team(Team& team, Behaviour& b, const glm::dvec3& seed) {
 void BehaviourRegistry::add(BehaviourInfo info) {
     if (info.name.empty()) throw std::invalid_argument("a behaviour needs a name");
     if (info.team_size == 0) throw std::invalid_argument("behaviour '" + info.name + "': a team needs a member");
-    if (!info.make) throw std::invalid_argument("behaviour '" + info.name + "': no factory");
+    if (!info.make == !info.make_role)
+        throw std::invalid_argument("behaviour '" + info.name + "': needs one factory, of a path behaviour or of a polygon role");
     const std::string name = info.name;
     if (!by_name_.emplace(name, std::move(info)).second)
         throw std::invalid_argument("behaviour '" + name + "' is registered already");
@@ -126,8 +128,16 @@ const BehaviourInfo& BehaviourRegistry::at(std::string_view name) const {
 const BehaviourInfo* BehaviourRegistry::tracer_for(FeatureKind kind) const {
     const BehaviourInfo* best = nullptr;
     for (const auto& [name, info] : by_name_)
-        if (info.kind == kind && info.keeps_line && (!best || info.rank < best->rank)) best = &info;
+        if (info.make && info.kind == kind && info.keeps_line && (!best || info.rank < best->rank)) best = &info;
     return best;
+}
+
+std::vector<const BehaviourInfo*> BehaviourRegistry::polygon_roles() const {
+    std::vector<const BehaviourInfo*> out;
+    for (const auto& [name, info] : by_name_)
+        if (info.make_role) out.push_back(&info);
+    std::stable_sort(out.begin(), out.end(), [](const BehaviourInfo* a, const BehaviourInfo* b) { return a->rank < b->rank; });
+    return out;
 }
 
 std::vector<std::string> BehaviourRegistry::names() const {

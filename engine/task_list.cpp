@@ -10,7 +10,11 @@ namespace smarticles::engine {
 
 void TaskList::add(const agents::BehaviourInfo& behaviour, const glm::dvec3& p) {
     const std::size_t i = all_.size();
-    all_.push_back({&behaviour, p, 0.0, i});
+    Candidate c;
+    c.behaviour = &behaviour;
+    c.point = p;
+    c.order = i;
+    all_.push_back(c);
     order_.push_back(i);
     grid_[cell_key(p, cell_)].push_back(i);
 }

@@ -165,6 +165,11 @@ TEST_CASE("behaviours are registered and found by name") {
     const agents::BehaviourRegistry& builtin = agents::builtin_behaviours();
     for (const char* name : {"silhouette", "crease", "curvature", "explore"}) CHECK(builtin.find(name) != nullptr);
     CHECK(builtin.at("crease").team_size == 2);
+    // The first team's roles, in the order their lines are written.
+    std::vector<std::string> roles;
+    for (const agents::BehaviourInfo* r : builtin.polygon_roles()) roles.push_back(r->name);
+    CHECK(roles == std::vector<std::string>{"polygon_silhouette", "polygon_crease", "polygon_curvature"});
+    CHECK(builtin.tracer_for(blackboard::FeatureKind::silhouette)->name == "silhouette");  // a path behaviour, not the role
     CHECK(builtin.tracer_for(blackboard::FeatureKind::crease)->name == "crease");
     CHECK(builtin.tracer_for(blackboard::FeatureKind::user) == nullptr);  // explorers keep no lines
     CHECK_THROWS_WITH(builtin.at("nope"), Catch::Contains("no behaviour named 'nope'"));
