@@ -218,8 +218,10 @@ TEST_CASE("hidden line removal finds an occluder a grazing ray crosses between t
 TEST_CASE("each run counts its own evaluations, also beside another run on the same Field") {
     const field::Model m = two_spheres();
     const field::Field f(m);
+    const std::uint64_t before = f.evaluations();
     const std::uint64_t alone = engine::run(m, f).stats.field_evals;
     REQUIRE(alone > 10000);
+    CHECK(alone == f.evaluations() - before);  // alone, the run's count is all the Field counted
     std::uint64_t a = 0, b = 0;
     std::thread ta([&] { a = engine::run(m, f).stats.field_evals; });
     std::thread tb([&] { b = engine::run(m, f).stats.field_evals; });
@@ -292,4 +294,34 @@ TEST_CASE("exploration finds creases the rough polygonisation missed") {
     }
     CAPTURE(total_with, total_without);
     CHECK(total_with >= total_without + 4);  // measured: 33 of 48 against 28
+}
+
+TEST_CASE("a run links the traced pieces that continue each other") {
+    // Two open lines of one kind whose ends lie within 1e-3 of the diagonal
+    // and head away from each other along one curve are one line cut in
+    // two; after linking hardly any are left (measured over these three
+    // clusters: 1, against 12 without linking).
+    std::size_t continuing = 0;
+    for (const unsigned seed : {1u, 2u, 3u}) {
+        const field::Model m = test::sphere_cluster(40, seed);
+        const field::Field f(m);
+        const engine::RunResult r = engine::run(m, f);
+        struct End {
+            glm::dvec3 p, out;
+            FeatureKind kind;
+        };
+        std::vector<End> ends;
+        for (const auto& l : r.lines) {
+            const auto& P = l.line.points;
+            if (l.line.stage != Stage::traced || l.line.closed || P.size() < 2) continue;
+            ends.push_back({P.front(), glm::normalize(P[0] - P[1]), l.line.kind});
+            ends.push_back({P.back(), glm::normalize(P[P.size() - 1] - P[P.size() - 2]), l.line.kind});
+        }
+        const double eps = 1e-3 * f.bounds().diagonal();
+        for (std::size_t i = 0; i < ends.size(); ++i)
+            for (std::size_t j = i + 1; j < ends.size(); ++j)
+                continuing += (i ^ 1) != j && ends[i].kind == ends[j].kind && glm::length(ends[i].p - ends[j].p) < eps &&
+                              glm::dot(ends[i].out, ends[j].out) < -0.5;
+    }
+    CHECK(continuing <= 2);
 }
