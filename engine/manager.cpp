@@ -44,6 +44,318 @@ struct TaskResult {
     std::array<std::uint64_t, agents::kActions> actions{};
 };
 
+/// The tracing settings of a run: the step from the LOD (2.5 voxels / LOD),
+/// the termination criteria from the step and the model's size.
+agents::TraceSettings trace_settings(const EngineOptions& opt, double voxel, const field::Field& field,
+                                     double flat_curvature_scale) {
+    const double diag = field.bounds().diagonal();
+    agents::TraceSettings ts;
+    ts.step = 2.5 * voxel / opt.lod;
+    ts.crease_angle = opt.crease_angle_deg * std::numbers::pi / 180.0;
+    ts.precision = 1e-7 * diag;
+    ts.zero_tolerance = 1e-7;
+    ts.flat_curvature = flat_curvature_scale / voxel;  // as polygon processing
+    ts.explore_length = 1.5 * voxel;
+    ts.criteria.max_steps = static_cast<std::size_t>(40.0 * diag / ts.step) + 100;
+    ts.criteria.loop_radius = 1.5 * ts.step;
+    ts.criteria.min_loop_length = 4.0 * ts.step;
+    ts.criteria.traced_radius = 0.5 * ts.step;
+    ts.criteria.bounds = field.support().inflated(voxel);
+    return ts;
+}
+
+// One run of the manager (§3). run() is the seed's loop; each step is a
+// method, and the mechanisms live in engine/'s other files.
+class Manager {
+public:
+    Manager(const field::Model& model, const field::Field& field, const EngineOptions& opt)
+        : model_(model), field_(field), opt_(opt),
+          behaviours_(opt.behaviours ? *opt.behaviours : agents::builtin_behaviours()),
+          board_(field.bounds(), {64, opt.resolution}), voxel_(board_.voxel_size()),
+          traced_(std::max(covered_radius(FeatureKind::silhouette), 2.5 * voxel_ / opt.lod)),
+          tasks_(voxel_), pool_(board_, traced_) {
+        for (const UserTask& t : opt.tasks) user_behaviours_.push_back(&behaviours_.at(t.behaviour));
+    }
+
+    RunResult run() {
+        initialise_blackboard();  // §3.6.4: rough polygonisation, polygon processing, priorities
+        list_tasks();             // §3.5.3: the prioritised task list
+        while (stats().tasks < opt_.max_tasks && !should_stop()) {  // §3.4: system iterations
+            std::vector<Task> batch = choose();
+            if (batch.empty()) break;
+            std::vector<TaskResult> results = run_batch(batch);
+            commit(batch, results);  // §3.6.3
+            update_priorities();     // §3.5: priorities follow the work
+        }
+        link_end_points(lines_, 2.0 * ts_.step);  // §2.4.1
+        remove_hidden_lines();                    // §6.2.7
+        return finish();
+    }
+
+private:
+    RunStats& stats() { return result_.stats; }
+
+    /// A candidate is covered when a traced line of its kind passes this
+    /// close: rough creases are bisected onto the discontinuity, rough
+    /// silhouettes and curvature points are interpolated along mesh edges.
+    double covered_radius(FeatureKind k) const { return k == FeatureKind::crease ? 0.3 * voxel_ : 1.0 * voxel_; }
+
+    field::Evaluator& evaluator() {
+        auto& ev = evaluators_.local();
+        if (!ev) ev = std::make_unique<field::Evaluator>(field_, &evaluations_);
+        return *ev;
+    }
+
+    // Stopping early (budgets, the host's flag, the callbacks): checked
+    // between stages and system iterations; a stopped run skips the tracing
+    // still to do but keeps what was traced.
+    void stop_for(const char* why) {
+        if (result_.partial) return;
+        result_.partial = true;
+        result_.stop_reason = why;
+    }
+    void progress(double f, const std::string& stage) {
+        shown_ = std::max(shown_, f);
+        if (opt_.progress && !opt_.progress(shown_, stage)) stop_for("stopped");
+    }
+    bool should_stop() {
+        if (opt_.stop && opt_.stop->load(std::memory_order_relaxed)) stop_for("stopped");
+        else if (opt_.max_evals > 0 && evaluations_.total() >= opt_.max_evals) stop_for("max_evals");
+        else if (opt_.time_limit > 0.0 && since(t0_) >= opt_.time_limit) stop_for("time_limit");
+        return result_.partial;
+    }
+    double stage_time() {
+        const double s = since(stage_start_);
+        stage_start_ = clock::now();
+        return s;
+    }
+
+    void initialise_blackboard() {
+        progress(0.0, "polygonising");
+        blackboard::PolygoniserOptions po;
+        po.counter = &evaluations_;
+        blackboard::polygonise(field_, board_, po);
+        spdlog::debug("manager: polygonised in {:.3f} s, {} field evaluations", stage_time(), evaluations_.total());
+        progress(0.1, "polygon processing");
+        agents::PolygonProcessingOptions ppo;
+        ppo.crease_angle_deg = opt_.crease_angle_deg;
+        ppo.counter = &evaluations_;
+        ppo.behaviours = &behaviours_;
+        rough_ = agents::process_polygons(field_, board_, model_.camera, ppo);
+        keys_ = board_.keys();
+        // ψᵈ: the local level of detail, normalised (every voxel the run's LOD).
+        tbb::parallel_for(std::size_t{0}, keys_.size(), [&](std::size_t i) {
+            board_.update_existing(keys_[i], [&](blackboard::Voxel& v) { v.lod = opt_.lod / 10.0; });
+        });
+        blackboard::update_priorities(board_, keys_, opt_.neighbourhood);
+        ts_ = trace_settings(opt_, voxel_, field_, ppo.flat_curvature_scale);
+        spdlog::debug("manager: {} voxels, {} rough lines in {:.3f} s, {} field evaluations", keys_.size(),
+                      rough_.lines.size(), stage_time(), evaluations_.total());
+    }
+
+    // The host's tasks and, in automatic mode, every rough point with the
+    // behaviour that traces its kind.
+    void list_tasks() {
+        for (std::size_t i = 0; i < opt_.tasks.size(); ++i) tasks_.add(*user_behaviours_[i], opt_.tasks[i].seed);
+        if (opt_.automatic)
+            for (const FeatureLine& l : rough_.lines)
+                if (const BehaviourInfo* b = behaviours_.tracer_for(l.kind))
+                    for (const glm::dvec3& p : l.points) tasks_.add(*b, p);
+        explorer_ = opt_.automatic && opt_.explore ? behaviours_.find("explore") : nullptr;
+        explored_.assign(keys_.size(), 0);
+        for (std::size_t i = 0; i < keys_.size(); ++i) key_index_[keys_[i]] = i;
+    }
+
+    // The next batch from the task list; when no outline is left, explorers
+    // where the priorities point: the under-sampled voxels with the highest
+    // Φ, each voxel once. Every task gets its team from the free pool.
+    std::vector<Task> choose() {
+        const auto t = clock::now();
+        tasks_.refresh(board_);
+        const BatchRules rules{opt_.batch, 16, 4.0 * voxel_, voxel_,
+                               [this](FeatureKind k) { return covered_radius(k); }};
+        const std::size_t left = opt_.max_tasks - stats().tasks;
+        std::vector<Task> batch = choose_batch(tasks_, traced_, rules, left);
+        if (batch.empty() && explorer_)
+            for (const VoxelKey& k : under_sampled(board_, keys_, explored_, std::min(opt_.batch, left))) {
+                explored_[key_index_.at(k)] = 1;
+                board_.read(k, [&](const blackboard::Voxel& v) {
+                    batch.push_back({explorer_, v.vertices.front().position, v.priority.phi, v.priority.phi, 0, {}});
+                });
+            }
+        for (std::size_t i = 0; i < batch.size(); ++i) {
+            batch[i].number = stats().tasks + i;
+            for (std::size_t m = 0; m < batch[i].behaviour->team_size; ++m) batch[i].members.push_back(pool_.acquire());
+        }
+        choose_s_ += since(t);
+        return batch;
+    }
+
+    // Every team of the batch is a TBB task running the smarticle's loop.
+    std::vector<TaskResult> run_batch(std::vector<Task>& batch) {
+        const auto t0 = clock::now();
+        std::vector<TaskResult> results(batch.size());
+        if (opt_.record_decisions) {
+            std::size_t q = decisions_.size();
+            for (const Task& t : batch) decisions_.resize(decisions_.size() + t.members.size());
+            for (Task& t : batch)
+                for (agents::Smarticle* m : t.members) m->log().trace = &decisions_[q++];
+        }
+        tbb::parallel_for(
+            tbb::blocked_range<std::size_t>(0, batch.size(), 1),
+            [&](const tbb::blocked_range<std::size_t>& r) {
+                field::Evaluator& ev = evaluator();
+                for (std::size_t i = r.begin(); i != r.end(); ++i) results[i] = run_task(batch[i], ev);
+            },
+            tbb::simple_partitioner());
+        run_s_ += since(t0);
+        return results;
+    }
+
+    TaskResult run_task(Task& t, field::Evaluator& ev) const {
+        const agents::BehaviourContext context{model_.camera, ts_, opt_.seed * 0x9e3779b97f4a7c15ull + t.number};
+        const std::unique_ptr<agents::Behaviour> behaviour = t.behaviour->make(context);
+        for (std::size_t m = 0; m < t.members.size(); ++m) {
+            agents::Smarticle& s = *t.members[m];
+            s.assign(ev, t.number, static_cast<std::uint32_t>(m));
+            s.kind = t.behaviour->kind;
+            s.criteria = ts_.criteria;
+        }
+        agents::Team team(t.members);
+        TaskResult out;
+        out.outcome = agents::run_team(team, *behaviour, t.seed);
+        for (const agents::Smarticle* s : t.members) {
+            out.steps += s->steps();
+            out.touched.insert(out.touched.end(), s->log().touched.begin(), s->log().touched.end());
+            for (std::size_t a = 0; a < agents::kActions; ++a) out.actions[a] += s->log().actions[a];
+        }
+        return out;
+    }
+
+    // The voxels' inboxes in key order; then the lines, task by task; then
+    // the identified points no line covers become tasks.
+    void commit(const std::vector<Task>& batch, std::vector<TaskResult>& results) {
+        const auto t0 = clock::now();
+        std::vector<VoxelKey> touched;
+        for (const TaskResult& r : results) touched.insert(touched.end(), r.touched.begin(), r.touched.end());
+        const Committed committed = commit_inboxes(board_, std::move(touched));
+        changed_ = !committed.voxels.empty();
+        for (std::size_t i = 0; i < batch.size(); ++i) commit_task(batch[i], results[i]);
+        if (opt_.automatic) {
+            std::vector<char> fresh(committed.points.size());
+            tbb::parallel_for(std::size_t{0}, committed.points.size(), [&](std::size_t q) {
+                const blackboard::FeaturePoint& fp = committed.points[q];
+                fresh[q] = !traced_.near(fp.kind, fp.position, covered_radius(fp.kind));
+            });
+            for (std::size_t q = 0; q < committed.points.size(); ++q)
+                if (fresh[q])
+                    if (const BehaviourInfo* b = behaviours_.tracer_for(committed.points[q].kind))
+                        tasks_.add(*b, committed.points[q].position);
+        }
+        stats().tasks += batch.size();
+        ++stats().iterations;
+        commit_s_ += since(t0);
+    }
+
+    void commit_task(const Task& t, TaskResult& r) {
+        stats().steps += r.steps;
+        for (std::size_t a = 0; a < agents::kActions; ++a) stats().actions[a] += r.actions[a];
+        result_.tasks.push_back({t.behaviour->name, t.seed, t.priority, t.first_priority, stats().iterations,
+                                 r.outcome.points.size(), r.outcome.forward, r.outcome.backward});
+        for (agents::Smarticle* m : t.members) {
+            m->log().trace = nullptr;
+            pool_.release(m);
+        }
+        if (!t.behaviour->keeps_line) return;
+        // Nothing to follow here: the candidates right around the seed would
+        // fail the same way.
+        if (r.outcome.points.size() < 2) tasks_.mark_around(t.behaviour, t.seed, voxel_);
+        spdlog::debug("manager: task {} {} from ({:.3f}, {:.3f}, {:.3f}), phi {:.3f}: {} points, {}{} / {}", t.number,
+                      t.behaviour->name, t.seed.x, t.seed.y, t.seed.z, t.priority, r.outcome.points.size(),
+                      r.outcome.closed ? "closed, " : "", agents::to_string(r.outcome.forward),
+                      agents::to_string(r.outcome.backward));
+        for (FeatureLine& part : new_parts(r.outcome, t.behaviour->kind, traced_, ts_.criteria.traced_radius)) {
+            traced_.add(part.kind, part.points);
+            if (opt_.on_line && !opt_.on_line(part)) stop_for("stopped");
+            lines_.push_back(std::move(part));
+        }
+    }
+
+    // Every voxel's terms again (each depends on its neighbourhood), then
+    // the task list reads them (refresh, at the next choice).
+    void update_priorities() {
+        const auto t0 = clock::now();
+        if (changed_) blackboard::update_priorities(board_, board_.keys(), opt_.neighbourhood);
+        commit_s_ += since(t0);
+        progress(0.15 + 0.7 * static_cast<double>(tasks_.done()) /
+                            static_cast<double>(std::max<std::size_t>(1, tasks_.size())),
+                 "tracing");
+    }
+
+    void remove_hidden_lines() {
+        spdlog::debug("manager: {} tasks in {} iterations, {:.3f} s ({:.3f} choosing, {:.3f} running, {:.3f} "
+                      "committing), {} field evaluations",
+                      stats().tasks, stats().iterations, stage_time(), choose_s_, run_s_, commit_s_,
+                      evaluations_.total());
+        progress(0.85, "hidden lines");
+        for (const FeatureLine& l : rough_.lines) result_.lines.push_back({l, {}});
+        for (FeatureLine& l : lines_) result_.lines.push_back({std::move(l), {}});
+        std::vector<const FeatureLine*> lines;
+        for (const OutputLine& l : result_.lines) lines.push_back(&l.line);
+        const Visibility visibility(field_, model_.camera, 0.2 * voxel_);
+        std::vector<std::vector<bool>> visible =
+            visible_points(visibility, lines, [this]() -> field::Evaluator& { return evaluator(); });
+        for (std::size_t i = 0; i < result_.lines.size(); ++i) result_.lines[i].visible = std::move(visible[i]);
+        spdlog::debug("manager: visibility of {} lines in {:.3f} s", lines.size(), stage_time());
+    }
+
+    RunResult finish() {
+        evaluators_.clear();  // their counts are in evaluations_ once they are gone
+        RunStats& s = stats();
+        s.field_evals = evaluations_.total();
+        s.wall_seconds = since(t0_);
+        s.threads = std::min<int>(tbb::this_task_arena::max_concurrency(),
+                                  static_cast<int>(tbb::global_control::active_value(
+                                      tbb::global_control::max_allowed_parallelism)));
+        s.seed = opt_.seed;
+        s.smarticles = pool_.created() + rough_roles();
+        s.voxels = board_.size();
+        result_.decisions = std::move(decisions_);
+        progress(1.0, "done");
+        return std::move(result_);
+    }
+    std::size_t rough_roles() const { return behaviours_.polygon_roles().size(); }  // the first team
+
+    const field::Model& model_;
+    const field::Field& field_;
+    const EngineOptions& opt_;
+    const agents::BehaviourRegistry& behaviours_;
+    std::vector<const BehaviourInfo*> user_behaviours_;
+    const clock::time_point t0_ = clock::now();
+    clock::time_point stage_start_ = t0_;
+    // This run's own evaluations: every evaluator of the run counts here too.
+    field::EvaluationCounter evaluations_;
+    RunResult result_;
+    double shown_ = 0.0;
+
+    Blackboard board_;
+    double voxel_;
+    agents::RoughFeatures rough_;
+    std::vector<VoxelKey> keys_;
+    agents::TraceSettings ts_;
+    agents::TracedIndex traced_;
+    TaskList tasks_;
+    SmarticlePool pool_;
+    const BehaviourInfo* explorer_ = nullptr;
+    std::vector<char> explored_;
+    std::unordered_map<VoxelKey, std::size_t, blackboard::VoxelKeyHash> key_index_;
+    std::vector<FeatureLine> lines_;
+    std::vector<std::vector<agents::Decision>> decisions_;
+    bool changed_ = false;
+    tbb::enumerable_thread_specific<std::unique_ptr<field::Evaluator>> evaluators_;
+    double choose_s_ = 0.0, run_s_ = 0.0, commit_s_ = 0.0;  // where the tracing stage's time goes (-v)
+};
+
 }  // namespace
 
 RunResult run(const field::Model& model, const field::Field& field, const EngineOptions& opt) {
@@ -51,253 +363,7 @@ RunResult run(const field::Model& model, const field::Field& field, const Engine
     if (opt.lod < 1 || opt.lod > 10) throw std::invalid_argument("lod must be in [1, 10]");
     if (opt.batch < 1) throw std::invalid_argument("batch must be at least 1");
     if (field.bounds().empty()) throw std::invalid_argument("the model has no surface (empty bounds)");
-    const agents::BehaviourRegistry& behaviours = opt.behaviours ? *opt.behaviours : agents::builtin_behaviours();
-    std::vector<const BehaviourInfo*> user_behaviours;
-    for (const UserTask& t : opt.tasks) user_behaviours.push_back(&behaviours.at(t.behaviour));
-    const auto t0 = clock::now();
-    // This run's own evaluations: every evaluator of the run counts here too.
-    field::EvaluationCounter evaluations;
-    RunResult result;
-    RunStats& stats = result.stats;
-
-    // Stopping early (budgets, the host's flag, the callbacks): checked
-    // between stages and system iterations; a stopped run skips the tracing
-    // still to do but keeps what was traced.
-    double shown = 0.0;
-    auto progress = [&](double f, const std::string& stage) {
-        shown = std::max(shown, f);
-        if (opt.progress && !opt.progress(shown, stage) && !result.partial) {
-            result.partial = true;
-            result.stop_reason = "stopped";
-        }
-    };
-    auto should_stop = [&] {
-        if (result.partial) return true;
-        if (opt.stop && opt.stop->load(std::memory_order_relaxed)) result.stop_reason = "stopped";
-        else if (opt.max_evals > 0 && evaluations.total() >= opt.max_evals) result.stop_reason = "max_evals";
-        else if (opt.time_limit > 0.0 && since(t0) >= opt.time_limit) result.stop_reason = "time_limit";
-        result.partial = !result.stop_reason.empty();
-        return result.partial;
-    };
-    auto stage_time = [last = t0]() mutable {
-        const double s = since(last);
-        last = clock::now();
-        return s;
-    };
-    const field::Camera& camera = model.camera;
-
-    // Initialise the blackboard (§3.6.4): the rough polygonisation, then the
-    // polygon-processing team; every voxel's priority from what they found.
-    progress(0.0, "polygonising");
-    Blackboard board(field.bounds(), {64, opt.resolution});
-    blackboard::PolygoniserOptions po;
-    po.counter = &evaluations;
-    blackboard::polygonise(field, board, po);
-    spdlog::debug("manager: polygonised in {:.3f} s, {} field evaluations", stage_time(), evaluations.total());
-    progress(0.1, "polygon processing");
-    agents::PolygonProcessingOptions ppo;
-    ppo.crease_angle_deg = opt.crease_angle_deg;
-    ppo.counter = &evaluations;
-    const agents::RoughFeatures rough = agents::process_polygons(field, board, camera, ppo);
-    const std::vector<VoxelKey> keys = board.keys();
-    // ψᵈ: the local level of detail, normalised (every voxel the run's LOD).
-    tbb::parallel_for(std::size_t{0}, keys.size(), [&](std::size_t i) {
-        board.update_existing(keys[i], [&](blackboard::Voxel& v) { v.lod = opt.lod / 10.0; });
-    });
-    blackboard::update_priorities(board, keys, opt.neighbourhood);
-    spdlog::debug("manager: {} voxels, {} rough lines in {:.3f} s, {} field evaluations", keys.size(), rough.lines.size(),
-                  stage_time(), evaluations.total());
-
-    const double voxel = board.voxel_size();
-    const double diag = field.bounds().diagonal();
-    agents::TraceSettings ts;
-    ts.step = 2.5 * voxel / opt.lod;
-    ts.crease_angle = opt.crease_angle_deg * std::numbers::pi / 180.0;
-    ts.precision = 1e-7 * diag;
-    ts.zero_tolerance = 1e-7;
-    ts.flat_curvature = ppo.flat_curvature_scale / voxel;  // as polygon processing
-    ts.explore_length = 1.5 * voxel;
-    ts.criteria.max_steps = static_cast<std::size_t>(40.0 * diag / ts.step) + 100;
-    ts.criteria.loop_radius = 1.5 * ts.step;
-    ts.criteria.min_loop_length = 4.0 * ts.step;
-    ts.criteria.traced_radius = 0.5 * ts.step;
-    ts.criteria.bounds = field.support().inflated(voxel);
-    // A candidate is covered when a traced line of its kind passes this close:
-    // rough creases are bisected onto the discontinuity, rough silhouettes and
-    // curvature points are interpolated along mesh edges (within a voxel).
-    auto covered_radius = [voxel](FeatureKind k) { return k == FeatureKind::crease ? 0.3 * voxel : 1.0 * voxel; };
-    // Cells at least as large as every radius the index is asked about.
-    agents::TracedIndex traced(std::max(covered_radius(FeatureKind::silhouette), ts.step));
-    BatchRules rules{opt.batch, 16, 4.0 * voxel, voxel, covered_radius};
-
-    // The task list: the host's tasks and, in automatic mode, every rough
-    // point with the behaviour that traces its kind.
-    TaskList tasks(voxel);
-    for (std::size_t i = 0; i < opt.tasks.size(); ++i) tasks.add(*user_behaviours[i], opt.tasks[i].seed);
-    if (opt.automatic)
-        for (const FeatureLine& l : rough.lines)
-            if (const BehaviourInfo* b = behaviours.tracer_for(l.kind))
-                for (const glm::dvec3& p : l.points) tasks.add(*b, p);
-    const BehaviourInfo* explorer = opt.automatic && opt.explore ? behaviours.find("explore") : nullptr;
-    std::vector<char> explored(keys.size(), 0);
-    std::unordered_map<VoxelKey, std::size_t, blackboard::VoxelKeyHash> key_index;
-    for (std::size_t i = 0; i < keys.size(); ++i) key_index[keys[i]] = i;
-
-    SmarticlePool pool(board, traced);
-    std::vector<FeatureLine> traced_lines;
-    tbb::enumerable_thread_specific<std::unique_ptr<field::Evaluator>> evaluators;
-    auto local_evaluator = [&]() -> field::Evaluator& {
-        auto& ev = evaluators.local();
-        if (!ev) ev = std::make_unique<field::Evaluator>(field, &evaluations);
-        return *ev;
-    };
-
-    // The system iterations (§3.4): choose a batch from the prioritised task
-    // list, run it, commit it, update the priorities from what was done.
-    double choose_s = 0.0, run_s = 0.0, commit_s = 0.0;
-    while (stats.tasks < opt.max_tasks && !should_stop()) {
-        const auto t_choose = clock::now();
-        tasks.refresh(board);
-        std::vector<Task> batch = choose_batch(tasks, traced, rules, opt.max_tasks - stats.tasks);
-        if (batch.empty() && explorer) {
-            // Exploration where the priorities point: the under-sampled
-            // voxels with the highest Φ, each voxel once.
-            for (const VoxelKey& k : under_sampled(board, keys, explored, std::min(opt.batch, opt.max_tasks - stats.tasks))) {
-                explored[key_index.at(k)] = 1;
-                board.read(k, [&](const blackboard::Voxel& v) {
-                    batch.push_back({explorer, v.vertices.front().position, v.priority.phi, v.priority.phi, 0, {}});
-                });
-            }
-        }
-        if (batch.empty()) break;
-        // A team from the pool for every task.
-        for (std::size_t i = 0; i < batch.size(); ++i) {
-            batch[i].number = stats.tasks + i;
-            for (std::size_t m = 0; m < batch[i].behaviour->team_size; ++m) batch[i].members.push_back(pool.acquire());
-        }
-        choose_s += since(t_choose);
-
-        // Every team of the batch is a TBB task running the smarticle loop.
-        const auto t_run = clock::now();
-        std::vector<TaskResult> results(batch.size());
-        std::vector<std::vector<agents::Decision>> decisions;
-        if (opt.record_decisions) {
-            std::size_t members = 0;
-            for (const Task& t : batch) members += t.members.size();
-            decisions.resize(members);
-            std::size_t q = 0;
-            for (Task& t : batch)
-                for (agents::Smarticle* m : t.members) m->log().trace = &decisions[q++];
-        }
-        tbb::parallel_for(
-            tbb::blocked_range<std::size_t>(0, batch.size(), 1),
-            [&](const tbb::blocked_range<std::size_t>& r) {
-                field::Evaluator& ev = local_evaluator();
-                for (std::size_t i = r.begin(); i != r.end(); ++i) {
-                    Task& t = batch[i];
-                    const agents::BehaviourContext context{camera, ts, opt.seed * 0x9e3779b97f4a7c15ull + t.number};
-                    std::unique_ptr<agents::Behaviour> behaviour = t.behaviour->make(context);
-                    for (std::size_t m = 0; m < t.members.size(); ++m) {
-                        agents::Smarticle& s = *t.members[m];
-                        s.assign(ev, t.number, static_cast<std::uint32_t>(m));
-                        s.kind = t.behaviour->kind;
-                        s.criteria = ts.criteria;
-                    }
-                    agents::Team team(t.members);
-                    TaskResult& out = results[i];
-                    out.outcome = agents::run_team(team, *behaviour, t.seed);
-                    for (const agents::Smarticle* s : t.members) {
-                        out.steps += s->steps();
-                        out.touched.insert(out.touched.end(), s->log().touched.begin(), s->log().touched.end());
-                        for (std::size_t a = 0; a < agents::kActions; ++a) out.actions[a] += s->log().actions[a];
-                    }
-                }
-            },
-            tbb::simple_partitioner());
-        run_s += since(t_run);
-
-        // Commit (§3.6.3): the inboxes in key order; then the lines, task by
-        // task; then the identified points no line covers become tasks.
-        const auto t_commit = clock::now();
-        std::vector<VoxelKey> touched;
-        for (const TaskResult& r : results) touched.insert(touched.end(), r.touched.begin(), r.touched.end());
-        const Committed committed = commit_inboxes(board, std::move(touched));
-        for (std::size_t i = 0; i < batch.size(); ++i) {
-            const Task& t = batch[i];
-            TaskResult& r = results[i];
-            stats.steps += r.steps;
-            for (std::size_t a = 0; a < agents::kActions; ++a) stats.actions[a] += r.actions[a];
-            result.tasks.push_back({t.behaviour->name, t.seed, t.priority, t.first_priority, stats.iterations,
-                                    r.outcome.points.size(), r.outcome.forward, r.outcome.backward});
-            for (agents::Smarticle* m : t.members) {
-                m->log().trace = nullptr;
-                pool.release(m);
-            }
-            if (!t.behaviour->keeps_line) continue;
-            // Nothing to follow here: the candidates right around the seed
-            // would fail the same way.
-            if (r.outcome.points.size() < 2) tasks.mark_around(t.behaviour, t.seed, voxel);
-            spdlog::debug("manager: task {} {} from ({:.3f}, {:.3f}, {:.3f}), phi {:.3f}: {} points, {}{} / {}", t.number,
-                          t.behaviour->name, t.seed.x, t.seed.y, t.seed.z, t.priority, r.outcome.points.size(),
-                          r.outcome.closed ? "closed, " : "", agents::to_string(r.outcome.forward),
-                          agents::to_string(r.outcome.backward));
-            for (FeatureLine& part : new_parts(r.outcome, t.behaviour->kind, traced, ts.criteria.traced_radius)) {
-                traced.add(part.kind, part.points);
-                if (opt.on_line && !opt.on_line(part) && !result.partial) {
-                    result.partial = true;
-                    result.stop_reason = "stopped";
-                }
-                traced_lines.push_back(std::move(part));
-            }
-        }
-        for (auto& d : decisions) result.decisions.push_back(std::move(d));
-        if (opt.automatic) {
-            std::vector<char> fresh(committed.points.size());
-            tbb::parallel_for(std::size_t{0}, committed.points.size(), [&](std::size_t q) {
-                const blackboard::FeaturePoint& fp = committed.points[q];
-                fresh[q] = !traced.near(fp.kind, fp.position, covered_radius(fp.kind));
-            });
-            for (std::size_t q = 0; q < committed.points.size(); ++q)
-                if (fresh[q])
-                    if (const BehaviourInfo* b = behaviours.tracer_for(committed.points[q].kind))
-                        tasks.add(*b, committed.points[q].position);
-        }
-        // Priorities follow the work (§3.5): the terms of every voxel whose
-        // neighbourhood holds a voxel that changed.
-        if (!committed.voxels.empty()) blackboard::update_priorities(board, board.keys(), opt.neighbourhood);
-        stats.tasks += batch.size();
-        ++stats.iterations;
-        commit_s += since(t_commit);
-        progress(0.15 + 0.7 * static_cast<double>(tasks.done()) / static_cast<double>(std::max<std::size_t>(1, tasks.size())),
-                 "tracing");
-    }
-    link_end_points(traced_lines, 2.0 * ts.step);
-    spdlog::debug("manager: {} tasks in {} iterations, {:.3f} s ({:.3f} choosing, {:.3f} running, {:.3f} committing), "
-                  "{} field evaluations",
-                  stats.tasks, stats.iterations, stage_time(), choose_s, run_s, commit_s, evaluations.total());
-
-    // Hidden line removal on the field, every point of every line.
-    progress(0.85, "hidden lines");
-    for (const FeatureLine& l : rough.lines) result.lines.push_back({l, {}});
-    for (FeatureLine& l : traced_lines) result.lines.push_back({std::move(l), {}});
-    std::vector<const FeatureLine*> lines;
-    for (const OutputLine& l : result.lines) lines.push_back(&l.line);
-    const Visibility visibility(field, camera, 0.2 * voxel);
-    std::vector<std::vector<bool>> visible = visible_points(visibility, lines, local_evaluator);
-    for (std::size_t i = 0; i < result.lines.size(); ++i) result.lines[i].visible = std::move(visible[i]);
-    spdlog::debug("manager: visibility of {} lines in {:.3f} s", lines.size(), stage_time());
-
-    evaluators.clear();  // their counts are in `evaluations` once they are gone
-    stats.field_evals = evaluations.total();
-    stats.wall_seconds = since(t0);
-    stats.threads = std::min<int>(tbb::this_task_arena::max_concurrency(),
-                                  static_cast<int>(tbb::global_control::active_value(
-                                      tbb::global_control::max_allowed_parallelism)));
-    stats.seed = opt.seed;
-    stats.smarticles = pool.created() + 3;  // + the polygon-processing team of three
-    stats.voxels = board.size();
-    progress(1.0, "done");
-    return result;
+    return Manager(model, field, opt).run();
 }
 
 }  // namespace smarticles::engine
