@@ -13,15 +13,15 @@ void register_builtin_behaviours(BehaviourRegistry& registry) {
     register_polygon_roles(registry);
     // §3.5.3's default order: silhouettes, creases, curvature lines, then
     // under-sampled voxels.
-    registry.add({"silhouette", 1, FeatureKind::silhouette, true, 0, [](const BehaviourContext& c) {
+    registry.add({"silhouette", 1, FeatureKind::silhouette, true, 0, true, [](const BehaviourContext& c) {
                       return ContourTracer(ZeroSet::silhouette, c.camera, c.settings).behaviour();
                   }});
-    registry.add({"crease", 2, FeatureKind::crease, true, 1,
+    registry.add({"crease", 2, FeatureKind::crease, true, 1, true,
                   [](const BehaviourContext& c) { return DualTracker(c.camera, c.settings).behaviour(c.seed); }});
-    registry.add({"curvature", 1, FeatureKind::curvature, true, 2, [](const BehaviourContext& c) {
+    registry.add({"curvature", 1, FeatureKind::curvature, true, 2, true, [](const BehaviourContext& c) {
                       return ContourTracer(ZeroSet::mean_curvature, c.camera, c.settings).behaviour();
                   }});
-    registry.add({"explore", 1, FeatureKind::user, false, 3, [](const BehaviourContext& c) {
+    registry.add({"explore", 1, FeatureKind::user, false, 3, true, [](const BehaviourContext& c) {
                       return Explorer(c.camera, c.settings).behaviour(c.settings.explore_length);
                   }});
 }

@@ -82,7 +82,7 @@ public:
 
 template <class R>
 BehaviourInfo role(std::string name, FeatureKind kind, int rank) {
-    BehaviourInfo info{std::move(name), 1, kind, false, rank, nullptr};
+    BehaviourInfo info{std::move(name), 1, kind, false, rank, false, nullptr};
     info.make_role = [](const PolygonRoleContext& c) { return std::make_unique<R>(c); };
     return info;
 }

@@ -219,6 +219,7 @@ private:
             agents::Smarticle& s = *t.members[m];
             s.assign(ev, t.number, static_cast<std::uint32_t>(m));
             s.kind = t.behaviour->kind;
+            s.sample_curvature = t.behaviour->samples_curvature;
             s.criteria = ts_.criteria;
         }
         agents::Team team(t.members);

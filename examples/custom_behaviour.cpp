@@ -87,7 +87,9 @@ int main() {
 
     agents::BehaviourRegistry behaviours;
     agents::register_builtin_behaviours(behaviours);
-    behaviours.add({"plane_path", 1, blackboard::FeatureKind::user, true, 5, [](const agents::BehaviourContext& c) {
+    // A team of one, kept as a user line, after the built-in tasks, no
+    // curvature in its samples.
+    behaviours.add({"plane_path", 1, blackboard::FeatureKind::user, true, 5, false, [](const agents::BehaviourContext& c) {
                         return std::make_unique<PlanePath>(glm::dvec3(0, 0, 1), c.settings.step);
                     }});
 

@@ -176,12 +176,12 @@ TEST_CASE("behaviours are registered and found by name") {
 
     agents::BehaviourRegistry r;
     agents::register_builtin_behaviours(r);
-    r.add({"close_in", 2, blackboard::FeatureKind::user, true, 5,
+    r.add({"close_in", 2, blackboard::FeatureKind::user, true, 5, false,
            [](const agents::BehaviourContext&) { return std::make_unique<CloseIn>(1); }});
     CHECK(r.find("close_in") != nullptr);
-    CHECK_THROWS_WITH(r.add({"close_in", 1, blackboard::FeatureKind::user, true, 5, r.at("close_in").make}),
+    CHECK_THROWS_WITH(r.add({"close_in", 1, blackboard::FeatureKind::user, true, 5, false, r.at("close_in").make}),
                       Catch::Contains("registered already"));
-    CHECK_THROWS(r.add({"empty", 0, blackboard::FeatureKind::user, true, 5, r.at("close_in").make}));
+    CHECK_THROWS(r.add({"empty", 0, blackboard::FeatureKind::user, true, 5, false, r.at("close_in").make}));
 }
 
 TEST_CASE("the crossing correction puts a side that crossed the crease back on its own part") {
