@@ -50,6 +50,8 @@ function(smarticles_add_module name)
   target_compile_options(smarticles_${name} PRIVATE ${SMARTICLES_WARNINGS})
 endfunction()
 
+include(GNUInstallDirs)
+
 add_subdirectory(field)
 add_subdirectory(blackboard)
 add_subdirectory(agents)
@@ -57,12 +59,53 @@ add_subdirectory(engine)
 add_subdirectory(render)
 add_subdirectory(cli)
 
-# smarticles::smarticles: the public API for embedders,
-# <smarticles/smarticles.hpp> and every module it needs.
-add_library(smarticles_api INTERFACE)
-add_library(smarticles::smarticles ALIAS smarticles_api)
-target_include_directories(smarticles_api INTERFACE $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>)
-target_link_libraries(smarticles_api INTERFACE smarticles::engine smarticles::render)
+# <smarticles/version.hpp>, generated from the project's version.
+configure_file(cmake/version.hpp.in ${PROJECT_BINARY_DIR}/include/smarticles/version.hpp @ONLY)
+# smarticles::smarticles: the public API for embedders (include/smarticles/),
+# compiled in api/ over the modules.
+add_subdirectory(api)
+
+# --- Package: install rules, the exported targets, the CMake config and
+# version files and smarticles.pc. The libraries are static: the installed
+# config finds every dependency they link (cmake/smarticlesConfig.cmake.in).
+set(SMARTICLES_MODULES field blackboard agents engine render)
+foreach(m IN LISTS SMARTICLES_MODULES)
+  set_target_properties(smarticles_${m} PROPERTIES EXPORT_NAME ${m})
+endforeach()
+list(TRANSFORM SMARTICLES_MODULES PREPEND smarticles_ OUTPUT_VARIABLE smarticles_module_targets)
+set(SMARTICLES_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/smarticles)
+
+install(TARGETS smarticles_api ${smarticles_module_targets} EXPORT smarticlesTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
+  INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(TARGETS smarticles RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY include/smarticles ${PROJECT_BINARY_DIR}/include/smarticles
+  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.hpp")
+install(EXPORT smarticlesTargets NAMESPACE smarticles:: DESTINATION ${SMARTICLES_CMAKE_DIR})
+# The same targets for a consumer configured against this build folder.
+export(EXPORT smarticlesTargets NAMESPACE smarticles:: FILE ${PROJECT_BINARY_DIR}/smarticlesTargets.cmake)
+
+include(CMakePackageConfigHelpers)
+configure_package_config_file(cmake/smarticlesConfig.cmake.in
+  ${PROJECT_BINARY_DIR}/smarticlesConfig.cmake INSTALL_DESTINATION ${SMARTICLES_CMAKE_DIR})
+# 0.x: a minor version may break the API, so only the same minor matches.
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/smarticlesConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/smarticlesConfig.cmake ${PROJECT_BINARY_DIR}/smarticlesConfigVersion.cmake
+  DESTINATION ${SMARTICLES_CMAKE_DIR})
+
+# smarticles.pc finds the prefix from its own place, so that it is right
+# whatever --prefix the install was given.
+file(RELATIVE_PATH SMARTICLES_PC_TO_PREFIX /prefix/${CMAKE_INSTALL_LIBDIR}/pkgconfig /prefix)
+configure_file(cmake/smarticles.pc.in ${PROJECT_BINARY_DIR}/smarticles.pc @ONLY)
+install(FILES ${PROJECT_BINARY_DIR}/smarticles.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
+
+install(FILES LICENSE README.md CHANGELOG.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
+install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR}/docs)
+install(DIRECTORY models/ DESTINATION ${CMAKE_INSTALL_DATADIR}/smarticles/models)
+install(DIRECTORY examples/ DESTINATION ${CMAKE_INSTALL_DOCDIR}/examples)
 
 if(SMARTICLES_BUILD_TESTS)
   find_package(Catch2 2 REQUIRED)

@@ -1,21 +1,21 @@
-// Embedding smarticles: a model from JSON text, traced on two threads, the
-// lines counted by kind and drawn to SVG.
+// Embedding smarticles: a model from JSON text, traced on two threads of the
+// caller's own task arena, the lines counted by kind, a progress callback,
+// and the drawing written as SVG and the lines as features.json.
 //
-//   example_embed [out.svg]
+//   example_embed [out.svg [out.json]]
 
 #include <smarticles/smarticles.hpp>
 
 #include <tbb/task_arena.h>
 
 #include <cstdio>
-#include <exception>
 #include <map>
 #include <string>
 
 namespace {
 
 // Two overlapping spheres: one crease where they meet, and an outline of
-// two silhouette arcs.
+// two silhouette arcs, one per sphere, that end where they meet it.
 constexpr const char* kModel = R"({
   "name": "two_spheres",
   "iso": 0.5,
@@ -28,36 +28,40 @@ constexpr const char* kModel = R"({
 }  // namespace
 
 int main(int argc, char** argv) {
-    using namespace smarticles;
     try {
-        const field::LoadResult loaded = field::parse_model(kModel);
-        const field::Field field(loaded.model);
+        const smarticles::Model model = smarticles::Model::parse(kModel);
 
-        engine::EngineOptions options;
+        tbb::task_arena arena(2);  // the host's own pool: the run uses only its threads
+        smarticles::RunOptions options;
+        options.arena = &arena;
         options.seed = 7;
-        engine::RunResult result;
-        tbb::task_arena arena(2);
-        arena.execute([&] { result = engine::run(loaded.model, field, options); });
+        double last = -1.0;
+        bool forward = true;
+        options.on_progress = [&](const smarticles::Progress& p) {
+            forward = forward && p.fraction >= last;
+            last = p.fraction;
+            return true;  // false would stop the run, keeping what it traced
+        };
+        const smarticles::Result result = model.run(options);
 
         std::map<std::string, int> traced, closed;
-        for (const engine::OutputLine& l : result.lines) {
-            if (l.line.stage != blackboard::Stage::traced) continue;
-            ++traced[std::string(blackboard::to_string(l.line.kind))];
-            closed[std::string(blackboard::to_string(l.line.kind))] += l.line.closed;
+        for (const smarticles::Line& l : result.lines) {
+            if (l.stage != smarticles::Stage::traced) continue;
+            ++traced[std::string(smarticles::to_string(l.kind))];
+            closed[std::string(smarticles::to_string(l.kind))] += l.closed;
         }
         for (const auto& [kind, n] : traced) std::printf("%s: %d traced, %d closed\n", kind.c_str(), n, closed[kind]);
-        std::printf("%llu field evaluations, %llu smarticle steps, %.3f s\n",
+        std::printf("progress: %s, ended at %.0f %%\n", forward ? "forward only" : "went backwards", 100 * last);
+        std::printf("%llu field evaluations, %llu smarticle steps, %d threads, %.3f s%s\n",
                     static_cast<unsigned long long>(result.stats.field_evals),
-                    static_cast<unsigned long long>(result.stats.steps), result.stats.wall_seconds);
+                    static_cast<unsigned long long>(result.stats.steps), result.stats.threads,
+                    result.stats.wall_seconds, result.partial ? " (partial)" : "");
 
-        if (argc > 1) {
-            std::vector<render::LineInput> lines;
-            for (const engine::OutputLine& l : result.lines) lines.push_back({&l.line, &l.visible});
-            render::write_svg(render::make_drawing(loaded.model.camera, lines, {}), argv[1]);
-        }
+        if (argc > 1) smarticles::write_svg(smarticles::make_drawing(result), argv[1]);
+        if (argc > 2) smarticles::write_features_json(result, argv[2]);
         return 0;
-    } catch (const std::exception& e) {
+    } catch (const smarticles::Error& e) {
         std::fprintf(stderr, "example_embed: %s\n", e.what());
-        return 1;
+        return 2;
     }
 }

@@ -1,27 +1,38 @@
 #pragma once
 /// @file
-/// @brief smarticles' public entry points, for embedding it as a library.
+/// @brief smarticles' public API for embedding it as a library: include this
+/// one header and link `smarticles::smarticles`.
 ///
-/// A run, in four calls:
-///  1. a model: field::load_model_file() or field::parse_model() (JSON, SPEC
-///     §2; errors name the JSON path), or a field::Model built in code;
-///  2. its field: field::Field, the compiled tape and the Embree BVH;
-///  3. the lines: engine::run() with engine::EngineOptions (the CLI's flags);
-///  4. the output: engine::write_features_json() (SPEC §5.1), or
-///     render::make_drawing() with render::write_svg() / render::write_png().
+/// A run in three calls:
+/// @code
+/// #include <smarticles/smarticles.hpp>
 ///
-/// Threads: engine::run() uses the oneTBB task arena it is called in; run it
-/// inside a tbb::task_arena to choose the number of threads. The result does
-/// not depend on that number (docs/architecture.md). A field::Field is
-/// immutable and may be shared by any number of runs on any threads; each run
-/// owns its blackboard and smarticles.
+/// const smarticles::Model model = smarticles::Model::load("pear.json");
+/// const smarticles::Result result = model.run({.threads = 2, .seed = 7});
+/// smarticles::write_svg(smarticles::make_drawing(result), "pear.svg");
+/// @endcode
 ///
-/// Only what these headers declare is the public API; the rest of the tree
-/// may change freely.
+/// - A Model comes from JSON text (Model::parse()), a file (Model::load())
+///   or a tree built in code (Node, ModelSpec, Model::build()). It owns the
+///   compiled field, is immutable and may be run from many threads at once.
+/// - Model::run() takes RunOptions (threads or the caller's
+///   tbb::task_arena, seed, resolution, LOD, budgets, a stop flag and
+///   callbacks) and returns a Result: lines with kind, stage and per-point
+///   visibility, statistics, and whether the run was stopped early.
+/// - A Result is drawn by make_drawing() and written by write_svg(),
+///   write_png(), handed to a DrawingSink by draw(), or written as data by
+///   write_features_json().
+/// - Every failure is an Error, with the JSON path when the model is at fault.
+///
+/// Only the headers under `smarticles/` are the public API.
 
-#include "engine/features_json.hpp"
-#include "engine/manager.hpp"
-#include "field/field.hpp"
-#include "field/loader.hpp"
-#include "render/drawing.hpp"
-#include "render/writers.hpp"
+#include <smarticles/camera.hpp>
+#include <smarticles/drawing.hpp>
+#include <smarticles/error.hpp>
+#include <smarticles/features.hpp>
+#include <smarticles/model.hpp>
+#include <smarticles/node.hpp>
+#include <smarticles/result.hpp>
+#include <smarticles/run_options.hpp>
+#include <smarticles/vec.hpp>
+#include <smarticles/version.hpp>

@@ -1,0 +1,16 @@
+# smarticles::smarticles: the public API (include/smarticles/), compiled
+# here so that the modules' headers stay internal.
+add_library(smarticles_api model.cpp node.cpp run.cpp convert.cpp drawing.cpp features.cpp error.cpp)
+add_library(smarticles::smarticles ALIAS smarticles_api)
+set_target_properties(smarticles_api PROPERTIES OUTPUT_NAME smarticles EXPORT_NAME smarticles)
+target_include_directories(smarticles_api
+  PUBLIC
+    $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+    $<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+  PRIVATE ${PROJECT_SOURCE_DIR})
+target_compile_features(smarticles_api PUBLIC cxx_std_20)
+target_link_libraries(smarticles_api
+  PUBLIC TBB::tbb
+  PRIVATE smarticles::engine smarticles::render nlohmann_json::nlohmann_json)
+target_compile_options(smarticles_api PRIVATE ${SMARTICLES_WARNINGS})

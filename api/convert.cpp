@@ -1,0 +1,131 @@
+// Conversions between the public value types and the modules' own.
+
+#include "api/detail.hpp"
+
+namespace smarticles {
+
+std::string_view to_string(LineKind kind) { return blackboard::to_string(api::to_internal(kind)); }
+std::string_view to_string(Stage stage) { return blackboard::to_string(api::to_internal(stage)); }
+
+std::size_t Result::count(LineKind kind, Stage stage) const {
+    std::size_t n = 0;
+    for (const Line& l : lines) n += l.kind == kind && l.stage == stage;
+    return n;
+}
+
+namespace api {
+
+glm::dvec3 to_glm(const Vec3& v) { return {v.x, v.y, v.z}; }
+Vec3 to_vec3(const glm::dvec3& v) { return {v.x, v.y, v.z}; }
+
+Camera to_public(const field::Camera& c) {
+    return Camera{to_vec3(c.eye), to_vec3(c.target), to_vec3(c.up), c.fov_deg, c.width, c.height,
+                  c.orthographic, c.ortho_height};
+}
+
+field::Camera to_field(const Camera& c) {
+    field::Camera f;
+    f.eye = to_glm(c.eye);
+    f.target = to_glm(c.target);
+    f.up = to_glm(c.up);
+    f.fov_deg = c.fov_deg;
+    f.width = c.width;
+    f.height = c.height;
+    f.orthographic = c.orthographic;
+    f.ortho_height = c.ortho_height;
+    return f;
+}
+
+LineKind to_public(blackboard::FeatureKind k) {
+    switch (k) {
+    case blackboard::FeatureKind::silhouette: return LineKind::silhouette;
+    case blackboard::FeatureKind::crease: return LineKind::crease;
+    case blackboard::FeatureKind::curvature: return LineKind::curvature;
+    case blackboard::FeatureKind::user: return LineKind::user;
+    }
+    return LineKind::user;
+}
+Stage to_public(blackboard::Stage s) { return s == blackboard::Stage::rough ? Stage::rough : Stage::traced; }
+
+blackboard::FeatureKind to_internal(LineKind k) {
+    switch (k) {
+    case LineKind::silhouette: return blackboard::FeatureKind::silhouette;
+    case LineKind::crease: return blackboard::FeatureKind::crease;
+    case LineKind::curvature: return blackboard::FeatureKind::curvature;
+    case LineKind::user: return blackboard::FeatureKind::user;
+    }
+    return blackboard::FeatureKind::user;
+}
+blackboard::Stage to_internal(Stage s) { return s == Stage::rough ? blackboard::Stage::rough : blackboard::Stage::traced; }
+
+Line to_public(const blackboard::FeatureLine& line, const std::vector<bool>* visible, std::size_t id) {
+    Line out;
+    out.id = id;
+    out.kind = to_public(line.kind);
+    out.stage = to_public(line.stage);
+    out.closed = line.closed;
+    out.points.reserve(line.points.size());
+    for (std::size_t i = 0; i < line.points.size(); ++i)
+        out.points.push_back({to_vec3(line.points[i]), visible == nullptr || (i < visible->size() && (*visible)[i])});
+    return out;
+}
+
+engine::RunResult to_engine(const Result& r) {
+    engine::RunResult out;
+    out.lines.reserve(r.lines.size());
+    for (const Line& l : r.lines) {
+        engine::OutputLine o;
+        o.line.kind = to_internal(l.kind);
+        o.line.stage = to_internal(l.stage);
+        o.line.closed = l.closed;
+        o.line.points.reserve(l.points.size());
+        o.visible.reserve(l.points.size());
+        for (const LinePoint& p : l.points) {
+            o.line.points.push_back(to_glm(p.position));
+            o.visible.push_back(p.visible);
+        }
+        out.lines.push_back(std::move(o));
+    }
+    const Stats& s = r.stats;
+    out.stats.field_evals = s.field_evals;
+    out.stats.wall_seconds = s.wall_seconds;
+    out.stats.threads = s.threads;
+    out.stats.seed = s.seed;
+    out.stats.smarticles = s.smarticles;
+    out.stats.steps = s.steps;
+    out.stats.voxels = s.voxels;
+    out.stats.tasks = s.tasks;
+    out.stats.iterations = s.iterations;
+    out.partial = r.partial;
+    out.stop_reason = r.stop_reason;
+    return out;
+}
+
+field::Model writer_model(const Result& r) {
+    field::Model m;
+    m.name = r.model;
+    m.camera = to_field(r.camera);
+    return m;
+}
+
+render::Drawing to_render(const Drawing& d) {
+    render::Drawing out;
+    out.width = d.width;
+    out.height = d.height;
+    for (const DrawingLayer& l : d.layers) {
+        render::Layer layer;
+        layer.id = l.style.id;
+        layer.style = {l.style.stroke_width, l.style.colour, l.style.dashed};
+        for (const auto& pl : l.polylines) {
+            std::vector<glm::dvec2> points;
+            points.reserve(pl.size());
+            for (const Vec2& p : pl) points.emplace_back(p.x, p.y);
+            layer.polylines.push_back(std::move(points));
+        }
+        out.layers.push_back(std::move(layer));
+    }
+    return out;
+}
+
+}  // namespace api
+}  // namespace smarticles

@@ -1,0 +1,81 @@
+#pragma once
+/// @file
+/// @brief What a run returns: lines with per-point visibility, statistics,
+/// and whether the run was stopped early.
+
+#include <smarticles/camera.hpp>
+#include <smarticles/vec.hpp>
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace smarticles {
+
+/// @brief The kind of feature a line follows.
+enum class LineKind : std::uint8_t {
+    silhouette,  ///< where the surface turns away from the eye (n·V = 0)
+    crease,      ///< a discontinuity of the gradient (a sharp CSG junction)
+    curvature,   ///< a sign change of the mean curvature
+    user,        ///< a line a request asked for
+};
+
+/// @brief How a line was found.
+enum class Stage : std::uint8_t {
+    rough,   ///< an approximation from the rough polygonisation
+    traced,  ///< traced by smarticles on the surface
+};
+
+/// @brief "silhouette", "crease", "curvature" or "user", as in features.json.
+std::string_view to_string(LineKind kind);
+/// @brief "rough" or "traced", as in features.json.
+std::string_view to_string(Stage stage);
+
+/// @brief A point of a line.
+struct LinePoint {
+    Vec3 position;         ///< on the surface and on the feature (traced lines)
+    bool visible = true;   ///< not hidden by the surface from the camera
+};
+
+/// @brief A polyline along a feature.
+struct Line {
+    std::size_t id = 0;                ///< index in Result::lines (in events: the event's ordinal)
+    LineKind kind = LineKind::silhouette;  ///< what the line follows
+    Stage stage = Stage::traced;       ///< rough or traced
+    bool closed = false;               ///< the last point joins the first
+    std::vector<LinePoint> points;     ///< in order along the line
+};
+
+/// @brief The cost and size of a run.
+struct Stats {
+    std::uint64_t field_evals = 0;  ///< field evaluations of this run (the thesis's cost measure)
+    double wall_seconds = 0.0;      ///< wall-clock time of the run
+    int threads = 1;                ///< threads the run was allowed
+    std::uint64_t seed = 1;         ///< the run's seed
+    std::uint64_t smarticles = 0;   ///< distinct smarticles created
+    std::uint64_t steps = 0;        ///< smarticle steps
+    std::size_t voxels = 0;         ///< blackboard voxels
+    std::size_t tasks = 0;          ///< smarticle tasks run
+    std::size_t iterations = 0;     ///< system iterations
+};
+
+/// @brief The result of Model::run(): self-contained, so that it can be
+/// drawn and written without the model.
+struct Result {
+    std::string model;        ///< the model's name
+    Camera camera;            ///< the camera the lines were traced and tested for
+    std::vector<Line> lines;  ///< rough lines first, then traced ones
+    Stats stats;              ///< what the run cost
+    /// The run stopped before it was done (a budget, the stop flag or a
+    /// callback); `lines` hold what was traced until then, with visibility.
+    bool partial = false;
+    /// Why, when partial: "max_evals", "time_limit" or "stopped".
+    std::string stop_reason;
+
+    /// @brief The number of lines of a kind and stage.
+    [[nodiscard]] std::size_t count(LineKind kind, Stage stage = Stage::traced) const;
+};
+
+}  // namespace smarticles
