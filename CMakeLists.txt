@@ -112,6 +112,52 @@ if(SMARTICLES_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
+
+# --- Documentation: the API reference from the public headers (target
+# `docs`, build/docs/api/html/index.html), and tests that the docs stand
+# alone and that the JSON Schemas agree with the loader.
+find_package(Doxygen QUIET)
+if(DOXYGEN_FOUND)
+  configure_file(docs/Doxyfile.in ${PROJECT_BINARY_DIR}/Doxyfile @ONLY)
+  file(MAKE_DIRECTORY ${PROJECT_BINARY_DIR}/docs/api)
+  add_custom_target(docs COMMAND Doxygen::doxygen ${PROJECT_BINARY_DIR}/Doxyfile
+    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} COMMENT "API reference (Doxygen)" VERBATIM)
+endif()
+
+if(SMARTICLES_BUILD_TESTS)
+  # Debian's python3 with python3-jsonschema (scripts/setup installs both).
+  find_program(SMARTICLES_DEBIAN_PYTHON python3 PATHS /usr/bin NO_DEFAULT_PATH REQUIRED)
+  set(docs_out ${PROJECT_BINARY_DIR}/docs-tests)
+  file(MAKE_DIRECTORY ${docs_out})
+  add_test(NAME docs_links
+    COMMAND ${SMARTICLES_DEBIAN_PYTHON} ${PROJECT_SOURCE_DIR}/docs/tools/check_docs.py ${PROJECT_SOURCE_DIR}
+            --allow-spec docs/architecture.md)
+  # features.json from the CLI and from the public API, then every bundled
+  # model, both features files and the bad models against the schemas and
+  # the loader (`smarticles info`).
+  add_test(NAME schema_features_cli
+    COMMAND smarticles render ${PROJECT_SOURCE_DIR}/models/pear.json -o ${docs_out}/pear.svg
+            --features ${docs_out}/pear.json)
+  set(schema_features ${docs_out}/pear.json)
+  set(schema_fixtures schema_features_cli)
+  if(SMARTICLES_BUILD_EXAMPLES)
+    add_test(NAME schema_features_api COMMAND example_embed ${docs_out}/two_spheres.svg ${docs_out}/two_spheres.json)
+    list(APPEND schema_features ${docs_out}/two_spheres.json)
+    list(APPEND schema_fixtures schema_features_api)
+  endif()
+  set_tests_properties(${schema_fixtures} PROPERTIES FIXTURES_SETUP features_files)
+  add_test(NAME schema
+    COMMAND ${SMARTICLES_DEBIAN_PYTHON} ${PROJECT_SOURCE_DIR}/docs/tools/check_schemas.py
+            --models ${PROJECT_SOURCE_DIR}/models --features ${schema_features} --loader $<TARGET_FILE:smarticles> info)
+  set_tests_properties(schema PROPERTIES FIXTURES_REQUIRED features_files)
+  set_tests_properties(docs_links schema ${schema_fixtures} PROPERTIES ENVIRONMENT "${SMARTICLES_TEST_ENV}")
+  if(DOXYGEN_FOUND)
+    # Every public declaration documented: Doxygen fails on any warning.
+    add_test(NAME api_reference COMMAND Doxygen::doxygen ${PROJECT_BINARY_DIR}/Doxyfile
+      WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  endif()
+endif()
+
 if(SMARTICLES_BUILD_BENCH)
   find_package(benchmark REQUIRED)
   add_subdirectory(bench)

@@ -23,8 +23,8 @@ smarticles::ModelSpec snowman(double head_radius) {
         Node::point({0.0, 2.1, 0.0}, head_radius).with_attr("head"),
     });
     smarticles::Camera camera;
-    camera.eye = {2.0, 3.0, 9.0};
-    camera.target = {0.0, 0.3, 0.0};
+    camera.eye = {2.5, 2.5, 13.0};
+    camera.target = {0.0, -0.2, 0.0};
     camera.width = camera.height = 600;
     spec.camera = camera;
     return spec;

@@ -10,6 +10,7 @@ struct Vec3 {
     double y = 0.0;  ///< y coordinate
     double z = 0.0;  ///< z coordinate
 
+    /// @brief Exact equality of the coordinates.
     friend bool operator==(const Vec3&, const Vec3&) = default;
 };
 
@@ -19,6 +20,7 @@ struct Vec2 {
     double x = 0.0;  ///< pixels from the left edge
     double y = 0.0;  ///< pixels from the top edge
 
+    /// @brief Exact equality of the coordinates.
     friend bool operator==(const Vec2&, const Vec2&) = default;
 };
 
