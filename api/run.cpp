@@ -55,12 +55,21 @@ Result Model::run(const RunOptions& o) const {
     eo.max_evals = o.max_evals;
     eo.time_limit = o.time_limit;
     eo.stop = o.stop;
+    // Once a callback has asked to stop, neither is called again: the run
+    // only finishes the batch it is committing and removes hidden lines.
+    bool stopped = false;
     if (o.on_progress)
-        eo.progress = [&o](double fraction, const std::string& stage) { return o.on_progress(Progress{fraction, stage}); };
+        eo.progress = [&o, &stopped](double fraction, const std::string& stage) {
+            if (stopped) return false;
+            stopped = !o.on_progress(Progress{fraction, stage});
+            return !stopped;
+        };
     std::size_t events = 0;
     if (o.on_line)
-        eo.on_line = [&o, &events](const blackboard::FeatureLine& line) {
-            return o.on_line(api::to_public(line, nullptr, events++));
+        eo.on_line = [&o, &events, &stopped](const blackboard::FeatureLine& line) {
+            if (stopped) return false;
+            stopped = !o.on_line(api::to_public(line, nullptr, events++));
+            return !stopped;
         };
 
     engine::RunResult r;

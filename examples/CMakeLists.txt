@@ -21,7 +21,7 @@ else()
   set(examples_run_tests ${SMARTICLES_BUILD_TESTS})
 endif()
 
-foreach(example embed build_model concurrent)
+foreach(example embed build_model concurrent cancel)
   add_executable(example_${example} ${example}.cpp)
   target_link_libraries(example_${example} PRIVATE smarticles::smarticles)
   target_compile_options(example_${example} PRIVATE ${SMARTICLES_WARNINGS})
@@ -54,6 +54,11 @@ if(examples_run_tests)
   set_tests_properties(example_concurrent PROPERTIES
     PASS_REGULAR_EXPRESSION "chain_1: 0 creases, [0-9]+ lines, the same lines and counts alone and concurrently\nchain_2: 1 creases, [0-9]+ lines, the same lines and counts alone and concurrently\nchain_3: 2 creases, [0-9]+ lines, the same lines and counts alone and concurrently\nchain_4: 3 creases, [0-9]+ lines, the same lines and counts alone and concurrently\n")
 
-  set_property(TEST example_embed example_build_model example_build_model_svg example_concurrent
+  # Each way of stopping a run gives a partial result with its reason.
+  add_test(NAME example_cancel COMMAND example_cancel)
+  set_tests_properties(example_cancel PROPERTIES
+    PASS_REGULAR_EXPRESSION "stopped by the line callback: partial \\(stopped\\).*\n  line callback called 1 time\\(s\\)\nstopped by max_evals: partial \\(max_evals\\).*\nstopped by time_limit: partial \\(time_limit\\).*\nstopped by the flag: partial \\(stopped\\).*\nall stops behaved\n")
+
+  set_property(TEST example_embed example_build_model example_build_model_svg example_concurrent example_cancel
     PROPERTY ENVIRONMENT "${SMARTICLES_TEST_ENV}")
 endif()

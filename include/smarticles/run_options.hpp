@@ -45,7 +45,8 @@ struct RunOptions {
     /// gracefully, as max_evals ("stopped"). May be null.
     const std::atomic<bool>* stop = nullptr;
     /// Called from the run's thread as the run goes; returning false stops
-    /// the run as `stop` does.
+    /// the run as `stop` does. Once either callback has returned false,
+    /// neither is called again in that run.
     std::function<bool(const Progress&)> on_progress;
     /// Called from the run's thread for every traced line as it is committed
     /// (before line ends are linked and before hidden-line removal, so every
