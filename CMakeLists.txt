@@ -51,6 +51,10 @@ function(smarticles_add_module name)
 endfunction()
 
 include(GNUInstallDirs)
+if(SMARTICLES_BUILD_TESTS)
+  find_package(Catch2 2 REQUIRED)
+  enable_testing()  # before the folders that add tests
+endif()
 
 add_subdirectory(field)
 add_subdirectory(blackboard)
@@ -108,8 +112,6 @@ install(DIRECTORY models/ DESTINATION ${CMAKE_INSTALL_DATADIR}/smarticles/models
 install(DIRECTORY examples/ DESTINATION ${CMAKE_INSTALL_DOCDIR}/examples)
 
 if(SMARTICLES_BUILD_TESTS)
-  find_package(Catch2 2 REQUIRED)
-  enable_testing()
   add_subdirectory(tests)
 endif()
 

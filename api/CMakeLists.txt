@@ -14,3 +14,12 @@ target_link_libraries(smarticles_api
   PUBLIC TBB::tbb
   PRIVATE smarticles::engine smarticles::render nlohmann_json::nlohmann_json)
 target_compile_options(smarticles_api PRIVATE ${SMARTICLES_WARNINGS})
+
+if(SMARTICLES_BUILD_TESTS)
+  # The public API through its installed headers only.
+  add_executable(test_api tests/test_api.cpp)
+  target_link_libraries(test_api PRIVATE smarticles::smarticles smarticles_test_main nlohmann_json::nlohmann_json)
+  target_compile_options(test_api PRIVATE ${SMARTICLES_WARNINGS})
+  add_test(NAME api COMMAND test_api)
+  set_tests_properties(api PROPERTIES ENVIRONMENT "${SMARTICLES_TEST_ENV}")
+endif()

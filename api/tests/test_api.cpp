@@ -1,0 +1,376 @@
+// The public API through its headers only: errors with their kind, file and
+// JSON path; models from text, files and code (and back to JSON); run options
+// checked, the run put in the thread count asked for, the camera override;
+// drawings handed to a sink in order; the writers.
+
+#include <smarticles/smarticles.hpp>
+
+#include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
+#include <tbb/task_arena.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+using namespace smarticles;
+
+namespace {
+
+constexpr const char* kTwoSpheres = R"({
+  "name": "two", "root": { "op": "union", "children": [
+    { "prim": "point", "center": [-0.5, 0, 0], "radius": 2, "attr": "left" },
+    { "prim": "point", "center": [0.5, 0, 0], "radius": 2, "attr": "right" } ] },
+  "camera": { "eye": [1.5, 1.5, 5], "target": [0, 0, 0] }
+})";
+
+ModelSpec two_spheres_spec() {
+    ModelSpec spec;
+    spec.name = "two";
+    spec.root = Node::union_({Node::point({-0.5, 0, 0}, 2.0).with_attr("left"),
+                              Node::point({0.5, 0, 0}, 2.0).with_attr("right")});
+    Camera c;
+    c.eye = {1.5, 1.5, 5};
+    c.target = {0, 0, 0};
+    spec.camera = c;
+    return spec;
+}
+
+template <class F>
+Error error_of(F&& f) {
+    try {
+        f();
+    } catch (const Error& e) {
+        return e;
+    }
+    FAIL("no smarticles::Error thrown");
+    throw;
+}
+
+std::string read(const std::filesystem::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    std::ostringstream s;
+    s << in.rdbuf();
+    return s.str();
+}
+
+bool same_lines(const Result& a, const Result& b) {
+    if (a.lines.size() != b.lines.size()) return false;
+    for (std::size_t i = 0; i < a.lines.size(); ++i) {
+        const Line &x = a.lines[i], &y = b.lines[i];
+        if (x.kind != y.kind || x.stage != y.stage || x.closed != y.closed || x.points.size() != y.points.size())
+            return false;
+        for (std::size_t j = 0; j < x.points.size(); ++j)
+            if (x.points[j].position != y.points[j].position || x.points[j].visible != y.points[j].visible) return false;
+    }
+    return true;
+}
+
+}  // namespace
+
+TEST_CASE("Error") {
+    SECTION("parts and one line") {
+        const Error e(Error::Kind::model, "expected a positive number, got -1", "root.radius", "bad.json");
+        CHECK(e.kind() == Error::Kind::model);
+        CHECK(std::string(e.what()) == "bad.json: root.radius: expected a positive number, got -1");
+        CHECK(e.json_path() == "root.radius");
+        CHECK(e.file() == "bad.json");
+        CHECK(e.message() == "expected a positive number, got -1");
+    }
+    SECTION("without file and path") {
+        const Error e(Error::Kind::options, "lod: expected an integer in [1, 10], got 0");
+        CHECK(std::string(e.what()) == "lod: expected an integer in [1, 10], got 0");
+        CHECK(e.json_path().empty());
+    }
+    CHECK(std::string(version()) == SMARTICLES_VERSION_STRING);
+}
+
+TEST_CASE("Model::parse") {
+    SECTION("a valid model") {
+        const Model m = Model::parse(kTwoSpheres);
+        CHECK(m.name() == "two");
+        CHECK(m.iso() == 0.5);
+        CHECK(m.node_count() == 3);
+        CHECK(m.primitive_count() == 2);
+        CHECK(m.depth() == 2);
+        CHECK(m.labels() == std::vector<std::string>{"left", "right"});
+        CHECK(m.camera_given());
+        CHECK(m.camera().eye == Vec3{1.5, 1.5, 5});
+        CHECK(m.camera().width == 800);
+        CHECK(m.lights().size() == 1);
+        const Box b = m.bounds();
+        CHECK(b.lo.x == Approx(-2.5));
+        CHECK(b.hi.x == Approx(2.5));
+        CHECK(m.warnings().empty());
+    }
+    SECTION("the JSON path of a bad value") {
+        const Error e = error_of([] {
+            (void)Model::parse(R"({"root": {"op": "blend", "children": [{"prim": "point", "center": [0,0,0], "radius": -1}]}})");
+        });
+        CHECK(e.kind() == Error::Kind::model);
+        CHECK(e.json_path() == "root.children[0].radius");
+        CHECK(e.message() == "expected a positive number, got -1");
+        CHECK(e.file().empty());
+    }
+    SECTION("a syntax error has no path") {
+        const Error e = error_of([] { (void)Model::parse("{\"root\": "); });
+        CHECK(e.kind() == Error::Kind::model);
+        CHECK(e.json_path().empty());
+        CHECK(e.message().rfind("invalid JSON: parse error", 0) == 0);
+    }
+    SECTION("unknown keys are warnings") {
+        const Model m = Model::parse(R"({"root": {"prim": "point", "center": [0,0,0], "radius": 1, "colour": 3}})");
+        CHECK(m.warnings() == std::vector<std::string>{"root.colour: unknown key, ignored"});
+        CHECK(m.name() == "model");
+    }
+    SECTION("a model without a surface") {
+        const Error e = error_of([] {
+            (void)Model::parse(R"({"root": {"prim": "point", "center": [0,0,0], "radius": 1, "weight": -1}})");
+        });
+        CHECK(e.json_path() == "root");
+        CHECK(e.message() == "the model has no surface (its field is never positive)");
+    }
+    SECTION("limits") {
+        LoadLimits limits;
+        limits.max_nodes = 2;
+        const Error e = error_of([&] { (void)Model::parse(kTwoSpheres, limits); });
+        CHECK(e.message() == "more than 2 nodes (the node limit)");
+    }
+}
+
+TEST_CASE("Model::load") {
+    const auto dir = std::filesystem::temp_directory_path() / "smarticles_test_api";
+    std::filesystem::create_directories(dir);
+    SECTION("a file, named after its stem when it has no name") {
+        const auto path = dir / "ball.json";
+        std::ofstream(path) << R"({"root": {"prim": "point", "center": [0,0,0], "radius": 1}})";
+        const Model m = Model::load(path.string());
+        CHECK(m.name() == "ball");
+        CHECK_FALSE(m.camera_given());
+    }
+    SECTION("a bad file names itself and the path") {
+        const auto path = dir / "bad.json";
+        std::ofstream(path) << R"({"root": {"prim": "point", "center": [0,0], "radius": 1}})";
+        const Error e = error_of([&] { (void)Model::load(path.string()); });
+        CHECK(e.kind() == Error::Kind::model);
+        CHECK(e.file() == path.string());
+        CHECK(e.json_path() == "root.center");
+        CHECK(std::string(e.what()) == path.string() + ": root.center: expected an array of 3 numbers, got [0,0]");
+    }
+    SECTION("a missing file") {
+        const Error e = error_of([&] { (void)Model::load((dir / "none.json").string()); });
+        CHECK(e.kind() == Error::Kind::io);
+        CHECK(e.file() == (dir / "none.json").string());
+        CHECK(e.json_path().empty());
+    }
+}
+
+TEST_CASE("Model::build") {
+    SECTION("the same model as the JSON text") {
+        const Model built = Model::build(two_spheres_spec());
+        const Model parsed = Model::parse(kTwoSpheres);
+        CHECK(built.name() == parsed.name());
+        CHECK(built.node_count() == parsed.node_count());
+        CHECK(built.labels() == parsed.labels());
+        CHECK(built.camera().eye == parsed.camera().eye);
+        RunOptions o;
+        o.threads = 1;
+        CHECK(same_lines(built.run(o), parsed.run(o)));
+    }
+    SECTION("to_json gives a document the loader reads back") {
+        ModelSpec spec = two_spheres_spec();
+        spec.root = Node::difference({Node::twist(Axis::y, 0.3, Node::line({0, -1, 0}, {0, 1, 0}, 1.5)),
+                                      Node::transform({{0.5, 0, 0}, {0, 0, 45}, 0.8}, Node::rect({0, 0, 0}, {1, 0, 0}, {0, 0.5, 0}, 0.5)),
+                                      Node::ricci(2.0, {Node::circle({0, 0, 0}, {0, 1, 0}, 1, 0.4),
+                                                        Node::disc({0, 0, 1}, {0, 0, 1}, 0.5, 0.3).with_weight(2)})});
+        const std::string text = to_json(spec);
+        const auto doc = nlohmann::json::parse(text);
+        CHECK(doc["root"]["op"] == "difference");
+        CHECK(doc["root"]["children"][0]["axis"] == "y");
+        CHECK(doc["root"]["children"][1]["rotate_deg"][2] == 45.0);
+        CHECK(doc["root"]["children"][2]["children"][1]["weight"] == 2.0);
+        const Model m = Model::parse(text);
+        CHECK(m.node_count() == 8);
+        CHECK(m.warnings().empty());
+    }
+    SECTION("the JSON path of a bad value in the tree") {
+        ModelSpec spec = two_spheres_spec();
+        spec.root = Node::union_({Node::point({0, 0, 0}, 1.0), Node::taper(Axis::x, 1.0, Node::point({}, -3.0))});
+        const Error e = error_of([&] { (void)Model::build(spec); });
+        CHECK(e.kind() == Error::Kind::model);
+        CHECK(e.json_path() == "root.children[1].child.radius");
+        CHECK(e.message() == "expected a positive number, got -3.0");
+    }
+    SECTION("a non-finite number") {
+        ModelSpec spec;
+        spec.root = Node::point({0, NAN, 0}, 1.0);
+        const Error e = error_of([&] { (void)Model::build(spec); });
+        CHECK(e.json_path() == "root.center[1]");
+        CHECK(e.message() == "expected a finite number, got nan");
+    }
+    SECTION("a weight on an operator") {
+        ModelSpec spec;
+        spec.root = Node::blend({Node::point({}, 1.0)}).with_weight(2.0);
+        const Error e = error_of([&] { (void)Model::build(spec); });
+        CHECK(e.json_path() == "root.weight");
+        CHECK(e.message() == "only primitives take a weight");
+    }
+    SECTION("the depth limit, before the tree is walked") {
+        Node n = Node::point({}, 1.0);
+        for (int i = 0; i < 300; ++i) n = Node::transform({}, n);
+        ModelSpec spec;
+        spec.root = n;
+        const Error e = error_of([&] { (void)Model::build(spec); });
+        CHECK(e.message() == "nesting deeper than 256 levels (the depth limit)");
+        CHECK(e.json_path().size() > 100);
+        LoadLimits deep;
+        deep.max_depth = 400;
+        CHECK(Model::build(spec, deep).depth() == 301);
+    }
+    SECTION("a bad camera") {
+        ModelSpec spec = two_spheres_spec();
+        spec.camera->fov_deg = 180;
+        const Error e = error_of([&] { (void)Model::build(spec); });
+        CHECK(e.json_path() == "camera.fov_deg");
+    }
+    SECTION("copies share the compiled field") {
+        const Model a = Model::build(two_spheres_spec());
+        const Model b = a;  // NOLINT: the copy is the point
+        CHECK(&a.impl() == &b.impl());
+    }
+}
+
+TEST_CASE("Model::run") {
+    const Model model = Model::parse(kTwoSpheres);
+    SECTION("options out of range") {
+        RunOptions o;
+        o.lod = 0;
+        Error e = error_of([&] { (void)model.run(o); });
+        CHECK(e.kind() == Error::Kind::options);
+        CHECK(e.message() == "lod: expected an integer in [1, 10], got 0");
+        o = {};
+        o.resolution = 2000;
+        CHECK(error_of([&] { (void)model.run(o); }).message() == "resolution: expected an integer in [1, 1024], got 2000");
+        o = {};
+        o.threads = -1;
+        CHECK(error_of([&] { (void)model.run(o); }).kind() == Error::Kind::options);
+        o = {};
+        o.time_limit = -1;
+        CHECK(error_of([&] { (void)model.run(o); }).kind() == Error::Kind::options);
+        o = {};
+        o.camera = model.camera();
+        o.camera->up = {0, 0, 0};
+        e = error_of([&] { (void)model.run(o); });
+        CHECK(e.kind() == Error::Kind::options);
+        CHECK(e.json_path() == "camera.up");
+    }
+    SECTION("threads: the count asked for, the same lines") {
+        RunOptions one;
+        one.threads = 1;
+        const Result r1 = model.run(one);
+        CHECK(r1.stats.threads == 1);
+        tbb::task_arena arena(2);
+        RunOptions shared;
+        shared.arena = &arena;
+        const Result r2 = model.run(shared);
+        CHECK(r2.stats.threads == std::min(2, tbb::this_task_arena::max_concurrency()));
+        CHECK(same_lines(r1, r2));
+        CHECK(r1.model == "two");
+        CHECK(r1.camera.eye == model.camera().eye);
+        CHECK(r1.count(LineKind::crease) == 1);
+        CHECK(r1.count(LineKind::silhouette) == 2);
+        CHECK(r1.stats.field_evals > 0);
+        CHECK_FALSE(r1.partial);
+        for (std::size_t i = 0; i < r1.lines.size(); ++i) CHECK(r1.lines[i].id == i);
+    }
+    SECTION("another camera: other silhouettes, the same crease") {
+        RunOptions o;
+        o.threads = 1;
+        Camera side = model.camera();
+        side.eye = {0, 0, 6};
+        o.camera = side;
+        const Result front = model.run(o);
+        CHECK(front.camera.eye == Vec3{0, 0, 6});
+        CHECK(front.count(LineKind::crease) == 1);
+        RunOptions d;
+        d.threads = 1;
+        const Result oblique = model.run(d);
+        CHECK_FALSE(same_lines(front, oblique));
+    }
+    SECTION("events: every traced line, as it is committed") {
+        RunOptions o;
+        o.threads = 1;
+        std::vector<Line> events;
+        o.on_line = [&](const Line& l) {
+            events.push_back(l);
+            return true;
+        };
+        const Result r = model.run(o);
+        REQUIRE(events.size() >= 3);
+        for (std::size_t i = 0; i < events.size(); ++i) {
+            CHECK(events[i].id == i);
+            CHECK(events[i].stage == Stage::traced);
+        }
+    }
+}
+
+TEST_CASE("drawings") {
+    RunOptions o;
+    o.threads = 1;
+    const Result r = Model::parse(kTwoSpheres).run(o);
+    DrawOptions all;
+    all.hidden = all.rough = true;
+    const Drawing d = make_drawing(r, all);
+    CHECK(d.width == 800);
+    std::vector<std::string> ids;
+    for (const auto& l : d.layers) ids.push_back(l.style.id);
+    CHECK(ids == std::vector<std::string>{"hidden", "rough", "curvature", "creases", "silhouettes"});
+    CHECK(make_drawing(r).layers.size() == 3);
+
+    SECTION("a sink receives every layer and polyline in order") {
+        struct Recorder : DrawingSink {
+            std::vector<std::string> calls;
+            std::vector<std::vector<Vec2>> lines;
+            void begin(int w, int h) override { calls.push_back("begin " + std::to_string(w) + "x" + std::to_string(h)); }
+            void begin_layer(const LayerStyle& s) override { calls.push_back("layer " + s.id); }
+            void polyline(std::span<const Vec2> p) override { lines.emplace_back(p.begin(), p.end()); }
+            void end_layer() override { calls.push_back("end layer"); }
+            void end() override { calls.push_back("end"); }
+        } rec;
+        draw(d, rec);
+        REQUIRE(rec.calls.size() == 2 + 2 * d.layers.size());
+        CHECK(rec.calls.front() == "begin 800x800");
+        CHECK(rec.calls[1] == "layer hidden");
+        CHECK(rec.calls.back() == "end");
+        std::vector<std::vector<Vec2>> expected;
+        for (const auto& l : d.layers) expected.insert(expected.end(), l.polylines.begin(), l.polylines.end());
+        CHECK(rec.lines == expected);
+        CHECK_FALSE(rec.lines.empty());
+    }
+    SECTION("SVG and PNG files") {
+        const auto dir = std::filesystem::temp_directory_path() / "smarticles_test_api";
+        std::filesystem::create_directories(dir);
+        write_svg(d, (dir / "two.svg").string());
+        CHECK(read(dir / "two.svg") == to_svg(d));
+        CHECK(to_svg(d).rfind("<?xml", 0) == 0);
+        write_png(d, (dir / "two.png").string());
+        CHECK(read(dir / "two.png").substr(1, 3) == "PNG");
+        const Error e = error_of([&] { write_svg(d, "/nonexistent-dir/x.svg"); });
+        CHECK(e.kind() == Error::Kind::io);
+        CHECK(std::string(e.what()).find("/nonexistent-dir/x.svg") != std::string::npos);
+    }
+    SECTION("features.json") {
+        const auto doc = nlohmann::json::parse(features_json(r));
+        CHECK(doc["format"] == "smarticles-features/1");
+        CHECK(doc["model"] == "two");
+        REQUIRE(doc["lines"].size() == r.lines.size());
+        for (std::size_t i = 0; i < r.lines.size(); ++i) {
+            CHECK(doc["lines"][i]["kind"] == std::string(to_string(r.lines[i].kind)));
+            CHECK(doc["lines"][i]["points"].size() == r.lines[i].points.size());
+            CHECK(doc["lines"][i]["visible"][0] == r.lines[i].points[0].visible);
+        }
+        CHECK(doc["stats"]["field_evals"] == r.stats.field_evals);
+        CHECK(doc["camera"]["eye"][2] == 5.0);
+    }
+}
