@@ -24,23 +24,23 @@ struct DrawOptions {
 
 /// @brief A layer of a drawing: its name and stroke style.
 struct LayerStyle {
-    std::string id;            ///< the layer's id and Inkscape label
+    std::string id{};            ///< the layer's id and Inkscape label
     double stroke_width = 1.0; ///< in pixels
-    std::string colour;        ///< "#rrggbb"
+    std::string colour{};        ///< "#rrggbb"
     bool dashed = false;       ///< drawn dashed (the hidden layer)
 };
 
 /// @brief A layer with its polylines.
 struct DrawingLayer {
-    LayerStyle style;                             ///< name and style
-    std::vector<std::vector<Vec2>> polylines;     ///< each at least two points
+    LayerStyle style{};                             ///< name and style
+    std::vector<std::vector<Vec2>> polylines{};     ///< each at least two points
 };
 
 /// @brief A drawing as values: image size and layers, bottom to top.
 struct Drawing {
     int width = 800;                   ///< pixels (the camera's width)
     int height = 800;                  ///< pixels (the camera's height)
-    std::vector<DrawingLayer> layers;  ///< bottom to top
+    std::vector<DrawingLayer> layers{};  ///< bottom to top
 };
 
 /// @brief The receiver of a drawing, for a host that renders it its own way

@@ -30,8 +30,8 @@ struct ModelSpec {
     std::string name = "model";     ///< the model's name (features.json's "model")
     double iso = 0.5;               ///< the iso value of the surface (> 0)
     Node root = Node::point({}, 1.0);  ///< the BlobTree
-    std::optional<Camera> camera;   ///< the view; none: one that frames the model
-    std::vector<Light> lights;      ///< the lights; none: one above right of the eye
+    std::optional<Camera> camera{};   ///< the view; none: one that frames the model
+    std::vector<Light> lights{};      ///< the lights; none: one above right of the eye
 };
 
 /// @brief The model document of a ModelSpec, as JSON text in the model

@@ -53,8 +53,8 @@ enum class Axis : std::uint8_t { x, y, z };
 /// to translate + scale · R(rotate_deg) · q, rotations applied about x, then
 /// y, then z.
 struct Transform {
-    Vec3 translate;       ///< translation
-    Vec3 rotate_deg;      ///< rotation angles in degrees about x, y and z
+    Vec3 translate{};     ///< translation
+    Vec3 rotate_deg{};    ///< rotation angles in degrees about x, y and z
     double scale = 1.0;   ///< uniform scale (> 0)
 };
 

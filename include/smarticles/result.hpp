@@ -35,7 +35,7 @@ std::string_view to_string(Stage stage);
 
 /// @brief A point of a line.
 struct LinePoint {
-    Vec3 position;         ///< on the surface and on the feature (traced lines)
+    Vec3 position{};       ///< on the surface and on the feature (traced lines)
     bool visible = true;   ///< not hidden by the surface from the camera
 };
 
@@ -45,7 +45,7 @@ struct Line {
     LineKind kind = LineKind::silhouette;  ///< what the line follows
     Stage stage = Stage::traced;       ///< rough or traced
     bool closed = false;               ///< the last point joins the first
-    std::vector<LinePoint> points;     ///< in order along the line
+    std::vector<LinePoint> points{};     ///< in order along the line
 };
 
 /// @brief The cost and size of a run.
@@ -64,15 +64,15 @@ struct Stats {
 /// @brief The result of Model::run(): self-contained, so that it can be
 /// drawn and written without the model.
 struct Result {
-    std::string model;        ///< the model's name
-    Camera camera;            ///< the camera the lines were traced and tested for
-    std::vector<Line> lines;  ///< rough lines first, then traced ones
-    Stats stats;              ///< what the run cost
+    std::string model{};        ///< the model's name
+    Camera camera{};            ///< the camera the lines were traced and tested for
+    std::vector<Line> lines{};  ///< rough lines first, then traced ones
+    Stats stats{};              ///< what the run cost
     /// The run stopped before it was done (a budget, the stop flag or a
     /// callback); `lines` hold what was traced until then, with visibility.
     bool partial = false;
     /// Why, when partial: "max_evals", "time_limit" or "stopped".
-    std::string stop_reason;
+    std::string stop_reason{};
 
     /// @brief The number of lines of a kind and stage.
     [[nodiscard]] std::size_t count(LineKind kind, Stage stage = Stage::traced) const;

@@ -19,7 +19,7 @@ struct Line;
 /// @brief How far a run is, as passed to RunOptions::on_progress.
 struct Progress {
     double fraction = 0.0;  ///< 0 to 1; never decreases within a run
-    std::string stage;      ///< what the run is doing ("polygonising", "tracing", ...)
+    std::string stage{};      ///< what the run is doing ("polygonising", "tracing", ...)
 };
 
 /// @brief Options of Model::run(). The defaults are the command line's.
@@ -35,7 +35,7 @@ struct RunOptions {
     int resolution = 20;     ///< blackboard voxels along the model's longest axis, 1–1024
     int lod = 5;             ///< level of detail 1–10: the tracing step is 2.5 voxels / lod
     /// The view for silhouettes and hidden-line removal; none: the model's.
-    std::optional<Camera> camera;
+    std::optional<Camera> camera{};
     /// Budget: field evaluations (0: none). Over it the run stops at its next
     /// check and returns what it traced, marked partial ("max_evals").
     std::uint64_t max_evals = 0;
@@ -47,12 +47,12 @@ struct RunOptions {
     /// Called from the run's thread as the run goes; returning false stops
     /// the run as `stop` does. Once either callback has returned false,
     /// neither is called again in that run.
-    std::function<bool(const Progress&)> on_progress;
+    std::function<bool(const Progress&)> on_progress{};
     /// Called from the run's thread for every traced line as it is committed
     /// (before line ends are linked and before hidden-line removal, so every
     /// point is marked visible); returning false stops the run as `stop`
     /// does. The line's id counts the events from 0.
-    std::function<bool(const Line&)> on_line;
+    std::function<bool(const Line&)> on_line{};
 };
 
 }  // namespace smarticles

@@ -26,8 +26,8 @@ struct Vec2 {
 
 /// @brief An axis-aligned box; empty when `lo` exceeds `hi` on some axis.
 struct Box {
-    Vec3 lo;  ///< lowest corner
-    Vec3 hi;  ///< highest corner
+    Vec3 lo{};  ///< lowest corner
+    Vec3 hi{};  ///< highest corner
 
     /// @brief Whether the box holds no point.
     [[nodiscard]] bool empty() const { return lo.x > hi.x || lo.y > hi.y || lo.z > hi.z; }
