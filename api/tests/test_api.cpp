@@ -298,6 +298,28 @@ TEST_CASE("Model::run") {
         const Result oblique = model.run(d);
         CHECK_FALSE(same_lines(front, oblique));
     }
+    SECTION("a progress callback that returns false stops the run, and is not called again") {
+        RunOptions o;
+        o.threads = 1;
+        std::vector<Progress> seen;
+        o.on_progress = [&](const Progress& p) {
+            seen.push_back(p);
+            return p.stage != "polygon processing";
+        };
+        const Result r = model.run(o);
+        CHECK(r.partial);
+        CHECK(r.stop_reason == "stopped");
+        REQUIRE(seen.size() == 2);
+        CHECK(seen[0].stage == "polygonising");
+        CHECK(seen[0].fraction <= seen[1].fraction);
+        CHECK(r.count(LineKind::crease, Stage::traced) == 0);
+    }
+    SECTION("an exception from a callback leaves run() as it was thrown") {
+        RunOptions o;
+        o.threads = 2;
+        o.on_line = [](const Line&) -> bool { throw std::logic_error("host gave up"); };
+        CHECK_THROWS_MATCHES(model.run(o), std::logic_error, Catch::Message("host gave up"));
+    }
     SECTION("events: every traced line, as it is committed") {
         RunOptions o;
         o.threads = 1;

@@ -23,6 +23,10 @@ struct Progress {
 };
 
 /// @brief Options of Model::run(). The defaults are the command line's.
+///
+/// The callbacks are called one at a time, from the thread that runs the
+/// manager: the caller's thread, or a thread of the arena when the caller
+/// cannot join it.
 struct RunOptions {
     /// Worker threads: 0 runs in the calling thread's task arena (all cores
     /// unless the caller limits them); N > 0 runs in an arena of N threads
