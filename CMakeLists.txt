@@ -72,6 +72,8 @@ add_subdirectory(api)
 # --- Package: install rules, the exported targets, the CMake config and
 # version files and smarticles.pc. The libraries are static: the installed
 # config finds every dependency they link (cmake/smarticlesConfig.cmake.in).
+# The modules, each after those it links: a new module library goes here,
+# or the export fails for the targets that link it.
 set(SMARTICLES_MODULES field blackboard agents engine render)
 foreach(m IN LISTS SMARTICLES_MODULES)
   set_target_properties(smarticles_${m} PROPERTIES EXPORT_NAME ${m})
@@ -103,6 +105,11 @@ install(FILES ${PROJECT_BINARY_DIR}/smarticlesConfig.cmake ${PROJECT_BINARY_DIR}
 # smarticles.pc finds the prefix from its own place, so that it is right
 # whatever --prefix the install was given.
 file(RELATIVE_PATH SMARTICLES_PC_TO_PREFIX /prefix/${CMAKE_INSTALL_LIBDIR}/pkgconfig /prefix)
+# Static libraries in link order: each before the modules it uses.
+set(smarticles_pc_modules ${SMARTICLES_MODULES})
+list(REVERSE smarticles_pc_modules)
+list(TRANSFORM smarticles_pc_modules PREPEND -lsmarticles_)
+list(JOIN smarticles_pc_modules " " SMARTICLES_PC_MODULE_LIBS)
 configure_file(cmake/smarticles.pc.in ${PROJECT_BINARY_DIR}/smarticles.pc @ONLY)
 install(FILES ${PROJECT_BINARY_DIR}/smarticles.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
 
