@@ -50,6 +50,12 @@ function(smarticles_add_module name)
   target_compile_options(smarticles_${name} PRIVATE ${SMARTICLES_WARNINGS})
 endfunction()
 
+include(GNUInstallDirs)
+if(SMARTICLES_BUILD_TESTS)
+  find_package(Catch2 2 REQUIRED)
+  enable_testing()  # before the folders that add tests
+endif()
+
 add_subdirectory(field)
 add_subdirectory(blackboard)
 add_subdirectory(agents)
@@ -57,18 +63,110 @@ add_subdirectory(engine)
 add_subdirectory(render)
 add_subdirectory(cli)
 
-# smarticles::smarticles: the public API for embedders,
-# <smarticles/smarticles.hpp> and every module it needs.
-add_library(smarticles_api INTERFACE)
-add_library(smarticles::smarticles ALIAS smarticles_api)
-target_include_directories(smarticles_api INTERFACE $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>)
-target_link_libraries(smarticles_api INTERFACE smarticles::engine smarticles::render)
+# <smarticles/version.hpp>, generated from the project's version.
+configure_file(cmake/version.hpp.in ${PROJECT_BINARY_DIR}/include/smarticles/version.hpp @ONLY)
+# smarticles::smarticles: the public API for embedders (include/smarticles/),
+# compiled in api/ over the modules.
+add_subdirectory(api)
+
+# --- Package: install rules, the exported targets, the CMake config and
+# version files and smarticles.pc. The libraries are static: the installed
+# config finds every dependency they link (cmake/smarticlesConfig.cmake.in).
+# The modules, each after those it links: a new module library goes here,
+# or the export fails for the targets that link it.
+set(SMARTICLES_MODULES field blackboard agents engine render)
+foreach(m IN LISTS SMARTICLES_MODULES)
+  set_target_properties(smarticles_${m} PROPERTIES EXPORT_NAME ${m})
+endforeach()
+list(TRANSFORM SMARTICLES_MODULES PREPEND smarticles_ OUTPUT_VARIABLE smarticles_module_targets)
+set(SMARTICLES_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/smarticles)
+
+install(TARGETS smarticles_api ${smarticles_module_targets} EXPORT smarticlesTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
+  INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(TARGETS smarticles RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY include/smarticles ${PROJECT_BINARY_DIR}/include/smarticles
+  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} FILES_MATCHING PATTERN "*.hpp")
+install(EXPORT smarticlesTargets NAMESPACE smarticles:: DESTINATION ${SMARTICLES_CMAKE_DIR})
+# The same targets for a consumer configured against this build folder.
+export(EXPORT smarticlesTargets NAMESPACE smarticles:: FILE ${PROJECT_BINARY_DIR}/smarticlesTargets.cmake)
+
+include(CMakePackageConfigHelpers)
+configure_package_config_file(cmake/smarticlesConfig.cmake.in
+  ${PROJECT_BINARY_DIR}/smarticlesConfig.cmake INSTALL_DESTINATION ${SMARTICLES_CMAKE_DIR})
+# 0.x: a minor version may break the API, so only the same minor matches.
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/smarticlesConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/smarticlesConfig.cmake ${PROJECT_BINARY_DIR}/smarticlesConfigVersion.cmake
+  DESTINATION ${SMARTICLES_CMAKE_DIR})
+
+# smarticles.pc finds the prefix from its own place, so that it is right
+# whatever --prefix the install was given.
+file(RELATIVE_PATH SMARTICLES_PC_TO_PREFIX /prefix/${CMAKE_INSTALL_LIBDIR}/pkgconfig /prefix)
+# Static libraries in link order: each before the modules it uses.
+set(smarticles_pc_modules ${SMARTICLES_MODULES})
+list(REVERSE smarticles_pc_modules)
+list(TRANSFORM smarticles_pc_modules PREPEND -lsmarticles_)
+list(JOIN smarticles_pc_modules " " SMARTICLES_PC_MODULE_LIBS)
+configure_file(cmake/smarticles.pc.in ${PROJECT_BINARY_DIR}/smarticles.pc @ONLY)
+install(FILES ${PROJECT_BINARY_DIR}/smarticles.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
+
+install(FILES LICENSE README.md CHANGELOG.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
+install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR}/docs)
+install(DIRECTORY models/ DESTINATION ${CMAKE_INSTALL_DATADIR}/smarticles/models)
+install(DIRECTORY examples/ DESTINATION ${CMAKE_INSTALL_DOCDIR}/examples)
 
 if(SMARTICLES_BUILD_TESTS)
-  find_package(Catch2 2 REQUIRED)
-  enable_testing()
   add_subdirectory(tests)
 endif()
+
+# --- Documentation: the API reference from the public headers (target
+# `docs`, build/docs/api/html/index.html), and tests that the docs stand
+# alone and that the JSON Schemas agree with the loader.
+find_package(Doxygen QUIET)
+if(DOXYGEN_FOUND)
+  configure_file(docs/Doxyfile.in ${PROJECT_BINARY_DIR}/Doxyfile @ONLY)
+  file(MAKE_DIRECTORY ${PROJECT_BINARY_DIR}/docs/api)
+  add_custom_target(docs COMMAND Doxygen::doxygen ${PROJECT_BINARY_DIR}/Doxyfile
+    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} COMMENT "API reference (Doxygen)" VERBATIM)
+endif()
+
+if(SMARTICLES_BUILD_TESTS)
+  # Debian's python3 with python3-jsonschema (scripts/setup installs both).
+  find_program(SMARTICLES_DEBIAN_PYTHON python3 PATHS /usr/bin NO_DEFAULT_PATH REQUIRED)
+  set(docs_out ${PROJECT_BINARY_DIR}/docs-tests)
+  file(MAKE_DIRECTORY ${docs_out})
+  add_test(NAME docs_links
+    COMMAND ${SMARTICLES_DEBIAN_PYTHON} ${PROJECT_SOURCE_DIR}/docs/tools/check_docs.py ${PROJECT_SOURCE_DIR}
+            --allow-spec docs/architecture.md)
+  # features.json from the CLI and from the public API, then every bundled
+  # model, both features files and the bad models against the schemas and
+  # the loader (`smarticles info`).
+  add_test(NAME schema_features_cli
+    COMMAND smarticles render ${PROJECT_SOURCE_DIR}/models/pear.json -o ${docs_out}/pear.svg
+            --features ${docs_out}/pear.json)
+  set(schema_features ${docs_out}/pear.json)
+  set(schema_fixtures schema_features_cli)
+  if(SMARTICLES_BUILD_EXAMPLES)
+    add_test(NAME schema_features_api COMMAND example_embed ${docs_out}/two_spheres.svg ${docs_out}/two_spheres.json)
+    list(APPEND schema_features ${docs_out}/two_spheres.json)
+    list(APPEND schema_fixtures schema_features_api)
+  endif()
+  set_tests_properties(${schema_fixtures} PROPERTIES FIXTURES_SETUP features_files)
+  add_test(NAME schema
+    COMMAND ${SMARTICLES_DEBIAN_PYTHON} ${PROJECT_SOURCE_DIR}/docs/tools/check_schemas.py
+            --models ${PROJECT_SOURCE_DIR}/models --features ${schema_features} --loader $<TARGET_FILE:smarticles> info)
+  set_tests_properties(schema PROPERTIES FIXTURES_REQUIRED features_files)
+  set_tests_properties(docs_links schema ${schema_fixtures} PROPERTIES ENVIRONMENT "${SMARTICLES_TEST_ENV}")
+  if(DOXYGEN_FOUND)
+    # Every public declaration documented: Doxygen fails on any warning.
+    add_test(NAME api_reference COMMAND Doxygen::doxygen ${PROJECT_BINARY_DIR}/Doxyfile
+      WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  endif()
+endif()
+
 if(SMARTICLES_BUILD_BENCH)
   find_package(benchmark REQUIRED)
   add_subdirectory(bench)
