@@ -139,8 +139,7 @@ if(SMARTICLES_BUILD_TESTS)
   set(docs_out ${PROJECT_BINARY_DIR}/docs-tests)
   file(MAKE_DIRECTORY ${docs_out})
   add_test(NAME docs_links
-    COMMAND ${SMARTICLES_DEBIAN_PYTHON} ${PROJECT_SOURCE_DIR}/docs/tools/check_docs.py ${PROJECT_SOURCE_DIR}
-            --allow-spec docs/architecture.md)
+    COMMAND ${SMARTICLES_DEBIAN_PYTHON} ${PROJECT_SOURCE_DIR}/docs/tools/check_docs.py ${PROJECT_SOURCE_DIR})
   # features.json from the CLI and from the public API, then every bundled
   # model, both features files and the bad models against the schemas and
   # the loader (`smarticles info`).
