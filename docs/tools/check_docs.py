@@ -30,7 +30,9 @@ SKIP_DIRS = {".git", "out", "node_modules"}
 def markdown_files(root):
     for p in sorted(root.rglob("*.md")):
         rel = p.relative_to(root)
-        if any(part in SKIP_DIRS or part.startswith("build") for part in rel.parts[:-1]):
+        # Hidden folders (.git, .cache with the sanitizer builds' oneTBB) and
+        # build folders hold no documents of the project's.
+        if any(part in SKIP_DIRS or part.startswith(("build", ".")) for part in rel.parts[:-1]):
             continue
         yield p
 
