@@ -1,6 +1,7 @@
 // `smarticles info MODEL.json`: what a model holds.
 
 #include "cli/commands.hpp"
+#include "cli/terminal.hpp"
 
 #include "field/field.hpp"
 
@@ -23,7 +24,7 @@ int run_info(const ModelInput& input) {
 
     std::map<std::string, std::size_t> kinds;
     for (const auto& n : m.tree.nodes) ++kinds[field::to_string(n.kind)];
-    std::cout << "model: " << m.name << "\n";
+    std::cout << "model: " << Terminal::printable(m.name) << "\n";
     std::cout << "iso: " << m.iso << "\n";
     std::cout << "nodes: " << m.tree.nodes.size() << " (";
     bool first = true;
@@ -41,10 +42,12 @@ int run_info(const ModelInput& input) {
     std::cout << "labels:";
     const auto labels = m.tree.labels();
     if (labels.empty()) std::cout << " (none)";
-    for (const auto& l : labels) std::cout << " " << l;
+    for (const auto& l : labels) std::cout << " " << Terminal::printable(l);
     std::cout << "\n";
     std::cout << "camera: eye " << fmt_vec(m.camera.eye) << " target " << fmt_vec(m.camera.target) << " "
               << m.camera.width << "x" << m.camera.height << (m.camera_given ? "" : " (default)") << "\n";
+    std::cout.flush();
+    if (!std::cout) throw OutputError("info: write to stdout failed");
     return 0;
 }
 

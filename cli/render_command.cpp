@@ -1,20 +1,31 @@
-// `smarticles render MODEL.json -o out.svg [--features out.json] [--png
-// out.png] [--threads N] [--seed S] [--res R] [--lod L] [--quiet]
-// [--hidden]`: the whole system, automatic mode (§3.3). These flags are the
-// contract other tools call.
+// `smarticles render MODEL.json [-o out.svg] [--png out.png] [--features
+// out.json] [--threads N] [--seed S] [--res R] [--lod L] [--hidden] [--rough]
+// [--max-evals N] [--time-limit S] [--max-memory MiB]`: the whole system,
+// automatic mode (§3.3). These flags are the contract other tools call
+// (docs/cli.md).
+//
+// The order is the guarantee: every output is checked, the model read and
+// the run's memory estimated before the work; the outputs are written only
+// after it, all or none (OutputFiles).
 
 #include "cli/commands.hpp"
+
+#include "cli/interrupt.hpp"
+#include "cli/numbers.hpp"
+#include "cli/output_files.hpp"
+#include "cli/resources.hpp"
+#include "cli/terminal.hpp"
 
 #include "engine/features_json.hpp"
 #include "engine/manager.hpp"
 #include "render/writers.hpp"
 
+#include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
-#include <unistd.h>
-
+#include <chrono>
+#include <csignal>
 #include <filesystem>
-#include <iostream>
 #include <memory>
 
 namespace smarticles::cli {
@@ -28,76 +39,145 @@ struct RenderOptions {
     std::uint64_t seed = 1;
     int resolution = 20;
     int lod = 5;
-    bool quiet = false;
     bool hidden = false;
     bool rough = false;
+    std::uint64_t max_evals = 0;
+    double time_limit = 0.0;
+    std::uint64_t max_memory_mib = default_memory_limit();
 };
 
-// A progress bar on stderr, only when stderr is a terminal.
-class ProgressBar {
-public:
-    explicit ProgressBar(bool enabled) : enabled_(enabled && isatty(STDERR_FILENO)) {}
-    ~ProgressBar() {
-        if (enabled_ && drawn_) std::cerr << "\r\033[K" << std::flush;
-    }
-    void operator()(double f, const std::string& stage) {
-        if (!enabled_) return;
-        constexpr int kWidth = 30;
-        const int n = static_cast<int>(f * kWidth + 0.5);
-        std::cerr << "\r[" << std::string(n, '#') << std::string(kWidth - n, ' ') << "] " << static_cast<int>(100 * f)
-                  << "% " << stage << "\033[K" << std::flush;
-        drawn_ = true;
-    }
+std::string signal_name(int sig) { return sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : fmt::format("signal {}", sig); }
 
-private:
-    bool enabled_;
-    bool drawn_ = false;
-};
+std::string stop_cause(const engine::RunResult& r, const RenderOptions& o, int sig) {
+    if (r.stop_reason == "max_evals") return fmt::format("the budget of --max-evals {} field evaluations was reached", o.max_evals);
+    if (r.stop_reason == "time_limit") return fmt::format("the --time-limit of {} s was reached", o.time_limit);
+    if (sig != 0) return "interrupted by " + signal_name(sig);
+    return "stopped";
+}
 
-void check_extension(const std::string& path, const char* ext, const char* flag) {
-    if (!path.empty() && std::filesystem::path(path).extension() != ext)
-        throw InputError(std::string(flag) + ": expected a " + ext + " file name, got " + path);
+// Why the drawing is empty, or "" when it is not: no surface, nothing
+// traced, the lines out of the camera's view, or all of them hidden.
+std::string explain_empty(const render::Drawing& drawing, const engine::RunResult& r, const field::Model& model,
+                          const RenderOptions& o, int sig) {
+    for (const render::Layer& l : drawing.layers)
+        if (l.id != "hidden" && l.id != "rough" && !l.polylines.empty()) return "";
+    std::size_t traced = 0, points = 0, in_view = 0, visible = 0;
+    const render::Projection projection(model.camera);
+    const field::Camera& c = model.camera;
+    for (const engine::OutputLine& l : r.lines) {
+        if (l.line.stage != blackboard::Stage::traced) continue;
+        ++traced;
+        for (std::size_t i = 0; i < l.line.points.size(); ++i) {
+            ++points;
+            const auto px = projection.project(l.line.points[i]);
+            const bool inside = px && px->x >= 0.0 && px->x <= c.width && px->y >= 0.0 && px->y <= c.height;
+            in_view += inside;
+            visible += inside && l.visible[i];
+        }
+    }
+    if (traced == 0) {
+        if (r.partial)
+            return fmt::format("the drawing is empty: the run stopped ({}) before any line was traced", stop_cause(r, o, sig));
+        if (r.stats.voxels == 0)
+            return fmt::format("the drawing is empty: no surface at iso {} was found (the polygonisation at --res {} met "
+                               "no voxel where the field crosses iso; a surface thinner than a voxel needs a higher --res)",
+                               model.iso, o.resolution);
+        return fmt::format("the drawing is empty: no feature line was found on the surface at iso {} ({} voxels at --res {})",
+                           model.iso, r.stats.voxels, o.resolution);
+    }
+    if (in_view == 0)
+        return fmt::format("the drawing is empty: the surface is out of the camera's view (none of the {} points of the {} "
+                           "traced lines projects into the {}x{} image; see camera.eye, camera.target and camera.fov_deg)",
+                           points, traced, c.width, c.height);
+    if (visible == 0)
+        return fmt::format("the drawing is empty: every point of the {} traced lines in view is hidden by the surface "
+                           "(is the camera inside the model?){}",
+                           traced, o.hidden ? "" : "; --hidden draws hidden parts dashed");
+    return fmt::format("the drawing is empty: the {} traced lines in view have no visible piece of two points or more",
+                       traced);
 }
 
 int run_render(const RenderOptions& o) {
-    check_extension(o.svg, ".svg", "-o");
-    check_extension(o.png, ".png", "--png");
-    check_extension(o.features, ".json", "--features");
+    if (o.svg.empty() && o.png.empty() && o.features.empty())
+        throw InputError("render: nothing to write: give -o FILE.svg, --png FILE.png or --features FILE.json "
+                         "(- for stdout)");
+    // Before the work: every output path, the model, the resources.
+    OutputFiles outputs;
+    const std::string& model_path = o.input.path;
+    const std::size_t no_output = static_cast<std::size_t>(-1);
+    const std::size_t svg_out = o.svg.empty() ? no_output : outputs.add("-o", o.svg, model_path, {".svg"});
+    const std::size_t png_out = o.png.empty() ? no_output : outputs.add("--png", o.png, model_path, {".png"});
+    const std::size_t json_out = o.features.empty() ? no_output : outputs.add("--features", o.features, model_path, {".json"});
+
     const field::LoadResult loaded = load_model(o.input);
+    const field::Model& model = loaded.model;
     const auto threads = limit_threads(o.threads);
-    const field::Field f(loaded.model);
-    if (f.bounds().empty()) throw InputError(o.input.path + ": the model has no surface (its field is never positive)");
+    const field::Field f(model);
+    if (f.bounds().empty())
+        throw InputError(o.input.display_name() + ": the model has no surface (its field is never positive)");
+    const ResourceEstimate need = estimate_run(f, model.tree.nodes.size(), o.resolution);
+    spdlog::debug("estimate: {} voxels, {} at --res {}", need.voxels, format_bytes(need.bytes), o.resolution);
+    if (o.max_memory_mib > 0 && need.bytes > (o.max_memory_mib << 20))
+        throw InputError(fmt::format("render: --res {} needs about {} ({} blackboard voxels, {} BlobTree nodes), more "
+                                     "than the limit of {} MiB: lower --res or raise --max-memory",
+                                     o.resolution, format_bytes(need.bytes), need.voxels, model.tree.nodes.size(),
+                                     o.max_memory_mib));
+
     engine::EngineOptions eo;
     eo.resolution = o.resolution;
     eo.lod = o.lod;
     eo.seed = o.seed;
-    ProgressBar bar(!o.quiet);
-    eo.progress = [&](double fr, const std::string& stage) {
-        bar(fr, stage);
+    eo.max_evals = o.max_evals;
+    eo.time_limit = o.time_limit;
+    const InterruptScope interrupts;  // over the run and the writes
+    eo.stop = &InterruptScope::stop_flag();
+    Terminal& term = Terminal::instance();
+    eo.progress = [&](double fraction, const std::string& stage) {
+        term.progress(fraction, stage);
         return true;
     };
-    const engine::RunResult r = engine::run(loaded.model, f, eo);
+    engine::RunResult r;
+    try {
+        r = engine::run(model, f, eo);
+    } catch (const std::invalid_argument& e) {
+        term.end_progress();
+        throw InputError(std::string("render: ") + e.what());
+    } catch (const std::length_error& e) {
+        term.end_progress();
+        throw InputError(fmt::format("render: {} (lower --res)", e.what()));
+    }
+    term.end_progress();
+    const int sig = InterruptScope::signal_caught();
+    const auto t_outputs = std::chrono::steady_clock::now();
 
     std::vector<render::LineInput> lines;
     for (const auto& l : r.lines) lines.push_back({&l.line, &l.visible});
     render::DrawingOptions dopt;
     dopt.hidden = o.hidden;
     dopt.rough = o.rough;
-    const render::Drawing drawing = render::make_drawing(loaded.model.camera, lines, dopt);
-    try {
-        render::write_svg(drawing, o.svg);
-        if (!o.png.empty()) render::write_png(drawing, o.png);
-        if (!o.features.empty()) engine::write_features_json(o.features, loaded.model, r);
-    } catch (const std::runtime_error& e) {
-        throw InputError(e.what());
-    }
+    const render::Drawing drawing = render::make_drawing(model.camera, lines, dopt);
+    if (svg_out != no_output) outputs.set(svg_out, render::svg(drawing));
+    if (png_out != no_output) outputs.set(png_out, render::png(drawing));
+    if (json_out != no_output) outputs.set(json_out, engine::features_json(model, r));
+
     std::size_t traced = 0;
     for (const auto& l : r.lines) traced += l.line.stage == blackboard::Stage::traced;
-    if (!o.quiet)
-        spdlog::info("{}: {} traced lines ({} rough), {} smarticles, {} steps, {} field evaluations, {:.3f} s, threads: {}",
-                     o.svg, traced, r.lines.size() - traced, r.stats.smarticles, r.stats.steps, r.stats.field_evals,
-                     r.stats.wall_seconds, r.stats.threads);
-    return 0;
+    if (r.partial)
+        spdlog::warn("the run stopped early ({}): the outputs hold the {} lines traced until then{}", stop_cause(r, o, sig),
+                     traced, json_out != no_output ? ", marked \"partial\": true in features.json" : "");
+    if (const std::string why = explain_empty(drawing, r, model, o, sig); !why.empty()) spdlog::warn("{}", why);
+
+    outputs.commit();
+    spdlog::debug("outputs: drawn and written in {:.3f} s",
+                  std::chrono::duration<double>(std::chrono::steady_clock::now() - t_outputs).count());
+
+    std::string names;
+    for (std::size_t i = 0; i < outputs.size(); ++i)
+        names += (i ? ", " : "") + (outputs.path(i) == "-" ? std::string("stdout") : outputs.path(i));
+    spdlog::info("{}: {} traced lines ({} rough), {} smarticles, {} steps, {} field evaluations, {:.3f} s, threads: {}{}",
+                 names, traced, r.lines.size() - traced, r.stats.smarticles, r.stats.steps, r.stats.field_evals,
+                 r.stats.wall_seconds, r.stats.threads, r.partial ? " (partial)" : "");
+    return sig != 0 ? 128 + sig : 0;
 }
 
 }  // namespace
@@ -106,16 +186,22 @@ Action add_render_command(CLI::App& app) {
     auto o = std::make_shared<RenderOptions>();
     CLI::App* cmd = app.add_subcommand("render", "Trace the model's feature outlines and draw them (SVG, PNG, features.json)");
     add_model_options(*cmd, o->input);
-    cmd->add_option("-o,--output", o->svg, "Output drawing (.svg)")->required();
-    cmd->add_option("--features", o->features, "Also write the lines as data (features.json)");
-    cmd->add_option("--png", o->png, "Also write the drawing as PNG");
+    cmd->add_option("-o,--output", o->svg, "Output drawing (.svg), - for stdout")->type_name("FILE");
+    cmd->add_option("--png", o->png, "Write the drawing as PNG, - for stdout")->type_name("FILE");
+    cmd->add_option("--features", o->features, "Write the lines as data (features.json), - for stdout")->type_name("FILE");
     add_threads_option(*cmd, o->threads);
-    cmd->add_option("--seed", o->seed, "Random seed; the output depends on it, not on --threads")->capture_default_str();
-    cmd->add_option("--res", o->resolution, "Blackboard voxels along the longest axis")->capture_default_str()->check(CLI::Range(1, 1024));
-    cmd->add_option("--lod", o->lod, "Level of detail, 1 (coarse) to 10 (fine)")->capture_default_str()->check(CLI::Range(1, 10));
-    cmd->add_flag("--quiet", o->quiet, "No progress bar and no summary");
+    add_whole_option(*cmd, "--seed", o->seed, 0, UINT64_MAX, "Random seed; the output depends on it, not on --threads");
+    add_whole_option(*cmd, "--res", o->resolution, 1, 1024, "Blackboard voxels along the longest axis");
+    add_whole_option(*cmd, "--lod", o->lod, 1, 10, "Level of detail, 1 (coarse) to 10 (fine)");
     cmd->add_flag("--hidden", o->hidden, "Draw hidden parts of lines as a dashed layer");
     cmd->add_flag("--rough", o->rough, "Draw the rough (polygon-processing) lines as a layer too");
+    add_whole_option(*cmd, "--max-evals", o->max_evals, 0, UINT64_MAX,
+                     "Budget of field evaluations (0: none); a run over it stops and writes what it traced, marked partial");
+    add_real_option(*cmd, "--time-limit", o->time_limit, 0.0, 1e9,
+                    "Budget of wall-clock seconds (0: none); as --max-evals");
+    add_whole_option(*cmd, "--max-memory", o->max_memory_mib, 0, UINT64_MAX >> 20,
+                     "Refuse a run whose estimated peak memory exceeds this many MiB (0: no limit; default: 80 % of the "
+                     "physical memory)");
     return [o] { return run_render(*o); };
 }
 

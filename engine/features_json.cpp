@@ -17,6 +17,7 @@ std::string features_json(const field::Model& model, const RunResult& result) {
     ordered_json doc;
     doc["format"] = "smarticles-features/1";
     doc["model"] = model.name;
+    doc["partial"] = result.partial;
     const field::Camera& c = model.camera;
     ordered_json cam;
     cam["eye"] = vec(c.eye);
@@ -61,10 +62,19 @@ std::string features_json(const field::Model& model, const RunResult& result) {
     return doc.dump(2) + "\n";
 }
 
+void write_features_json(std::ostream& out, const field::Model& model, const RunResult& result) {
+    const std::string text = features_json(model, result);
+    out.write(text.data(), static_cast<std::streamsize>(text.size()));
+    out.flush();
+    if (!out) throw std::runtime_error("writing features.json failed");
+}
+
 void write_features_json(const std::string& path, const field::Model& model, const RunResult& result) {
-    std::ofstream out(path);
+    const std::string text = features_json(model, result);
+    std::ofstream out(path, std::ios::binary | std::ios::trunc);
     if (!out) throw std::runtime_error(path + ": cannot open for writing");
-    out << features_json(model, result);
+    out.write(text.data(), static_cast<std::streamsize>(text.size()));
+    out.close();  // the last buffer is written here: check it too
     if (!out) throw std::runtime_error(path + ": write failed");
 }
 

@@ -45,14 +45,31 @@ std::string svg(const Drawing& d) {
     return o.str();
 }
 
-void write_svg(const Drawing& d, const std::string& path) {
-    std::ofstream out(path);
+namespace {
+
+// Cairo's PNG stream callback: appends to a std::string.
+cairo_status_t append_png(void* closure, const unsigned char* data, unsigned int length) {
+    static_cast<std::string*>(closure)->append(reinterpret_cast<const char*>(data), length);
+    return CAIRO_STATUS_SUCCESS;
+}
+
+void write_bytes(std::ostream& out, const std::string& bytes, const char* what) {
+    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    out.flush();
+    if (!out) throw std::runtime_error(std::string("writing the ") + what + " failed");
+}
+
+void write_file(const std::string& path, const std::string& bytes) {
+    std::ofstream out(path, std::ios::binary | std::ios::trunc);
     if (!out) throw std::runtime_error(path + ": cannot open for writing");
-    out << svg(d);
+    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    out.close();  // the last buffer is written here: check it too
     if (!out) throw std::runtime_error(path + ": write failed");
 }
 
-void write_png(const Drawing& d, const std::string& path) {
+}  // namespace
+
+std::string png(const Drawing& d) {
     cairo_surface_t* surface = cairo_image_surface_create(CAIRO_FORMAT_ARGB32, d.width, d.height);
     cairo_t* cr = cairo_create(surface);
     cairo_set_source_rgb(cr, 1, 1, 1);
@@ -73,10 +90,27 @@ void write_png(const Drawing& d, const std::string& path) {
         }
     }
     cairo_destroy(cr);
-    const cairo_status_t st = cairo_surface_write_to_png(surface, path.c_str());
+    std::string bytes;
+    const cairo_status_t st = cairo_surface_write_to_png_stream(surface, append_png, &bytes);
     cairo_surface_destroy(surface);
-    if (st != CAIRO_STATUS_SUCCESS)
-        throw std::runtime_error(path + ": cannot write PNG (" + cairo_status_to_string(st) + ")");
+    if (st != CAIRO_STATUS_SUCCESS) throw std::runtime_error(std::string("PNG: ") + cairo_status_to_string(st));
+    return bytes;
+}
+
+void write_svg(const Drawing& d, std::ostream& out) { write_bytes(out, svg(d), "SVG"); }
+
+void write_png(const Drawing& d, std::ostream& out) { write_bytes(out, png(d), "PNG"); }
+
+void write_svg(const Drawing& d, const std::string& path) { write_file(path, svg(d)); }
+
+void write_png(const Drawing& d, const std::string& path) {
+    std::string bytes;
+    try {
+        bytes = png(d);
+    } catch (const std::runtime_error& e) {
+        throw std::runtime_error(path + ": " + e.what());
+    }
+    write_file(path, bytes);
 }
 
 }  // namespace smarticles::render

@@ -1,9 +1,12 @@
 #pragma once
-// Drawings to files: layered SVG for Inkscape (SPEC §5.2) and PNG through
-// Cairo. Both render the same Drawing.
+// Drawings to bytes: layered SVG for Inkscape (SPEC §5.2) and PNG through
+// Cairo. Both render the same Drawing. The stream and string forms let a
+// caller choose where the bytes go (a temporary file renamed when a run
+// succeeded, stdout, memory); the path forms write a file directly.
 
 #include "render/drawing.hpp"
 
+#include <ostream>
 #include <string>
 
 namespace smarticles::render {
@@ -12,6 +15,16 @@ namespace smarticles::render {
 /// Drawing layer, with its id and label, over a white background layer.
 std::string svg(const Drawing& drawing);
 
+/// PNG bytes of the drawing (Cairo, ARGB32, white background).
+/// @throw std::runtime_error when Cairo fails (e.g. out of memory)
+std::string png(const Drawing& drawing);
+
+/// Writes svg() / png() to a stream.
+/// @throw std::runtime_error when the stream fails
+void write_svg(const Drawing& drawing, std::ostream& out);
+void write_png(const Drawing& drawing, std::ostream& out);
+
+/// Writes a file, flushed and closed before it returns.
 /// @throw std::runtime_error naming the path when it cannot be written
 void write_svg(const Drawing& drawing, const std::string& path);
 void write_png(const Drawing& drawing, const std::string& path);

@@ -1,0 +1,645 @@
+// The smarticles command as a user meets it, run as a subprocess: pipes
+// (`-` for stdin and stdout), the global flags, help, strict numbers,
+// outputs that are never lost (checked before the work, written all or
+// none), write errors, budgets and signals with partial results, colours,
+// the progress bar, warnings for empty drawings, resource limits and the
+// bash completion.
+
+#include "tests/cli/cli_process.hpp"
+
+#include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
+
+#include <sys/resource.h>
+#include <sys/stat.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <regex>
+#include <set>
+#include <sstream>
+
+namespace fs = std::filesystem;
+using smarticles::test::CliResult;
+using smarticles::test::CliRun;
+using smarticles::test::run_cli;
+
+namespace {
+
+// Sanitizer builds run the CLI several times slower: smaller runs there.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+constexpr bool kSanitized = true;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+constexpr bool kSanitized = true;
+#else
+constexpr bool kSanitized = false;
+#endif
+#else
+constexpr bool kSanitized = false;
+#endif
+
+const fs::path kModels = fs::path(SMARTICLES_SOURCE_DIR) / "models";
+const std::string kPear = (kModels / "pear.json").string();
+const std::string kTwo = (kModels / "two_spheres.json").string();
+
+// A fresh directory per test case.
+fs::path scratch(const std::string& name) {
+    const fs::path dir = fs::temp_directory_path() / ("smarticles-test-cli-" + std::to_string(::getpid())) / name;
+    fs::remove_all(dir);
+    fs::create_directories(dir);
+    return dir;
+}
+
+std::string read_file(const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    std::ostringstream s;
+    s << in.rdbuf();
+    return s.str();
+}
+
+void write_file(const fs::path& p, const std::string& text) {
+    std::ofstream out(p, std::ios::binary);
+    out << text;
+}
+
+std::set<std::string> listing(const fs::path& dir) {
+    std::set<std::string> names;
+    for (const auto& e : fs::directory_iterator(dir)) names.insert(e.path().filename().string());
+    return names;
+}
+
+CliResult cli(std::vector<std::string> args) { return run_cli(CliRun{std::move(args)}); }
+
+std::vector<std::string> lines_of(const std::string& text) {
+    std::vector<std::string> out;
+    std::istringstream in(text);
+    for (std::string l; std::getline(in, l);) out.push_back(l);
+    return out;
+}
+
+// A random union of `n` point primitives (exact spheres), as JSON.
+std::string sphere_union(int n, unsigned seed, double edge, double radius) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> u(-0.5 * edge, 0.5 * edge);
+    nlohmann::json kids = nlohmann::json::array();
+    for (int i = 0; i < n; ++i)
+        kids.push_back({{"prim", "point"}, {"center", {u(rng), u(rng), u(rng)}}, {"radius", radius}});
+    return nlohmann::json{{"name", "spheres"}, {"root", {{"op", "union"}, {"children", kids}}}}.dump();
+}
+
+bool is_svg(const std::string& s) {
+    return s.rfind("<?xml", 0) == 0 && s.find("<svg ") != std::string::npos && s.size() > 7 &&
+           s.compare(s.size() - 7, 7, "</svg>\n") == 0;
+}
+
+bool is_png(const std::string& s) { return s.rfind("\x89PNG\r\n\x1a\n", 0) == 0; }
+
+}  // namespace
+
+TEST_CASE("render: - is stdin for the model and stdout for an output") {
+    SECTION("-o - writes the SVG to stdout, the summary to stderr") {
+        const CliResult r = cli({"render", kPear, "-o", "-"});
+        CHECK(r.status == 0);
+        CHECK(is_svg(r.out));
+        CHECK(r.err.find("smarticles: stdout: ") != std::string::npos);
+    }
+    SECTION("render - -o - reads the model from stdin: the same drawing as from the file") {
+        CliRun run{{"render", "-", "-o", "-"}};
+        run.stdin_data = read_file(kPear);
+        const CliResult piped = run_cli(run);
+        const CliResult file = cli({"render", kPear, "-o", "-"});
+        CHECK(piped.status == 0);
+        CHECK(is_svg(piped.out));
+        CHECK(piped.out == file.out);
+    }
+    SECTION("render models/pear.json -o - | head -c 5 prints the start of the SVG") {
+        const std::string cmd = "'" + std::string(SMARTICLES_CLI) + "' render '" + kPear + "' -o - 2>/dev/null | head -c 5";
+        FILE* p = ::popen(cmd.c_str(), "r");
+        REQUIRE(p != nullptr);
+        char buf[16] = {};
+        const std::size_t n = std::fread(buf, 1, sizeof buf, p);
+        ::pclose(p);
+        CHECK(std::string(buf, n) == "<?xml");
+    }
+    SECTION("--features - and --png - write their bytes to stdout") {
+        const CliResult j = cli({"render", kTwo, "--features", "-"});
+        CHECK(j.status == 0);
+        const auto doc = nlohmann::json::parse(j.out);
+        CHECK(doc["format"] == "smarticles-features/1");
+        const CliResult p = cli({"render", kTwo, "--png", "-"});
+        CHECK(p.status == 0);
+        CHECK(is_png(p.out));
+    }
+    SECTION("two outputs on stdout are refused before the work") {
+        const CliResult r = cli({"render", kTwo, "-o", "-", "--features", "-"});
+        CHECK(r.status == 2);
+        CHECK(r.err == "smarticles: error: --features -: stdout is already taken by -o -; at most one output may be -\n");
+        CHECK(r.out.empty());
+    }
+    SECTION("a bad model on stdin is named stdin") {
+        CliRun run{{"render", "-", "-o", "-"}};
+        run.stdin_data = R"({"root": {"prim": "point", "center": [0, 0, 0], "radius": -1}})";
+        const CliResult r = run_cli(run);
+        CHECK(r.status == 2);
+        CHECK(r.err.rfind("smarticles: error: stdin: root.radius: ", 0) == 0);
+        CHECK(r.out.empty());
+    }
+    SECTION("info - reads stdin") {
+        CliRun run{{"info", "-"}};
+        run.stdin_data = read_file(kPear);
+        const CliResult r = run_cli(run);
+        CHECK(r.status == 0);
+        CHECK(r.out.find("primitives: ") != std::string::npos);
+    }
+}
+
+TEST_CASE("render: -o is optional when --png or --features is given") {
+    const fs::path dir = scratch("optional-o");
+    SECTION("--features alone writes only features.json") {
+        const CliResult r = cli({"render", kTwo, "--features", (dir / "f.json").string()});
+        CHECK(r.status == 0);
+        CHECK(listing(dir) == std::set<std::string>{"f.json"});
+        CHECK(nlohmann::json::parse(read_file(dir / "f.json"))["lines"].size() > 0);
+    }
+    SECTION("--png alone writes only the PNG") {
+        const CliResult r = cli({"render", kTwo, "--png", (dir / "p.png").string()});
+        CHECK(r.status == 0);
+        CHECK(listing(dir) == std::set<std::string>{"p.png"});
+        CHECK(is_png(read_file(dir / "p.png")));
+    }
+    SECTION("no output at all is an error") {
+        const CliResult r = cli({"render", kTwo});
+        CHECK(r.status == 2);
+        CHECK(r.err == "smarticles: error: render: nothing to write: give -o FILE.svg, --png FILE.png or --features "
+                       "FILE.json (- for stdout)\n");
+    }
+}
+
+TEST_CASE("smarticles: -q and -v are global, before or after the command") {
+    const fs::path dir = scratch("global-flags");
+    const std::string svg = (dir / "a.svg").string();
+    const CliResult loud = cli({"render", kTwo, "-o", svg});
+    CHECK(loud.status == 0);
+    CHECK(loud.err.rfind("smarticles: " + svg + ": ", 0) == 0);  // the summary
+    for (const auto& args : std::vector<std::vector<std::string>>{{"--quiet", "render", kTwo, "-o", svg},
+                                                                   {"-q", "render", kTwo, "-o", svg},
+                                                                   {"render", "--quiet", kTwo, "-o", svg},
+                                                                   {"render", kTwo, "-o", svg, "-q"},
+                                                                   {"-q", "info", kTwo},
+                                                                   {"mesh", "-q", kTwo, "-o", (dir / "m.obj").string()}}) {
+        CAPTURE(args);
+        const CliResult r = cli(args);
+        CHECK(r.status == 0);
+        CHECK(r.err.empty());
+    }
+    for (const auto& args : std::vector<std::vector<std::string>>{{"-v", "render", kTwo, "-o", svg},
+                                                                   {"render", kTwo, "-o", svg, "-v"},
+                                                                   {"render", "--verbose", kTwo, "-o", svg}}) {
+        CAPTURE(args);
+        const CliResult r = cli(args);
+        CHECK(r.status == 0);
+        CHECK(r.err.find("smarticles: manager: polygonised in ") != std::string::npos);
+    }
+}
+
+TEST_CASE("smarticles help COMMAND is COMMAND --help") {
+    for (const std::string command : {"render", "info", "mesh"}) {
+        CAPTURE(command);
+        const CliResult help = cli({"help", command});
+        const CliResult flag = cli({command, "--help"});
+        CHECK(help.status == 0);
+        CHECK(flag.status == 0);
+        CHECK(help.out == flag.out);
+        CHECK(help.out.find("Usage: ") != std::string::npos);
+    }
+    CHECK(cli({"help"}).out == cli({"--help"}).out);
+    const CliResult bad = cli({"help", "bogus"});
+    CHECK(bad.status == 2);
+    CHECK(bad.err == "smarticles: error: help: unknown command 'bogus' (commands: info, mesh, render) (see smarticles "
+                     "--help)\n");
+}
+
+TEST_CASE("render: numbers that would wrap or saturate are refused") {
+    const fs::path dir = scratch("numbers");
+    const std::string svg = (dir / "a.svg").string();
+    struct Case {
+        std::vector<std::string> args;
+        std::string message;
+    };
+    const std::string u64 = "from 0 to 18446744073709551615";
+    const std::vector<Case> cases = {
+        {{"--seed", "-1"}, "--seed: expected a whole number " + u64 + ", got -1"},
+        {{"--seed=-5"}, "--seed: expected a whole number " + u64 + ", got -5"},
+        {{"--seed", "1e23"}, "--seed: expected a whole number " + u64 + ", got 1e23"},
+        {{"--seed", "18446744073709551616"}, "--seed: expected a whole number " + u64 + ", got 18446744073709551616"},
+        {{"--seed", "+3"}, "--seed: expected a whole number " + u64 + ", got +3"},
+        {{"--seed", "7x"}, "--seed: expected a whole number " + u64 + ", got 7x"},
+        {{"--res", "0"}, "--res: expected a whole number from 1 to 1024, got 0"},
+        {{"--res", "2.5"}, "--res: expected a whole number from 1 to 1024, got 2.5"},
+        {{"--lod", "11"}, "--lod: expected a whole number from 1 to 10, got 11"},
+        {{"--threads=-1"}, "--threads: expected a whole number from 0 to 4096, got -1"},
+        {{"--max-evals=-1"}, "--max-evals: expected a whole number " + u64 + ", got -1"},
+        {{"--max-depth", "9223372036854775808"}, "--max-depth: expected a whole number from 1 to 1000000, got 9223372036854775808"},
+        {{"--time-limit", "nan"}, "--time-limit: expected a number from 0 to 1000000000, got nan"},
+        {{"--time-limit", "inf"}, "--time-limit: expected a number from 0 to 1000000000, got inf"},
+        {{"--time-limit=-1"}, "--time-limit: expected a number from 0 to 1000000000, got -1"},
+    };
+    for (const Case& c : cases) {
+        CAPTURE(c.args);
+        std::vector<std::string> args{"render", kTwo, "-o", svg};
+        args.insert(args.end(), c.args.begin(), c.args.end());
+        const CliResult r = cli(args);
+        CHECK(r.status == 2);
+        CHECK(r.err == "smarticles: error: " + c.message + " (see smarticles --help)\n");
+        CHECK(!fs::exists(svg));
+    }
+    SECTION("the largest seed is accepted and recorded") {
+        const CliResult r = cli({"render", kTwo, "--features", "-", "--seed", "18446744073709551615"});
+        CHECK(r.status == 0);
+        CHECK(nlohmann::json::parse(r.out)["stats"]["seed"].get<std::uint64_t>() == 18446744073709551615ull);
+    }
+}
+
+TEST_CASE("render: outputs are checked before the work and never lost") {
+    const fs::path dir = scratch("outputs");
+    const fs::path svg = dir / "a.svg", json = dir / "a.json";
+    write_file(svg, "OLD SVG");
+    write_file(json, "OLD JSON");
+
+    SECTION("a PNG path in a directory that does not exist: nothing written, the old SVG intact, no work done") {
+        const CliResult r = cli({"-v", "render", kPear, "-o", svg.string(), "--png", (dir / "nodir" / "a.png").string()});
+        CHECK(r.status == 2);
+        CHECK(r.err == "smarticles: error: --png " + (dir / "nodir" / "a.png").string() + ": the directory " +
+                           (dir / "nodir").string() + " does not exist\n");
+        CHECK(read_file(svg) == "OLD SVG");
+        CHECK(listing(dir) == std::set<std::string>{"a.json", "a.svg"});
+    }
+    SECTION("output == input is refused and the input untouched, however the path is spelt") {
+        const fs::path model = dir / "m.json";
+        fs::copy_file(kPear, model);
+        fs::create_symlink(model, dir / "link.json");
+        const std::string before = read_file(model);
+        for (const std::string& path :
+             {model.string(), (dir / "." / "m.json").string(), (dir / ".." / dir.filename() / "m.json").string(),
+              (dir / "link.json").string()}) {
+            CAPTURE(path);
+            const CliResult r = cli({"render", model.string(), "--features", path});
+            CHECK(r.status == 2);
+            CHECK(r.err == "smarticles: error: --features " + path + ": is the input model; writing it would destroy the model\n");
+            CHECK(read_file(model) == before);
+        }
+        // -o too, with a model whose name ends in .svg.
+        const fs::path svg_model = dir / "model.svg";
+        fs::copy_file(kPear, svg_model);
+        const CliResult r = cli({"render", svg_model.string(), "-o", svg_model.string()});
+        CHECK(r.status == 2);
+        CHECK(r.err.find(": is the input model;") != std::string::npos);
+        CHECK(read_file(svg_model) == before);
+    }
+    SECTION("a directory as output is refused") {
+        const CliResult r = cli({"render", kTwo, "-o", dir.string()});
+        CHECK(r.status == 2);
+        CHECK(r.err == "smarticles: error: -o " + dir.string() + ": is a directory, expected a file name\n");
+    }
+    SECTION("two outputs naming the same file are refused") {
+        const CliResult r = cli({"render", kTwo, "-o", "/dev/stdout", "--png", "/dev/stdout"});
+        CHECK(r.status == 2);
+        CHECK(r.err == "smarticles: error: --png /dev/stdout: names the same file as -o /dev/stdout\n");
+        CHECK(r.out.empty());
+    }
+    SECTION("a device is written in place") {
+        const CliResult r = cli({"render", kTwo, "-o", "/dev/stdout"});
+        CHECK(r.status == 0);
+        CHECK(is_svg(r.out));
+    }
+    SECTION("a wrong extension is refused before the work") {
+        const CliResult r = cli({"render", kTwo, "-o", (dir / "a.png").string()});
+        CHECK(r.status == 2);
+        CHECK(r.err == "smarticles: error: -o " + (dir / "a.png").string() +
+                           ": expected a .svg file name (or - for stdout)\n");
+    }
+    SECTION("-o /dev/full: the write error is an error, exit 2") {
+        const CliResult r = cli({"render", kTwo, "-o", "/dev/full"});
+        CHECK(r.status == 2);
+        CHECK(r.err == "smarticles: error: -o /dev/full: write failed: No space left on device\n");
+        const CliResult j = cli({"render", kTwo, "--features", "/dev/full"});
+        CHECK(j.status == 2);
+        CHECK(j.err == "smarticles: error: --features /dev/full: write failed: No space left on device\n");
+    }
+    SECTION("stdout on /dev/full: exit 2") {
+        CliRun run{{"render", kTwo, "-o", "-"}};
+        run.stdout_path = "/dev/full";
+        const CliResult r = run_cli(run);
+        CHECK(r.status == 2);
+        CHECK(r.err == "smarticles: error: -o -: write to stdout failed: No space left on device\n");
+    }
+    SECTION("a failed write leaves every previous file as it was, and no temporary file") {
+        const CliResult r =
+            cli({"render", kTwo, "-o", svg.string(), "--features", json.string(), "--png", "/dev/full"});
+        CHECK(r.status == 2);
+        CHECK(r.err == "smarticles: error: --png /dev/full: write failed: No space left on device; no file was changed\n");
+        CHECK(read_file(svg) == "OLD SVG");
+        CHECK(read_file(json) == "OLD JSON");
+        CHECK(listing(dir) == std::set<std::string>{"a.json", "a.svg"});
+    }
+    SECTION("a successful run replaces the files, keeps their mode and follows symbolic links") {
+        ::chmod(svg.c_str(), 0600);
+        fs::create_symlink("a.json", dir / "link.json");
+        const CliResult r = cli({"render", kTwo, "-o", svg.string(), "--features", (dir / "link.json").string()});
+        CHECK(r.status == 0);
+        CHECK(is_svg(read_file(svg)));
+        CHECK((fs::status(svg).permissions() & fs::perms::all) == (fs::perms::owner_read | fs::perms::owner_write));
+        CHECK(fs::is_symlink(dir / "link.json"));
+        CHECK(nlohmann::json::parse(read_file(json))["format"] == "smarticles-features/1");
+        CHECK(listing(dir) == std::set<std::string>{"a.json", "a.svg", "link.json"});
+        // A new file gets 0666 minus the umask.
+        const mode_t mask = ::umask(0);
+        ::umask(mask);
+        const CliResult n = cli({"render", kTwo, "--png", (dir / "new.png").string()});
+        CHECK(n.status == 0);
+        struct stat st {};
+        REQUIRE(::stat((dir / "new.png").c_str(), &st) == 0);
+        CHECK((st.st_mode & 0777) == (0666 & ~mask));
+    }
+    SECTION("an unwritable directory is refused before the work") {
+        if (::geteuid() == 0) {
+            WARN("running as root: permissions do not apply; the read-only case is not tested");
+        } else {
+            const fs::path ro = dir / "ro";
+            fs::create_directory(ro);
+            ::chmod(ro.c_str(), 0500);
+            const CliResult r = cli({"render", kTwo, "-o", (ro / "a.svg").string()});
+            ::chmod(ro.c_str(), 0700);
+            CHECK(r.status == 2);
+            CHECK(r.err.find("cannot create files in the directory") != std::string::npos);
+        }
+    }
+    SECTION("mesh: the same checks") {
+        const CliResult same = cli({"mesh", kTwo, "-o", kTwo});
+        CHECK(same.status == 2);
+        const CliResult full = cli({"mesh", kTwo, "-o", "/dev/full", "--format", "obj"});
+        CHECK(full.status == 2);
+        CHECK(full.err == "smarticles: error: -o /dev/full: write failed: No space left on device\n");
+        const CliResult out = cli({"mesh", kTwo, "-o", "-", "--format", "ply"});
+        CHECK(out.status == 0);
+        CHECK(out.out.rfind("ply\n", 0) == 0);
+    }
+    SECTION("info: a write error on stdout is an error") {
+        CliRun run{{"info", kTwo}};
+        run.stdout_path = "/dev/full";
+        const CliResult r = run_cli(run);
+        CHECK(r.status == 2);
+        CHECK(r.err == "smarticles: error: info: write to stdout failed\n");
+    }
+}
+
+TEST_CASE("render: budgets stop the run and write what was done, marked partial") {
+    const fs::path dir = scratch("budgets");
+    const fs::path json = dir / "f.json", svg = dir / "f.svg";
+    const CliResult full = cli({"render", kPear, "--features", json.string()});
+    REQUIRE(full.status == 0);
+    const auto whole = nlohmann::json::parse(read_file(json));
+    CHECK(whole["partial"] == false);
+    // "partial" is the third key, after "format" and "model".
+    CHECK(read_file(json).rfind("{\n  \"format\": \"smarticles-features/1\",\n  \"model\": \"pear\",\n  \"partial\": false,\n", 0) == 0);
+    const std::uint64_t evals = whole["stats"]["field_evals"];
+
+    SECTION("--max-evals") {
+        const std::uint64_t budget = evals / 2;
+        const CliResult r = cli({"render", kPear, "--features", json.string(), "-o", svg.string(), "--max-evals",
+                                 std::to_string(budget)});
+        CHECK(r.status == 0);
+        const auto doc = nlohmann::json::parse(read_file(json));
+        CHECK(doc["partial"] == true);
+        CHECK(doc["stats"]["field_evals"].get<std::uint64_t>() >= budget);
+        CHECK(doc["stats"]["field_evals"].get<std::uint64_t>() < evals);
+        CHECK(is_svg(read_file(svg)));
+        const auto err = lines_of(r.err);
+        REQUIRE(!err.empty());
+        CHECK(err[0].rfind("smarticles: warning: the run stopped early (the budget of --max-evals " + std::to_string(budget) +
+                               " field evaluations was reached): the outputs hold the ", 0) == 0);
+        CHECK(err[0].find("marked \"partial\": true in features.json") != std::string::npos);
+    }
+    SECTION("--time-limit") {
+        const CliResult r = cli({"render", kPear, "--features", json.string(), "--time-limit", "1e-9"});
+        CHECK(r.status == 0);
+        CHECK(nlohmann::json::parse(read_file(json))["partial"] == true);
+        CHECK(r.err.find("smarticles: warning: the run stopped early (the --time-limit of 1e-09 s was reached)") !=
+              std::string::npos);
+    }
+}
+
+TEST_CASE("render: SIGINT and SIGTERM stop the run, write the partial result and exit 130/143") {
+    const fs::path dir = scratch("signals");
+    const fs::path model = dir / "spheres.json", json = dir / "f.json", svg = dir / "f.svg";
+    // A random union of exact spheres at a resolution whose tracing takes
+    // seconds; the signal comes once the tracing stage has begun.
+    write_file(model, sphere_union(8, 7, 2.0, 1.0));
+    const std::string res = kSanitized ? "80" : "150";
+    CliRun run{{"-v", "render", model.string(), "--res", res, "--features", json.string(), "-o", svg.string()}};
+    run.signal_when = "rough lines in";
+    SECTION("SIGINT: exit 130 with a partial features.json that parses") {
+        run.signals = {SIGINT};
+        const CliResult r = run_cli(run);
+        CHECK(!r.signalled);
+        CHECK(r.status == 130);
+        INFO("stopped " << r.after_signal_s << " s after the signal");
+        CHECK(r.after_signal_s < (kSanitized ? 20.0 : 3.0));
+        const auto doc = nlohmann::json::parse(read_file(json));
+        CHECK(doc["partial"] == true);
+        CHECK(is_svg(read_file(svg)));
+        CHECK(r.err.find("smarticles: warning: the run stopped early (interrupted by SIGINT)") != std::string::npos);
+        CHECK(listing(dir) == std::set<std::string>{"f.json", "f.svg", "spheres.json"});
+    }
+    SECTION("SIGTERM: exit 143") {
+        run.signals = {SIGTERM};
+        const CliResult r = run_cli(run);
+        CHECK(r.status == 143);
+        CHECK(nlohmann::json::parse(read_file(json))["partial"] == true);
+        CHECK(r.err.find("(interrupted by SIGTERM)") != std::string::npos);
+    }
+    SECTION("a second SIGINT ends the process at once; the previous files stay as they were") {
+        write_file(json, "OLD JSON");
+        write_file(svg, "OLD SVG");
+        run.signals = {SIGINT, SIGINT};
+        run.signal_gap_s = 0.01;
+        const CliResult r = run_cli(run);
+        CHECK(r.signalled);
+        CHECK(r.status == 130);
+        CHECK(read_file(json) == "OLD JSON");
+        CHECK(read_file(svg) == "OLD SVG");
+    }
+}
+
+TEST_CASE("smarticles: warnings and errors are coloured on a terminal only, and never with NO_COLOR") {
+    const fs::path dir = scratch("colour");
+    const fs::path model = dir / "m.json";
+    write_file(model, R"({"root": {"prim": "point", "center": [0, 0, 0], "radius": 1}, "extra": 1})");
+    const std::string svg = (dir / "m.svg").string();
+    const std::string coloured = "\033[1;35mwarning:\033[0m";
+    auto run = [&](bool terminal, std::optional<std::string> no_color) {
+        CliRun c{{"render", model.string(), "-o", svg}};
+        c.stderr_on_terminal = terminal;
+        c.env = {{"NO_COLOR", no_color}};
+        return run_cli(c);
+    };
+    SECTION("terminal") {
+        const CliResult r = run(true, std::nullopt);
+        CHECK(r.status == 0);
+        CHECK(r.err.find("smarticles: " + coloured + " " + model.string() + ": extra: ") != std::string::npos);
+    }
+    SECTION("terminal, NO_COLOR=1") {
+        const CliResult r = run(true, "1");
+        CHECK(r.err.find("smarticles: warning: " + model.string() + ": extra: ") != std::string::npos);
+        CHECK(r.err.find("\033[1;") == std::string::npos);
+    }
+    SECTION("terminal, NO_COLOR empty (no-color.org: set and not empty)") {
+        CHECK(run(true, "").err.find(coloured) != std::string::npos);
+    }
+    SECTION("pipe") {
+        const CliResult r = run(false, std::nullopt);
+        CHECK(r.err.rfind("smarticles: warning: " + model.string() + ": extra: ", 0) == 0);
+        CHECK(r.err.find('\033') == std::string::npos);
+    }
+    SECTION("errors too") {
+        const CliResult r = [&] {
+            CliRun c{{"render", model.string(), "-o", (dir / "none" / "x.svg").string()}};
+            c.stderr_on_terminal = true;
+            c.env = {{"NO_COLOR", std::nullopt}};
+            return run_cli(c);
+        }();
+        CHECK(r.status == 2);
+        CHECK(r.err.find("smarticles: \033[1;31merror:\033[0m -o ") != std::string::npos);
+    }
+}
+
+TEST_CASE("render: the progress bar only moves forward and is cleared before the summary") {
+    const fs::path dir = scratch("progress");
+    CliRun c{{"render", kPear, "--res", "40", "-o", (dir / "p.svg").string()}};
+    c.stderr_on_terminal = true;
+    const CliResult r = run_cli(c);
+    CHECK(r.status == 0);
+    const std::regex percent(R"(\] +([0-9]+)% )");
+    std::vector<int> shown;
+    for (auto it = std::sregex_iterator(r.err.begin(), r.err.end(), percent); it != std::sregex_iterator(); ++it)
+        shown.push_back(std::stoi((*it)[1]));
+    CAPTURE(shown);
+    REQUIRE(shown.size() >= 3);
+    CHECK(std::is_sorted(shown.begin(), shown.end()));
+    CHECK(shown.back() == 100);
+    // The summary starts on a cleared line, and nothing of the bar follows it.
+    const std::size_t summary = r.err.find("smarticles: " + (dir / "p.svg").string() + ": ");
+    REQUIRE(summary != std::string::npos);
+    CHECK(r.err.compare(summary - 4, 4, "\r\033[K") == 0);
+    CHECK(r.err.find('[', summary) == std::string::npos);
+    SECTION("no bar with --quiet, none in a pipe") {
+        c.args.push_back("--quiet");
+        CHECK(run_cli(c).err.empty());
+        CHECK(cli({"render", kPear, "-o", (dir / "p.svg").string()}).err.find('%') == std::string::npos);
+    }
+}
+
+TEST_CASE("render: an empty drawing is said, with the reason") {
+    const fs::path dir = scratch("empty");
+    const std::string svg = (dir / "e.svg").string();
+    SECTION("the surface is out of the camera's view") {
+        const fs::path model = dir / "away.json";
+        write_file(model, R"({"root": {"prim": "point", "center": [0, 0, 0], "radius": 1},
+                             "camera": {"eye": [0, 0, 6], "target": [0, 0, 12], "up": [0, 1, 0]}})");
+        const CliResult r = cli({"render", model.string(), "-o", svg});
+        CHECK(r.status == 0);
+        CHECK(r.err.find("smarticles: warning: the drawing is empty: the surface is out of the camera's view (none of the ") !=
+              std::string::npos);
+    }
+    SECTION("a budget that stops the run before any line") {
+        const CliResult r = cli({"render", kTwo, "-o", svg, "--max-evals", "1"});
+        CHECK(r.status == 0);
+        CHECK(r.err.find("smarticles: warning: the drawing is empty: the run stopped (the budget of --max-evals 1 field "
+                         "evaluations was reached) before any line was traced") != std::string::npos);
+    }
+    SECTION("a drawing with lines says nothing") {
+        const CliResult r = cli({"render", kTwo, "-o", svg});
+        CHECK(r.err.find("warning") == std::string::npos);
+    }
+}
+
+TEST_CASE("render: a run that would exceed --max-memory is refused before the work") {
+    const fs::path dir = scratch("memory");
+    const CliResult r = cli({"-v", "render", kPear, "--res", "1024", "--max-memory", "512", "-o", (dir / "a.svg").string()});
+    CHECK(r.status == 2);
+    const auto err = lines_of(r.err);
+    REQUIRE(!err.empty());
+    CHECK(std::regex_match(err.back(), std::regex(R"(smarticles: error: render: --res 1024 needs about [0-9.]+ GiB \([0-9]+ )"
+                                                  R"(blackboard voxels, 7 BlobTree nodes\), more than the limit of 512 MiB: )"
+                                                  R"(lower --res or raise --max-memory)")));
+    CHECK(r.err.find("manager: polygonised") == std::string::npos);
+    CHECK(fs::is_empty(dir));
+    SECTION("running out of memory anyway is one line, exit 2") {
+        if (kSanitized) {
+            WARN("sanitizer build: address-space limits do not apply");
+        } else {
+            CliRun run{{"render", kPear, "--res", "200", "--threads", "2", "--max-memory", "0", "-o",
+                        (dir / "a.svg").string()}};
+            // The child inherits the limit: 256 MiB of address space for a
+            // run that needs about 300 MiB of resident memory.
+            struct rlimit old {};
+            ::getrlimit(RLIMIT_AS, &old);
+            struct rlimit lim = old;
+            lim.rlim_cur = 256ull << 20;
+            ::setrlimit(RLIMIT_AS, &lim);
+            const CliResult oom = run_cli(run);
+            ::setrlimit(RLIMIT_AS, &old);
+            CHECK(oom.status == 2);
+            CHECK(oom.err == "smarticles: error: out of memory: the run needs more memory than the system gives it (lower "
+                             "--res, or use a smaller model); no output was written\n");
+            CHECK(fs::is_empty(dir));
+        }
+    }
+}
+
+TEST_CASE("smarticles: bytes from the model file are escaped when printed") {
+    const fs::path dir = scratch("escape");
+    const fs::path model = dir / "m.json";
+    write_file(model, "{\"root\": {\"prim\": \"point\", \"center\": [0, 0, 0], \"radius\": 1}, \"\\u001b[31mred\": 1}");
+    const CliResult r = cli({"info", model.string()});
+    CHECK(r.status == 0);
+    CHECK(r.err.find('\033') == std::string::npos);
+    CHECK(r.err.find("\\x1b[31mred") != std::string::npos);
+}
+
+TEST_CASE("smarticles: the bash completion knows every command and flag") {
+    const std::string script = (fs::path(SMARTICLES_SOURCE_DIR) / "cli" / "smarticles.bash").string();
+    // COMPREPLY for a command line whose last word is being completed.
+    auto complete = [&](const std::string& line) {
+        const std::string cmd = "bash -c 'source \"" + script + "\"; COMP_WORDS=(" + line +
+                                "); COMP_CWORD=$((${#COMP_WORDS[@]}-1)); [[ \"" + line +
+                                "\" == *\" \" ]] && { COMP_WORDS+=(\"\"); COMP_CWORD=${#COMP_WORDS[@]}-1; }; _smarticles; "
+                                "printf \"%s\\n\" \"${COMPREPLY[@]}\"'";
+        FILE* p = ::popen(cmd.c_str(), "r");
+        std::string out;
+        char buf[4096];
+        for (std::size_t n; (n = std::fread(buf, 1, sizeof buf, p)) > 0;) out.append(buf, n);
+        ::pclose(p);
+        const auto v = lines_of(out);
+        return std::set<std::string>(v.begin(), v.end());
+    };
+    CHECK(complete("smarticles r") == std::set<std::string>{"render"});
+    CHECK(complete("smarticles help m") == std::set<std::string>{"mesh"});
+    CHECK(complete("smarticles mesh x.json --format ") == std::set<std::string>{"obj", "ply"});
+    CHECK(complete("smarticles render x.json --max-") ==
+          std::set<std::string>{"--max-depth", "--max-nodes", "--max-evals", "--max-memory"});
+    // Every flag of every command's --help is completed.
+    const std::regex flag(R"((^|[ ,])(--?[a-z][a-z-]*))");
+    for (const std::string command : {"render", "info", "mesh"}) {
+        const std::string help = cli({command, "--help"}).out;
+        const auto offered = complete("smarticles " + command + " x.json -");
+        for (auto it = std::sregex_iterator(help.begin(), help.end(), flag); it != std::sregex_iterator(); ++it) {
+            const std::string f = (*it)[2];
+            CAPTURE(command, f);
+            CHECK(offered.count(f) == 1);
+        }
+    }
+}
