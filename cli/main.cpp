@@ -62,6 +62,8 @@ int main(int argc, char** argv) {
     std::string help_topic;
     help->add_option("command", help_topic, "info, mesh or render");
     app.footer("Exit status: 0 done, 2 bad input or output, 130/143 interrupted (docs/cli.md).");
+    for (CLI::App* sub : {app.get_subcommand("info"), app.get_subcommand("mesh"), app.get_subcommand("render")})
+        sub->footer("Global flags, before or after the command: -q/--quiet, -v/--verbose.");
 
     try {
         std::vector<std::string> args = rewrite_help(argc, argv, app);
