@@ -17,6 +17,7 @@
 #include "cli/terminal.hpp"
 
 #include "engine/features_json.hpp"
+#include "field/evaluator.hpp"
 #include "engine/manager.hpp"
 #include "render/writers.hpp"
 
@@ -58,12 +59,19 @@ std::string stop_cause(const engine::RunResult& r, const RenderOptions& o, int s
 // Why the drawing is empty, or "" when it is not: no surface, nothing
 // traced, the lines out of the camera's view, or all of them hidden.
 std::string explain_empty(const render::Drawing& drawing, const engine::RunResult& r, const field::Model& model,
-                          const RenderOptions& o, int sig) {
+                          const field::Field& field, const RenderOptions& o, int sig) {
     for (const render::Layer& l : drawing.layers)
         if (l.id != "hidden" && l.id != "rough" && !l.polylines.empty()) return "";
+    const field::Camera& c = model.camera;
+    if (!c.orthographic) {
+        field::Evaluator ev(field);
+        if (const double at_eye = ev.value(c.eye); at_eye > model.iso)
+            return fmt::format("the drawing is empty: the camera is inside the surface (the field at camera.eye is {:.6g}, "
+                               "above iso {}); move camera.eye out of the model",
+                               at_eye, model.iso);
+    }
     std::size_t traced = 0, points = 0, in_view = 0, visible = 0;
     const render::Projection projection(model.camera);
-    const field::Camera& c = model.camera;
     for (const engine::OutputLine& l : r.lines) {
         if (l.line.stage != blackboard::Stage::traced) continue;
         ++traced;
@@ -165,7 +173,7 @@ int run_render(const RenderOptions& o) {
     if (r.partial)
         spdlog::warn("the run stopped early ({}): the outputs hold the {} lines traced until then{}", stop_cause(r, o, sig),
                      traced, json_out != no_output ? ", marked \"partial\": true in features.json" : "");
-    if (const std::string why = explain_empty(drawing, r, model, o, sig); !why.empty()) spdlog::warn("{}", why);
+    if (const std::string why = explain_empty(drawing, r, model, f, o, sig); !why.empty()) spdlog::warn("{}", why);
 
     outputs.commit();
     spdlog::debug("outputs: drawn and written in {:.3f} s",

@@ -8,10 +8,12 @@
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdint>
 #include <cerrno>
 #include <cstring>
 #include <optional>
@@ -32,6 +34,9 @@ struct CliRun {
     std::vector<std::pair<std::string, std::optional<std::string>>> env;
     bool stderr_on_terminal = false;  ///< stderr on a pseudo-terminal instead of a pipe
     std::string stdout_path;          ///< stdout to this file instead of a pipe (e.g. /dev/full)
+    /// RLIMIT_FSIZE of the child (0: unchanged), with SIGXFSZ ignored: a
+    /// write past it fails with EFBIG, as a full disk fails with ENOSPC.
+    std::uint64_t file_size_limit = 0;
     /// Send `signals` (in order, `signal_gap_s` apart) once stderr contains `signal_when`.
     std::string signal_when;
     std::vector<int> signals;
@@ -82,6 +87,11 @@ inline CliResult run_cli(const CliRun& run) {
             else ::unsetenv(name.c_str());
         }
         ::signal(SIGPIPE, SIG_DFL);
+        if (run.file_size_limit > 0) {
+            ::signal(SIGXFSZ, SIG_IGN);
+            const struct rlimit lim {run.file_size_limit, run.file_size_limit};
+            ::setrlimit(RLIMIT_FSIZE, &lim);
+        }
         ::execv(argv[0], argv.data());
         ::_exit(127);
     }

@@ -345,6 +345,17 @@ TEST_CASE("render: outputs are checked before the work and never lost") {
         CHECK(read_file(json) == "OLD JSON");
         CHECK(listing(dir) == std::set<std::string>{"a.json", "a.svg"});
     }
+    SECTION("a write error on a regular file (EFBIG, as ENOSPC) leaves every previous file as it was") {
+        CliRun run{{"render", kPear, "-o", svg.string(), "--features", json.string()}};
+        run.file_size_limit = 4096;  // the SVG fits, features.json does not
+        const CliResult r = run_cli(run);
+        CHECK(r.status == 2);
+        CHECK(r.err == "smarticles: error: --features " + json.string() +
+                           ": write failed: File too large; no file was changed\n");
+        CHECK(read_file(svg) == "OLD SVG");
+        CHECK(read_file(json) == "OLD JSON");
+        CHECK(listing(dir) == std::set<std::string>{"a.json", "a.svg"});
+    }
     SECTION("a successful run replaces the files, keeps their mode and follows symbolic links") {
         ::chmod(svg.c_str(), 0600);
         fs::create_symlink("a.json", dir / "link.json");
@@ -553,6 +564,23 @@ TEST_CASE("render: an empty drawing is said, with the reason") {
         CHECK(r.status == 0);
         CHECK(r.err.find("smarticles: warning: the drawing is empty: the surface is out of the camera's view (none of the ") !=
               std::string::npos);
+    }
+    SECTION("no surface at this iso") {
+        const fs::path model = dir / "iso.json";
+        write_file(model, R"({"iso": 0.999, "root": {"prim": "point", "center": [0, 0, 0], "radius": 1}})");
+        const CliResult r = cli({"render", model.string(), "-o", svg});
+        CHECK(r.status == 0);
+        CHECK(r.err.find("smarticles: warning: the drawing is empty: no surface at iso 0.999 was found (the "
+                         "polygonisation at --res 20 met no voxel where the field crosses iso; ") != std::string::npos);
+    }
+    SECTION("the camera inside the surface") {
+        const fs::path model = dir / "inside.json";
+        write_file(model, R"({"root": {"prim": "point", "center": [0, 0, 0], "radius": 1},
+                             "camera": {"eye": [0, 0, 0.1], "target": [0, 0, 0], "up": [0, 1, 0]}})");
+        const CliResult r = cli({"render", model.string(), "-o", svg});
+        CHECK(r.status == 0);
+        CHECK(r.err.find("smarticles: warning: the drawing is empty: the camera is inside the surface (the field at "
+                         "camera.eye is 0.970299, above iso 0.5)") != std::string::npos);
     }
     SECTION("a budget that stops the run before any line") {
         const CliResult r = cli({"render", kTwo, "-o", svg, "--max-evals", "1"});
