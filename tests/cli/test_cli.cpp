@@ -17,7 +17,7 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
-#include <regex>
+#include <cctype>
 #include <set>
 #include <sstream>
 
@@ -533,10 +533,15 @@ TEST_CASE("render: the progress bar only moves forward and is cleared before the
     c.stderr_on_terminal = true;
     const CliResult r = run_cli(c);
     CHECK(r.status == 0);
-    const std::regex percent(R"(\] +([0-9]+)% )");
+    // Every "] NN% " the bar drew.
     std::vector<int> shown;
-    for (auto it = std::sregex_iterator(r.err.begin(), r.err.end(), percent); it != std::sregex_iterator(); ++it)
-        shown.push_back(std::stoi((*it)[1]));
+    for (std::size_t at = r.err.find("] "); at != std::string::npos; at = r.err.find("] ", at + 1)) {
+        std::size_t i = at + 2;
+        while (i < r.err.size() && r.err[i] == ' ') ++i;
+        const std::size_t digits = i;
+        while (i < r.err.size() && std::isdigit(static_cast<unsigned char>(r.err[i]))) ++i;
+        if (i > digits && i < r.err.size() && r.err[i] == '%') shown.push_back(std::stoi(r.err.substr(digits, i - digits)));
+    }
     CAPTURE(shown);
     REQUIRE(shown.size() >= 3);
     CHECK(std::is_sorted(shown.begin(), shown.end()));
@@ -600,9 +605,13 @@ TEST_CASE("render: a run that would exceed --max-memory is refused before the wo
     CHECK(r.status == 2);
     const auto err = lines_of(r.err);
     REQUIRE(!err.empty());
-    CHECK(std::regex_match(err.back(), std::regex(R"(smarticles: error: render: --res 1024 needs about [0-9.]+ GiB \([0-9]+ )"
-                                                  R"(blackboard voxels, 7 BlobTree nodes\), more than the limit of 512 MiB: )"
-                                                  R"(lower --res or raise --max-memory)")));
+    const std::string& line = err.back();
+    CAPTURE(line);
+    CHECK(line.rfind("smarticles: error: render: --res 1024 needs about ", 0) == 0);
+    const std::string tail = " blackboard voxels, 7 BlobTree nodes), more than the limit of 512 MiB: lower --res or raise --max-memory";
+    CHECK(line.size() > tail.size());
+    CHECK(line.compare(line.size() - tail.size(), tail.size(), tail) == 0);
+    CHECK(line.find(" GiB (") != std::string::npos);
     CHECK(r.err.find("manager: polygonised") == std::string::npos);
     CHECK(fs::is_empty(dir));
     SECTION("running out of memory anyway is one line, exit 2") {
@@ -660,14 +669,28 @@ TEST_CASE("smarticles: the bash completion knows every command and flag") {
     CHECK(complete("smarticles render x.json --max-") ==
           std::set<std::string>{"--max-depth", "--max-nodes", "--max-evals", "--max-memory"});
     // Every flag of every command's --help is completed.
-    const std::regex flag(R"((^|[ ,])(--?[a-z][a-z-]*))");
     for (const std::string command : {"render", "info", "mesh"}) {
         const std::string help = cli({command, "--help"}).out;
         const auto offered = complete("smarticles " + command + " x.json -");
-        for (auto it = std::sregex_iterator(help.begin(), help.end(), flag); it != std::sregex_iterator(); ++it) {
-            const std::string f = (*it)[2];
-            CAPTURE(command, f);
-            CHECK(offered.count(f) == 1);
+        // The flags of the help text: words that start with - and a letter,
+        // split at ',' and '/', up to the first character that is not part
+        // of a flag's name.
+        std::string word;
+        std::istringstream words(help);
+        std::size_t flags = 0;
+        while (words >> word) {
+            std::replace(word.begin(), word.end(), ',', ' ');
+            std::replace(word.begin(), word.end(), '/', ' ');
+            std::istringstream parts(word);
+            for (std::string f; parts >> f;) {
+                if (f.size() < 2 || f[0] != '-' || !(std::isalpha(static_cast<unsigned char>(f[1])) || f[1] == '-')) continue;
+                f = f.substr(0, f.find_first_not_of("-abcdefghijklmnopqrstuvwxyz"));
+                if (f.size() < 2 || f == "--") continue;
+                CAPTURE(command, f);
+                CHECK(offered.count(f) == 1);
+                ++flags;
+            }
         }
+        CHECK(flags >= 8);
     }
 }
