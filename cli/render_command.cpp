@@ -26,7 +26,6 @@
 
 #include <chrono>
 #include <csignal>
-#include <filesystem>
 #include <memory>
 
 namespace smarticles::cli {
