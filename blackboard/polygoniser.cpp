@@ -45,7 +45,7 @@ public:
         std::vector<VoxelKey> frontier = seeds();
         stats_.seeds = frontier.size();
         visited_.insert(frontier.begin(), frontier.end());
-        while (!frontier.empty()) {
+        while (!frontier.empty() && !(opt_.stop && opt_.stop())) {
             ++stats_.rounds;
             frontier = round(frontier);
         }

@@ -21,6 +21,7 @@
 #include "field/field.hpp"
 
 #include <cstdint>
+#include <functional>
 
 namespace smarticles::blackboard {
 
@@ -34,6 +35,9 @@ struct PolygoniserOptions {
     std::size_t max_voxels = 4'000'000;  ///< explicit limit; exceeding it throws
     /// A run's own evaluation counter (null: only the Field's).
     field::EvaluationCounter* counter = nullptr;
+    /// Asked between rounds: true stops the polygonisation with the voxels
+    /// made so far (a run being stopped). Null: never.
+    std::function<bool()> stop;
 };
 
 struct PolygonisationStats {

@@ -118,10 +118,15 @@ private:
         shown_ = std::max(shown_, f);
         if (opt_.progress && !opt_.progress(shown_, stage)) stop_for("stopped");
     }
+    /// Why the run should stop now (nullptr: it should not); from any thread.
+    const char* stop_requested() const {
+        if (opt_.stop && opt_.stop->load(std::memory_order_relaxed)) return "stopped";
+        if (opt_.max_evals > 0 && evaluations_.total() >= opt_.max_evals) return "max_evals";
+        if (opt_.time_limit > 0.0 && since(t0_) >= opt_.time_limit) return "time_limit";
+        return nullptr;
+    }
     bool should_stop() {
-        if (opt_.stop && opt_.stop->load(std::memory_order_relaxed)) stop_for("stopped");
-        else if (opt_.max_evals > 0 && evaluations_.total() >= opt_.max_evals) stop_for("max_evals");
-        else if (opt_.time_limit > 0.0 && since(t0_) >= opt_.time_limit) stop_for("time_limit");
+        if (const char* why = stop_requested()) stop_for(why);
         return result_.partial;
     }
     double stage_time() {
@@ -134,8 +139,11 @@ private:
         progress(0.0, "polygonising");
         blackboard::PolygoniserOptions po;
         po.counter = &evaluations_;
+        po.stop = [this] { return stop_requested() != nullptr; };
         blackboard::polygonise(field_, board_, po);
         spdlog::debug("manager: polygonised in {:.3f} s, {} field evaluations", stage_time(), evaluations_.total());
+        ts_ = trace_settings(opt_, voxel_, field_, agents::PolygonProcessingOptions{}.flat_curvature_scale);
+        if (should_stop()) return;  // stopped while polygonising: no rough lines, no tracing
         progress(0.1, "polygon processing");
         agents::PolygonProcessingOptions ppo;
         ppo.crease_angle_deg = opt_.crease_angle_deg;
@@ -148,7 +156,6 @@ private:
             board_.update_existing(keys_[i], [&](blackboard::Voxel& v) { v.lod = opt_.lod / 10.0; });
         });
         blackboard::update_priorities(board_, keys_, opt_.neighbourhood);
-        ts_ = trace_settings(opt_, voxel_, field_, ppo.flat_curvature_scale);
         spdlog::debug("manager: {} voxels, {} rough lines in {:.3f} s, {} field evaluations", keys_.size(),
                       rough_.lines.size(), stage_time(), evaluations_.total());
     }
@@ -304,8 +311,13 @@ private:
         std::vector<const FeatureLine*> lines;
         for (const OutputLine& l : result_.lines) lines.push_back(&l.line);
         const Visibility visibility(field_, model_.camera, 0.2 * voxel_);
-        std::vector<std::vector<bool>> visible =
-            visible_points(visibility, lines, [this]() -> field::Evaluator& { return evaluator(); });
+        std::vector<std::vector<bool>> visible = visible_points(
+            visibility, lines, [this]() -> field::Evaluator& { return evaluator(); },
+            // Budgets leave the lines traced so far their visibility; only
+            // the host's flag (an interrupt) cuts this stage short, and the
+            // points not reached are then hidden.
+            [this] { return opt_.stop && opt_.stop->load(std::memory_order_relaxed); });
+        should_stop();
         for (std::size_t i = 0; i < result_.lines.size(); ++i) result_.lines[i].visible = std::move(visible[i]);
         spdlog::debug("manager: visibility of {} lines in {:.3f} s", lines.size(), stage_time());
     }

@@ -41,12 +41,14 @@ bool Visibility::visible(field::Evaluator& ev, const glm::dvec3& p) const {
 
 std::vector<std::vector<bool>> visible_points(const Visibility& visibility,
                                               std::span<const blackboard::FeatureLine* const> lines,
-                                              const std::function<field::Evaluator&()>& evaluator) {
+                                              const std::function<field::Evaluator&()>& evaluator,
+                                              const std::function<bool()>& stop) {
     std::vector<std::pair<std::size_t, std::size_t>> refs;
     for (std::size_t i = 0; i < lines.size(); ++i)
         for (std::size_t j = 0; j < lines[i]->points.size(); ++j) refs.push_back({i, j});
     std::vector<char> vis(refs.size());
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, refs.size(), 64), [&](const tbb::blocked_range<std::size_t>& r) {
+        if (stop && stop()) return;
         field::Evaluator& ev = evaluator();
         for (std::size_t k = r.begin(); k != r.end(); ++k)
             vis[k] = visibility.visible(ev, lines[refs[k].first]->points[refs[k].second]);

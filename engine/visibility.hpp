@@ -36,8 +36,11 @@ private:
 
 /// The visibility of every point of every line, in parallel; `evaluator`
 /// gives the calling thread's own evaluator.
+/// `stop`, asked before each block of points (from any thread), ends the
+/// work early: the points not reached are marked hidden.
 std::vector<std::vector<bool>> visible_points(const Visibility& visibility,
                                               std::span<const blackboard::FeatureLine* const> lines,
-                                              const std::function<field::Evaluator&()>& evaluator);
+                                              const std::function<field::Evaluator&()>& evaluator,
+                                              const std::function<bool()>& stop = nullptr);
 
 }  // namespace smarticles::engine
