@@ -114,20 +114,22 @@ Sample Evaluator::run(const Tape& tape, const glm::dvec3& p, std::vector<Contrib
             break;
         }
         case Opcode::ricci: {
-            // (Σ f_i^n)^(1/n) over the positive f_i; ∇ = F^(1−n) Σ f_i^(n−1) ∇f_i.
+            // F = (Σ f_i^n)^(1/n) over the positive f_i, ∇F = Σ (f_i/F)^(n−1) ∇f_i;
+            // computed as m (Σ (f_i/m)^n)^(1/n) with m = max f_i, so that large
+            // exponents neither overflow nor underflow (F tends to the max).
             const double n = field_.ricci_exponents()[ins.arg];
             ValueEntry* a = vs + top - ins.count;
-            double sum = 0.0;
-            glm::dvec3 gsum(0.0);
-            for (std::uint32_t i = 0; i < ins.count; ++i) {
-                if (a[i].v <= 0.0) continue;
-                const double pn1 = std::pow(a[i].v, n - 1.0);
-                sum += pn1 * a[i].v;
-                gsum += pn1 * a[i].g;
-            }
-            if (sum > 0.0) {
-                const double f = std::pow(sum, 1.0 / n);
-                a[0] = {f, (f / sum) * gsum};
+            double m = 0.0;
+            for (std::uint32_t i = 0; i < ins.count; ++i) m = std::max(m, a[i].v);
+            if (m > 0.0) {
+                double sum = 0.0;
+                for (std::uint32_t i = 0; i < ins.count; ++i)
+                    if (a[i].v > 0.0) sum += std::pow(a[i].v / m, n);
+                const double f = m * std::pow(sum, 1.0 / n);
+                glm::dvec3 g(0.0);
+                for (std::uint32_t i = 0; i < ins.count; ++i)
+                    if (a[i].v > 0.0) g += std::pow(a[i].v / f, n - 1.0) * a[i].g;
+                a[0] = {f, g};
             } else {
                 a[0] = {0.0, glm::dvec3(0.0)};
             }

@@ -5,10 +5,14 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <initializer_list>
+#include <limits>
 #include <sstream>
 
 namespace smarticles::field {
@@ -27,31 +31,156 @@ constexpr int kMaxImageSide = 16384;
 // underflow or the float BVH to rounding: refused with a clear message.
 constexpr double kMinLength = 1e-6;
 constexpr double kMaxLength = 1e6;
+// Bounds of any node, in its own frame and in the model's, stay within this
+// (a transform's scale cannot blow them up to where the diagonal overflows).
+constexpr double kMaxCoordinate = 1e7;
+// Primitive weights and the scale of transforms stay within these magnitudes.
+constexpr double kMinWeight = 1e-6, kMaxWeight = 1e6;
+constexpr double kMinScale = 1e-6, kMaxScale = 1e6;
+// Ricci exponents below this overflow (Σ f_i^n)^(1/n) for large child counts.
+constexpr double kMinRicciN = 0.05;
+// A twist turning its child's bounds by more than this is unresolvable noise.
+constexpr double kMaxTwistRadians = 1000.0;
+// Warnings: iso below this fraction of the largest weight lies where the
+// kernel flattens out; a primitive whose support is smaller than this
+// fraction of the model's extent is smaller than a voxel at coarse resolutions.
+constexpr double kLowIsoFraction = 0.01;
+constexpr double kSmallPrimitiveFraction = 1.0 / (0.45 * 40.0);  // smaller than a voxel at --res 40
 
-struct TooDeep {};
+// --- Escaping -------------------------------------------------------------
+
+// Length of the UTF-8 sequence starting at s[i] (1 to 4), or 0 when the bytes
+// there are not a valid sequence (overlong forms and surrogates excluded).
+std::size_t utf8_length(std::string_view s, std::size_t i) {
+    const auto b = [&](std::size_t k) { return static_cast<unsigned char>(s[k]); };
+    const unsigned char c = b(i);
+    if (c < 0x80) return 1;
+    std::size_t n;
+    std::uint32_t cp;
+    if (c >= 0xc2 && c <= 0xdf) { n = 2; cp = c & 0x1fu; }
+    else if (c >= 0xe0 && c <= 0xef) { n = 3; cp = c & 0x0fu; }
+    else if (c >= 0xf0 && c <= 0xf4) { n = 4; cp = c & 0x07u; }
+    else return 0;
+    if (i + n > s.size()) return 0;
+    for (std::size_t k = 1; k < n; ++k) {
+        if ((b(i + k) & 0xc0u) != 0x80u) return 0;
+        cp = (cp << 6) | (b(i + k) & 0x3fu);
+    }
+    if ((n == 3 && cp < 0x800) || (n == 4 && (cp < 0x10000 || cp > 0x10ffff))) return 0;
+    if (cp >= 0xd800 && cp <= 0xdfff) return 0;
+    return n;
+}
+
+// Cuts s to at most n bytes without splitting a UTF-8 sequence.
+std::string_view utf8_prefix(std::string_view s, std::size_t n) {
+    if (s.size() <= n) return s;
+    while (n > 0 && (static_cast<unsigned char>(s[n]) & 0xc0u) == 0x80u) --n;
+    return s.substr(0, n);
+}
+std::string_view utf8_suffix(std::string_view s, std::size_t n) {
+    if (s.size() <= n) return s;
+    std::size_t start = s.size() - n;
+    while (start < s.size() && (static_cast<unsigned char>(s[start]) & 0xc0u) == 0x80u) ++start;
+    return s.substr(start);
+}
+
+// --- Paths ------------------------------------------------------------------
+
+// A JSON path for messages, e.g. root.children[3].radius. Deep paths keep
+// their beginning and their end only, so that a path costs O(1) memory and
+// time to extend whatever the depth, and messages stay one short line.
+class JsonPath {
+public:
+    JsonPath() = default;
+    explicit JsonPath(std::string_view root) : head_(root), size_(root.size()) {}
+
+    [[nodiscard]] JsonPath key(std::string_view k) const { return append(".", k); }
+    [[nodiscard]] JsonPath index(std::size_t i) const { return append("[", std::to_string(i) + "]"); }
+
+    /// The path as printed: whole up to kShown bytes, else its first kHead
+    /// and last kTail bytes around "...".
+    [[nodiscard]] std::string str() const {
+        if (size_ <= kShown) return head_;
+        return std::string(utf8_prefix(head_, kHead)) + "..." +
+               std::string(utf8_suffix(tail_.empty() ? head_ : tail_, kTail));
+    }
+
+private:
+    static constexpr std::size_t kShown = 160, kHead = 60, kTail = 90;
+    static constexpr std::size_t kKeep = 256;  // bytes of the tail kept (> kTail + any component)
+
+    [[nodiscard]] JsonPath append(std::string_view sep, std::string_view comp) const {
+        JsonPath p;
+        p.size_ = size_ + sep.size() + comp.size();
+        if (tail_.empty() && p.size_ <= kKeep) {
+            p.head_.reserve(p.size_);
+            p.head_.append(head_).append(sep).append(comp);
+            return p;
+        }
+        // Long: keep the head and the last kKeep bytes.
+        p.head_ = tail_.empty() ? head_.substr(0, kKeep) : head_;
+        std::string t = tail_.empty() ? head_ : tail_;
+        t.append(sep).append(comp);
+        p.tail_ = t.size() > kKeep ? t.substr(t.size() - kKeep) : std::move(t);
+        return p;
+    }
+
+    std::string head_;   // the whole path while short, else its first kKeep bytes
+    std::string tail_;   // empty while short, else the last kKeep bytes
+    std::size_t size_ = 0;
+};
+
+// --- Messages -----------------------------------------------------------------
+
+// At most max_len bytes of a JSON value as JSON text, without recursion
+// deeper than the text shown (each level adds a byte).
+void describe_into(const json& j, std::string& out, std::size_t max_len) {
+    if (out.size() > max_len) return;
+    if (j.is_object()) {
+        out += '{';
+        bool first = true;
+        for (auto it = j.begin(); it != j.end() && out.size() <= max_len; ++it) {
+            if (!first) out += ',';
+            first = false;
+            out += json(it.key()).dump();
+            out += ':';
+            describe_into(*it, out, max_len);
+        }
+        out += '}';
+    } else if (j.is_array()) {
+        out += '[';
+        bool first = true;
+        for (auto it = j.begin(); it != j.end() && out.size() <= max_len; ++it) {
+            if (!first) out += ',';
+            first = false;
+            describe_into(*it, out, max_len);
+        }
+        out += ']';
+    } else if (j.is_number_float()) {
+        const double v = j.get<double>();
+        if (std::isnan(v)) out += "nan";
+        else if (std::isinf(v)) out += v > 0 ? "inf" : "-inf";
+        else out += j.dump();
+    } else {
+        // Strings from the parser are valid UTF-8 (its lexer checks), so
+        // dump() does not throw; control characters come out as \u00NN.
+        out += j.dump();
+    }
+}
 
 std::string describe(const json& j) {
-    if (j.is_number_float()) {
-        const double v = j.get<double>();
-        if (std::isnan(v)) return "nan";
-        if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
-    }
-    std::string s = j.dump();
-    if (s.size() > 48) s = s.substr(0, 45) + "...";
+    std::string s;
+    describe_into(j, s, 48);
+    if (s.size() > 48) s = std::string(utf8_prefix(s, 45)) + "...";
     return s;
 }
 
-// Long paths (deep trees) are cut in the middle so that messages stay one line.
-std::string short_path(const std::string& path) {
-    if (path.size() <= 160) return path;
-    return path.substr(0, 60) + "..." + path.substr(path.size() - 90);
+[[noreturn]] void fail(const JsonPath& path, const std::string& what) {
+    throw ModelError(printable(path.str() + ": " + what));
 }
+[[noreturn]] void fail_model(const std::string& what) { throw ModelError(printable(what)); }
 
-[[noreturn]] void fail(const std::string& path, const std::string& what) {
-    throw ModelError(short_path(path) + ": " + what);
-}
-
-[[noreturn]] void expected(const std::string& path, const std::string& what, const json& got) {
+[[noreturn]] void expected(const JsonPath& path, const std::string& what, const json& got) {
     fail(path, "expected " + what + ", got " + describe(got));
 }
 
@@ -64,257 +193,696 @@ std::string join(std::initializer_list<const char*> names) {
     return s;
 }
 
-class Reader {
+std::string fmt_number(double v) {
+    std::ostringstream s;
+    s.precision(6);
+    s << v;
+    return s.str();
+}
+
+bool has_control_characters(std::string_view s) {
+    for (std::size_t i = 0; i < s.size(); ++i) {
+        const auto c = static_cast<unsigned char>(s[i]);
+        if (c < 0x20 || c == 0x7f) return true;
+        if (c == 0xc2 && i + 1 < s.size() && static_cast<unsigned char>(s[i + 1]) >= 0x80 &&
+            static_cast<unsigned char>(s[i + 1]) <= 0x9f)
+            return true;  // C1 control
+    }
+    return false;
+}
+
+bool finite_box(const Box& b) {
+    return std::isfinite(b.lo.x) && std::isfinite(b.lo.y) && std::isfinite(b.lo.z) && std::isfinite(b.hi.x) &&
+           std::isfinite(b.hi.y) && std::isfinite(b.hi.z);
+}
+// Bounds that are finite and within ±kMaxCoordinate (empty boxes pass).
+bool bounded_box(const Box& b) {
+    if (b.empty()) return true;
+    if (!finite_box(b)) return false;
+    const glm::dvec3 m = glm::max(glm::abs(b.lo), glm::abs(b.hi));
+    return std::max({m.x, m.y, m.z}) <= kMaxCoordinate;
+}
+
+// --- JSON into a document, without recursion ----------------------------------
+
+// nlohmann's SAX parser is iterative; this handler builds the document with
+// an explicit stack (like nlohmann's own DOM builder, which the depth-limit
+// callback of json::parse would turn quadratic in the number of siblings),
+// enforces the nesting limit as it goes and rejects duplicate keys.
+class DocumentBuilder {
 public:
-    Reader(const LoadLimits& limits, std::vector<std::string>& warnings)
-        : limits_(limits), warnings_(warnings) {}
+    DocumentBuilder(json& root, std::size_t max_depth, std::size_t blob_depth)
+        : root_(root), max_depth_(max_depth), blob_depth_(blob_depth) {}
 
-    // Warns about keys of `obj` not in `known`.
-    void check_keys(const json& obj, const std::string& path, std::initializer_list<const char*> known) {
-        for (auto it = obj.begin(); it != obj.end(); ++it) {
-            bool ok = false;
-            for (const char* k : known) ok = ok || it.key() == k;
-            if (!ok) warnings_.push_back(short_path(path + "." + it.key()) + ": unknown key, ignored");
+    bool null() { return value(nullptr); }
+    bool boolean(bool v) { return value(v); }
+    bool number_integer(json::number_integer_t v) { return value(v); }
+    bool number_unsigned(json::number_unsigned_t v) { return value(v); }
+    bool number_float(json::number_float_t v, const std::string&) { return value(v); }
+    bool string(std::string& v) { return value(std::move(v)); }
+    bool binary(json::binary_t&) { return error("invalid JSON: binary values are not JSON"); }
+
+    bool start_object(std::size_t) { return open(json::value_t::object); }
+    bool start_array(std::size_t) { return open(json::value_t::array); }
+    bool end_object() { return close(); }
+    bool end_array() { return close(); }
+
+    bool key(std::string& k) {
+        Level& l = stack_.back();
+        if (l.value->contains(k)) {
+            const JsonPath p = stack_.size() == 1 ? JsonPath(k) : path_here().key(k);
+            error(printable(p.str() + ": duplicate key (expected each key once per object)"));
+            return false;
         }
+        l.key = &(*l.value)[k];
+        l.key_name = k;
+        return true;
     }
 
-    static const json& require(const json& obj, const std::string& path, const char* key, const char* what) {
-        auto it = obj.find(key);
-        if (it == obj.end()) fail(path, std::string("missing key \"") + key + "\" (expected " + what + ")");
-        return *it;
-    }
-
-    static double number(const json& j, const std::string& path) {
-        if (!j.is_number()) expected(path, "a number", j);
-        const double v = j.get<double>();
-        if (!std::isfinite(v)) expected(path, "a finite number", j);
-        return v;
-    }
-    static double positive(const json& j, const std::string& path) {
-        if (!j.is_number() || !std::isfinite(j.get<double>()) || j.get<double>() <= 0.0)
-            expected(path, "a positive number", j);
-        return j.get<double>();
-    }
-    // A positive length within [kMinLength, kMaxLength].
-    static double length(const json& j, const std::string& path) {
-        const double v = positive(j, path);
-        if (v < kMinLength || v > kMaxLength) expected(path, "a length between 1e-06 and 1e+06", j);
-        return v;
-    }
-    static glm::dvec3 vec3(const json& j, const std::string& path) {
-        if (!j.is_array() || j.size() != 3) expected(path, "an array of 3 numbers", j);
-        glm::dvec3 v;
-        for (int i = 0; i < 3; ++i) {
-            if (!j[i].is_number()) expected(path, "an array of 3 numbers", j);
-            v[i] = j[i].get<double>();
-            if (!std::isfinite(v[i]) || std::abs(v[i]) > kMaxLength)
-                expected(path + "[" + std::to_string(i) + "]", "a finite number within +-1e+06", j[i]);
+    bool parse_error(std::size_t, const std::string&, const nlohmann::detail::exception& e) {
+        std::string msg = e.what();
+        if (e.id == 406) {
+            // out_of_range 406 for 1e999: strip nlohmann's "[json.exception...] " tag.
+            const auto tag = msg.find("] ");
+            if (tag != std::string::npos) msg = msg.substr(tag + 2);
+            return error(printable("invalid JSON: " + msg + " (numbers must be finite)"));
         }
-        return v;
-    }
-    static glm::dvec3 nonzero_vec3(const json& j, const std::string& path) {
-        const glm::dvec3 v = vec3(j, path);
-        if (glm::dot(v, v) <= 1e-24) expected(path, "a non-zero vector", j);
-        return v;
-    }
-    static double opt_number(const json& obj, const std::string& path, const char* key, double dflt) {
-        auto it = obj.find(key);
-        return it == obj.end() ? dflt : number(*it, path + "." + key);
+        const auto at = msg.find("parse error");
+        msg = at == std::string::npos ? msg : msg.substr(at);
+        return error(printable("invalid JSON: " + msg));
     }
 
-    std::uint32_t read_node(const json& j, const std::string& path, std::size_t depth, BlobTree& tree) {
-        if (depth > limits_.max_depth)
-            fail(path, "nesting deeper than " + std::to_string(limits_.max_depth) + " levels (the depth limit)");
+    [[nodiscard]] const std::string& message() const { return message_; }
+
+private:
+    struct Level {
+        json* value;              // the object or array being filled
+        json* key = nullptr;      // object: the slot of the current key
+        std::string key_name;     // object: the current key
+    };
+
+    bool error(std::string msg) {
+        if (message_.empty()) message_ = std::move(msg);
+        return false;
+    }
+
+    // Where the next value goes.
+    json* slot() {
+        if (stack_.empty()) return &root_;
+        Level& l = stack_.back();
+        if (l.value->is_array()) {
+            l.value->push_back(nullptr);
+            return &l.value->back();
+        }
+        return l.key;
+    }
+
+    template <typename V>
+    bool value(V&& v) {
+        *slot() = json(std::forward<V>(v));
+        return true;
+    }
+
+    bool open(json::value_t t) {
+        if (stack_.size() + 1 > max_depth_)
+            return error("invalid JSON: nesting deeper than " + std::to_string(max_depth_) +
+                         " levels (the limit for " + std::to_string(blob_depth_) + " BlobTree levels)");
+        json* s = slot();
+        *s = json(t);
+        stack_.push_back(Level{s, nullptr, {}});
+        return true;
+    }
+
+    bool close() {
+        stack_.pop_back();
+        return true;
+    }
+
+    // Path of the innermost open container (for duplicate keys).
+    JsonPath path_here() const {
+        JsonPath p;
+        bool top = true;
+        for (std::size_t i = 1; i < stack_.size(); ++i) {
+            const Level& parent = stack_[i - 1];
+            if (parent.value->is_array()) {
+                p = top ? JsonPath("[" + std::to_string(parent.value->size() - 1) + "]")
+                        : p.index(parent.value->size() - 1);
+            } else {
+                p = top ? JsonPath(parent.key_name) : p.key(parent.key_name);
+            }
+            top = false;
+        }
+        return p;
+    }
+
+    json& root_;
+    std::size_t max_depth_, blob_depth_;
+    std::vector<Level> stack_;
+    std::string message_;
+};
+
+// --- Values ---------------------------------------------------------------------
+
+const json& require(const json& obj, const JsonPath& path, const char* key, const char* what) {
+    auto it = obj.find(key);
+    if (it == obj.end()) fail(path, std::string("missing key \"") + key + "\" (expected " + what + ")");
+    return *it;
+}
+
+double number(const json& j, const JsonPath& path) {
+    if (!j.is_number()) expected(path, "a number", j);
+    const double v = j.get<double>();
+    if (!std::isfinite(v)) expected(path, "a finite number", j);
+    return v;
+}
+double positive(const json& j, const JsonPath& path) {
+    if (!j.is_number() || !std::isfinite(j.get<double>()) || j.get<double>() <= 0.0)
+        expected(path, "a positive number", j);
+    return j.get<double>();
+}
+// A positive length within [kMinLength, kMaxLength].
+double length(const json& j, const JsonPath& path) {
+    const double v = positive(j, path);
+    if (v < kMinLength || v > kMaxLength) expected(path, "a length between 1e-06 and 1e+06", j);
+    return v;
+}
+glm::dvec3 vec3(const json& j, const JsonPath& path) {
+    if (!j.is_array() || j.size() != 3) expected(path, "an array of 3 numbers", j);
+    glm::dvec3 v;
+    for (int i = 0; i < 3; ++i) {
+        if (!j[i].is_number()) expected(path, "an array of 3 numbers", j);
+        v[i] = j[i].get<double>();
+        if (!std::isfinite(v[i]) || std::abs(v[i]) > kMaxLength)
+            expected(path.index(static_cast<std::size_t>(i)), "a finite number within +-1e+06", j[i]);
+    }
+    return v;
+}
+glm::dvec3 nonzero_vec3(const json& j, const JsonPath& path) {
+    const glm::dvec3 v = vec3(j, path);
+    if (glm::dot(v, v) <= 1e-24) expected(path, "a non-zero vector", j);
+    return v;
+}
+std::string label(const json& j, const JsonPath& path) {
+    if (!j.is_string()) expected(path, "a string", j);
+    std::string s = j.get<std::string>();
+    if (has_control_characters(s)) expected(path, "a string without control characters", j);
+    return s;
+}
+
+// Warns about keys of `obj` not in `known`.
+void check_keys(const json& obj, const JsonPath& path, std::initializer_list<const char*> known,
+                std::vector<std::string>& warnings) {
+    for (auto it = obj.begin(); it != obj.end(); ++it) {
+        bool ok = false;
+        for (const char* k : known) ok = ok || it.key() == k;
+        if (!ok) warnings.push_back(printable(path.key(it.key()).str() + ": unknown key, ignored"));
+    }
+}
+
+// --- The BlobTree, with an explicit stack -----------------------------------------
+
+class TreeReader {
+public:
+    TreeReader(std::size_t max_depth, std::size_t max_nodes, std::vector<std::string>& warnings)
+        : max_depth_(max_depth), max_nodes_(max_nodes), warnings_(warnings) {}
+
+    // Reads the node at `j` and its subtree; children are stored before
+    // their parents. Returns the root's index.
+    std::uint32_t read(const json& j, BlobTree& tree) {
+        std::vector<Frame> stack;
+        stack.push_back(Frame{&j, JsonPath("root"), 1});
+        enter(stack.back());
+        std::uint32_t last = 0;
+        while (!stack.empty()) {
+            Frame& f = stack.back();
+            if (f.next < f.child_count) {
+                const std::size_t i = f.next++;
+                Frame child{f.single ? f.children : &(*f.children)[i],
+                            f.single ? f.path.key("child") : f.path.key("children").index(i), f.depth + 1};
+                stack.push_back(std::move(child));
+                enter(stack.back());
+                continue;
+            }
+            last = finish(f, tree);
+            stack.pop_back();
+            if (!stack.empty()) stack.back().node.children.push_back(last);
+        }
+        return last;
+    }
+
+    // Support (where f may be non-zero) of every node read, in its parent's frame.
+    [[nodiscard]] const std::vector<Box>& supports() const { return support_; }
+    // The JSON path of every node read.
+    [[nodiscard]] const std::vector<JsonPath>& paths() const { return paths_; }
+
+private:
+    struct Frame {
+        const json* j;
+        JsonPath path;
+        std::size_t depth;
+        Node node{};
+        const json* children = nullptr;  // the "children" array, or the "child" object
+        bool single = false;
+        std::size_t child_count = 0, next = 0;
+    };
+
+    // Everything about a node that does not need its children.
+    void enter(Frame& f) {
+        const json& j = *f.j;
+        const JsonPath& path = f.path;
+        if (f.depth > max_depth_)
+            fail(path, "nesting deeper than " + std::to_string(max_depth_) + " levels (the depth limit)");
         if (!j.is_object()) expected(path, "a node object with \"prim\" or \"op\"", j);
         const bool has_prim = j.contains("prim"), has_op = j.contains("op");
         if (has_prim && has_op) fail(path, "expected either \"prim\" or \"op\", not both");
         if (!has_prim && !has_op) fail(path, "expected a node with \"prim\" or \"op\"");
 
-        Node node;
-        node.path = short_path(path);
-        if (auto it = j.find("attr"); it != j.end()) {
-            if (!it->is_string()) expected(path + ".attr", "a string", *it);
-            node.attr = it->get<std::string>();
-        }
+        Node& node = f.node;
+        node.path = path.str();
+        if (auto it = j.find("attr"); it != j.end()) node.attr = label(*it, path.key("attr"));
         if (has_prim) {
             read_primitive(j, path, node);
-        } else {
-            const json& op = j["op"];
-            if (!op.is_string()) expected(path + ".op", "a string", op);
-            const std::string name = op.get<std::string>();
-            static const std::pair<const char*, NodeKind> kOps[] = {
-                {"blend", NodeKind::blend},         {"union", NodeKind::union_},
-                {"intersection", NodeKind::intersection}, {"difference", NodeKind::difference},
-                {"ricci", NodeKind::ricci},         {"transform", NodeKind::transform},
-                {"twist", NodeKind::twist},         {"taper", NodeKind::taper},
-                {"bend", NodeKind::bend}};
-            bool found = false;
-            for (auto& [n, k] : kOps)
-                if (name == n) { node.kind = k; found = true; }
-            if (!found)
-                expected(path + ".op",
-                         "one of " + join({"blend", "union", "intersection", "difference", "ricci", "transform",
-                                           "twist", "taper", "bend"}),
-                         op);
-            if (is_operator(node.kind)) read_operator(j, path, depth, node, tree);
-            else read_warp(j, path, depth, node, tree);
+            return;
         }
-        if (tree.nodes.size() >= limits_.max_nodes)
-            fail(path, "more than " + std::to_string(limits_.max_nodes) + " nodes (the node limit)");
-        support_.push_back(support_of(node));
-        tree.nodes.push_back(std::move(node));
-        return static_cast<std::uint32_t>(tree.nodes.size() - 1);
+        const json& op = j["op"];
+        if (!op.is_string()) expected(path.key("op"), "a string", op);
+        const std::string name = op.get<std::string>();
+        static const std::pair<const char*, NodeKind> kOps[] = {
+            {"blend", NodeKind::blend},         {"union", NodeKind::union_},
+            {"intersection", NodeKind::intersection}, {"difference", NodeKind::difference},
+            {"ricci", NodeKind::ricci},         {"transform", NodeKind::transform},
+            {"twist", NodeKind::twist},         {"taper", NodeKind::taper},
+            {"bend", NodeKind::bend}};
+        bool found = false;
+        for (auto& [n, k] : kOps)
+            if (name == n) { node.kind = k; found = true; }
+        if (!found)
+            expected(path.key("op"),
+                     "one of " + join({"blend", "union", "intersection", "difference", "ricci", "transform",
+                                       "twist", "taper", "bend"}),
+                     op);
+        if (is_operator(node.kind)) enter_operator(f);
+        else enter_warp(f);
     }
 
-private:
-    void read_primitive(const json& j, const std::string& path, Node& node) {
+    void read_primitive(const json& j, const JsonPath& path, Node& node) {
         const json& prim = j["prim"];
-        if (!prim.is_string()) expected(path + ".prim", "a string", prim);
+        if (!prim.is_string()) expected(path.key("prim"), "a string", prim);
         const std::string name = prim.get<std::string>();
         PrimitiveParams& p = node.prim;
-        auto field = [&](const char* key) { return path + "." + key; };
-        auto common = [&] {
-            p.radius = length(require(j, path, "radius", "a positive number"), field("radius"));
-            if (auto it = j.find("weight"); it != j.end()) {
-                p.weight = number(*it, field("weight"));
-                if (p.weight == 0.0) expected(field("weight"), "a finite non-zero number", *it);
-            }
-        };
         if (name == "point") {
             node.kind = NodeKind::point;
-            check_keys(j, path, {"prim", "attr", "radius", "weight", "center"});
-            p.p0 = vec3(require(j, path, "center", "an array of 3 numbers"), field("center"));
+            check_keys(j, path, {"prim", "attr", "radius", "weight", "center"}, warnings_);
+            p.p0 = vec3(require(j, path, "center", "an array of 3 numbers"), path.key("center"));
         } else if (name == "line") {
             node.kind = NodeKind::line;
-            check_keys(j, path, {"prim", "attr", "radius", "weight", "a", "b"});
-            p.p0 = vec3(require(j, path, "a", "an array of 3 numbers"), field("a"));
-            p.p1 = vec3(require(j, path, "b", "an array of 3 numbers"), field("b"));
+            check_keys(j, path, {"prim", "attr", "radius", "weight", "a", "b"}, warnings_);
+            p.p0 = vec3(require(j, path, "a", "an array of 3 numbers"), path.key("a"));
+            p.p1 = vec3(require(j, path, "b", "an array of 3 numbers"), path.key("b"));
         } else if (name == "circle" || name == "disc") {
             const bool circle = name == "circle";
             node.kind = circle ? NodeKind::circle : NodeKind::disc;
             const char* size_key = circle ? "ring" : "disc_radius";
-            check_keys(j, path, {"prim", "attr", "radius", "weight", "center", "normal", size_key});
-            p.p0 = vec3(require(j, path, "center", "an array of 3 numbers"), field("center"));
-            p.p1 = glm::normalize(nonzero_vec3(require(j, path, "normal", "a non-zero vector"), field("normal")));
-            p.size = length(require(j, path, size_key, "a positive number"), field(size_key));
+            check_keys(j, path, {"prim", "attr", "radius", "weight", "center", "normal", size_key}, warnings_);
+            p.p0 = vec3(require(j, path, "center", "an array of 3 numbers"), path.key("center"));
+            p.p1 = glm::normalize(nonzero_vec3(require(j, path, "normal", "a non-zero vector"), path.key("normal")));
+            p.size = length(require(j, path, size_key, "a positive number"), path.key(size_key));
         } else if (name == "rect") {
             node.kind = NodeKind::rect;
-            check_keys(j, path, {"prim", "attr", "radius", "weight", "center", "u", "v"});
-            p.p0 = vec3(require(j, path, "center", "an array of 3 numbers"), field("center"));
-            p.p1 = nonzero_vec3(require(j, path, "u", "a non-zero vector"), field("u"));
-            p.p2 = nonzero_vec3(require(j, path, "v", "a non-zero vector"), field("v"));
+            check_keys(j, path, {"prim", "attr", "radius", "weight", "center", "u", "v"}, warnings_);
+            p.p0 = vec3(require(j, path, "center", "an array of 3 numbers"), path.key("center"));
+            p.p1 = nonzero_vec3(require(j, path, "u", "a non-zero vector"), path.key("u"));
+            p.p2 = nonzero_vec3(require(j, path, "v", "a non-zero vector"), path.key("v"));
             const double c = glm::length(glm::cross(p.p1, p.p2));
             if (c <= 1e-9 * glm::length(p.p1) * glm::length(p.p2))
-                expected(field("v"), "a vector not parallel to u", j["v"]);
+                expected(path.key("v"), "a vector not parallel to u", j["v"]);
         } else {
-            expected(path + ".prim", "one of " + join({"point", "line", "circle", "disc", "rect"}), prim);
+            expected(path.key("prim"), "one of " + join({"point", "line", "circle", "disc", "rect"}), prim);
         }
-        common();
+        p.radius = length(require(j, path, "radius", "a positive number"), path.key("radius"));
+        if (auto it = j.find("weight"); it != j.end()) {
+            p.weight = number(*it, path.key("weight"));
+            if (p.weight == 0.0) expected(path.key("weight"), "a finite non-zero number", *it);
+            if (std::abs(p.weight) < kMinWeight || std::abs(p.weight) > kMaxWeight)
+                expected(path.key("weight"), "a weight of magnitude between 1e-06 and 1e+06", *it);
+        }
     }
 
-    void read_children(const json& j, const std::string& path, std::size_t depth, Node& node, BlobTree& tree) {
-        const json& ch = require(j, path, "children", "a non-empty array of nodes");
-        const std::string cpath = path + ".children";
-        if (!ch.is_array() || ch.empty()) expected(cpath, "a non-empty array of nodes", ch);
-        if (ch.size() > limits_.max_nodes)
-            fail(cpath, "more than " + std::to_string(limits_.max_nodes) + " nodes (the node limit)");
-        node.children.reserve(ch.size());
-        for (std::size_t i = 0; i < ch.size(); ++i)
-            node.children.push_back(read_node(ch[i], cpath + "[" + std::to_string(i) + "]", depth + 1, tree));
-    }
-
-    void read_operator(const json& j, const std::string& path, std::size_t depth, Node& node, BlobTree& tree) {
+    void enter_operator(Frame& f) {
+        const json& j = *f.j;
+        Node& node = f.node;
         if (node.kind == NodeKind::ricci) {
-            check_keys(j, path, {"op", "attr", "children", "n"});
-            node.ricci_n = positive(require(j, path, "n", "a positive number"), path + ".n");
+            check_keys(j, f.path, {"op", "attr", "children", "n"}, warnings_);
+            const json& n = require(j, f.path, "n", "a positive number");
+            node.ricci_n = positive(n, f.path.key("n"));
+            if (node.ricci_n < kMinRicciN)
+                expected(f.path.key("n"), "an exponent of at least 0.05 (smaller ones overflow the blend)", n);
         } else {
-            check_keys(j, path, {"op", "attr", "children"});
+            check_keys(j, f.path, {"op", "attr", "children"}, warnings_);
         }
-        read_children(j, path, depth, node, tree);
+        const json& ch = require(j, f.path, "children", "a non-empty array of nodes");
+        const JsonPath cpath = f.path.key("children");
+        if (!ch.is_array() || ch.empty()) expected(cpath, "a non-empty array of nodes", ch);
+        if (ch.size() > max_nodes_)
+            fail(cpath, "more than " + std::to_string(max_nodes_) + " nodes (the node limit)");
+        node.children.reserve(ch.size());
+        f.children = &ch;
+        f.child_count = ch.size();
     }
 
-    static Axis axis(const json& obj, const std::string& path) {
+    static Axis axis(const json& obj, const JsonPath& path) {
         const json& a = require(obj, path, "axis", "\"x\", \"y\" or \"z\"");
         if (a == "x") return Axis::x;
         if (a == "y") return Axis::y;
         if (a == "z") return Axis::z;
-        expected(path + ".axis", "\"x\", \"y\" or \"z\"", a);
+        expected(path.key("axis"), "\"x\", \"y\" or \"z\"", a);
     }
 
-    void read_warp(const json& j, const std::string& path, std::size_t depth, Node& node, BlobTree& tree) {
+    void enter_warp(Frame& f) {
+        const json& j = *f.j;
+        const JsonPath& path = f.path;
+        Node& node = f.node;
         WarpParams& w = node.warp;
         if (node.kind == NodeKind::transform) {
-            check_keys(j, path, {"op", "attr", "child", "translate", "rotate_deg", "scale"});
-            if (auto it = j.find("translate"); it != j.end()) w.translate = vec3(*it, path + ".translate");
-            if (auto it = j.find("rotate_deg"); it != j.end()) w.rotate_deg = vec3(*it, path + ".rotate_deg");
-            if (auto it = j.find("scale"); it != j.end()) w.scale = positive(*it, path + ".scale");
+            check_keys(j, path, {"op", "attr", "child", "translate", "rotate_deg", "scale"}, warnings_);
+            if (auto it = j.find("translate"); it != j.end()) w.translate = vec3(*it, path.key("translate"));
+            if (auto it = j.find("rotate_deg"); it != j.end()) w.rotate_deg = vec3(*it, path.key("rotate_deg"));
+            if (auto it = j.find("scale"); it != j.end()) {
+                w.scale = positive(*it, path.key("scale"));
+                if (w.scale < kMinScale || w.scale > kMaxScale)
+                    expected(path.key("scale"), "a scale between 1e-06 and 1e+06", *it);
+            }
         } else {
-            check_keys(j, path, {"op", "attr", "child", "axis", "rate"});
+            check_keys(j, path, {"op", "attr", "child", "axis", "rate"}, warnings_);
             w.axis = axis(j, path);
-            w.rate = number(require(j, path, "rate", "a number"), path + ".rate");
+            w.rate = number(require(j, path, "rate", "a number"), path.key("rate"));
         }
         if (j.contains("children") && !j.contains("child"))
             fail(path, std::string("a ") + to_string(node.kind) + " takes one \"child\" object, not \"children\"");
-        const json& child = require(j, path, "child", "a node object");
-        node.children.push_back(read_node(child, path + ".child", depth + 1, tree));
-        if (node.kind == NodeKind::taper || node.kind == NodeKind::bend) {
-            const std::string why =
-                detail::warp_domain_problem(detail::compile_warp(node.kind, w), support_[node.children[0]]);
-            if (!why.empty()) fail(path + ".rate", why);
-        }
+        f.children = &require(j, path, "child", "a node object");
+        f.single = true;
+        f.child_count = 1;
     }
 
-    // Support (where f may be non-zero) of a node whose children are read.
-    Box support_of(const Node& n) const {
-        if (is_primitive(n.kind)) return detail::primitive_support(n.kind, n.prim);
-        Box b;
-        if (is_operator(n.kind)) {
-            for (auto c : n.children) b.extend(support_[c]);
-            return b;
+    // Everything that needs the children: warp domains and bounds, the node
+    // limit; stores the node.
+    std::uint32_t finish(Frame& f, BlobTree& tree) {
+        Node& node = f.node;
+        Box support;
+        if (is_primitive(node.kind)) {
+            support = detail::primitive_support(node.kind, node.prim);
+        } else if (is_operator(node.kind)) {
+            for (auto c : node.children) support.extend(support_[c]);
+        } else {
+            const Box& child = support_[node.children[0]];
+            const detail::CompiledWarp w = detail::compile_warp(node.kind, node.warp);
+            if (node.kind == NodeKind::taper || node.kind == NodeKind::bend) {
+                const std::string why = detail::warp_domain_problem(w, child);
+                if (!why.empty()) fail(f.path.key("rate"), why);
+            }
+            if (node.kind == NodeKind::twist && !child.empty()) {
+                const double reach = std::max(std::abs(child.lo[static_cast<int>(node.warp.axis)]),
+                                              std::abs(child.hi[static_cast<int>(node.warp.axis)]));
+                const double turn = std::abs(node.warp.rate) * reach;
+                if (turn > kMaxTwistRadians)
+                    fail(f.path.key("rate"), "expected a rate that turns the child's bounds by at most 1000 "
+                                             "radians, got a turn of " + fmt_number(turn) + " radians");
+            }
+            support = detail::warp_bounds(w, child);
+            if (!bounded_box(support))
+                fail(f.path, "expected a " + std::string(to_string(node.kind)) +
+                                 " whose image of the child's bounds stays within +-1e+07, got " +
+                                 (finite_box(support) ? "bounds out to " +
+                                                            fmt_number(std::max(glm::length(support.lo),
+                                                                                glm::length(support.hi)))
+                                                      : std::string("bounds that overflow")));
         }
-        return detail::warp_bounds(detail::compile_warp(n.kind, n.warp), support_[n.children[0]]);
+        if (tree.nodes.size() >= max_nodes_)
+            fail(f.path, "more than " + std::to_string(max_nodes_) + " nodes (the node limit)");
+        support_.push_back(support);
+        paths_.push_back(f.path);
+        tree.nodes.push_back(std::move(node));
+        return static_cast<std::uint32_t>(tree.nodes.size() - 1);
     }
 
-private:
-    const LoadLimits& limits_;
+    std::size_t max_depth_, max_nodes_;
     std::vector<std::string>& warnings_;
-    std::vector<Box> support_;  ///< per node read so far
+    std::vector<Box> support_;
+    std::vector<JsonPath> paths_;
 };
 
-Camera read_camera(const json& j, Reader& reader, const Box& bounds) {
-    const std::string path = "camera";
+// --- Checks on the whole tree ---------------------------------------------------------
+
+// Structural hash of every node (children precede parents).
+std::vector<std::uint64_t> structure_hashes(const BlobTree& tree) {
+    auto mix = [](std::uint64_t h, std::uint64_t v) {
+        h ^= v + 0x9e3779b97f4a7c15ull + (h << 6) + (h >> 2);
+        return h;
+    };
+    auto bits = [](double d) {
+        std::uint64_t u;
+        d = d == 0.0 ? 0.0 : d;  // -0 and +0 alike
+        std::memcpy(&u, &d, sizeof u);
+        return u;
+    };
+    std::vector<std::uint64_t> h(tree.nodes.size());
+    for (std::size_t i = 0; i < tree.nodes.size(); ++i) {
+        const Node& n = tree.nodes[i];
+        std::uint64_t v = static_cast<std::uint64_t>(n.kind) + 1;
+        if (is_primitive(n.kind)) {
+            const PrimitiveParams& p = n.prim;
+            for (double d : {p.p0.x, p.p0.y, p.p0.z, p.p1.x, p.p1.y, p.p1.z, p.p2.x, p.p2.y, p.p2.z, p.size,
+                             p.radius, p.weight})
+                v = mix(v, bits(d));
+        } else if (is_warp(n.kind)) {
+            const WarpParams& w = n.warp;
+            for (double d : {w.translate.x, w.translate.y, w.translate.z, w.rotate_deg.x, w.rotate_deg.y,
+                             w.rotate_deg.z, w.scale, w.rate})
+                v = mix(v, bits(d));
+            v = mix(v, static_cast<std::uint64_t>(w.axis));
+        } else if (n.kind == NodeKind::ricci) {
+            v = mix(v, bits(n.ricci_n));
+        }
+        for (auto c : n.children) v = mix(v, h[c]);
+        h[i] = v;
+    }
+    return h;
+}
+
+// Whether two subtrees describe the same field (same kinds, parameters and
+// children in order), compared with an explicit stack.
+bool same_structure(const BlobTree& tree, std::uint32_t a, std::uint32_t b) {
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> todo{{a, b}};
+    while (!todo.empty()) {
+        const auto [x, y] = todo.back();
+        todo.pop_back();
+        const Node& p = tree.nodes[x];
+        const Node& q = tree.nodes[y];
+        if (p.kind != q.kind || p.children.size() != q.children.size()) return false;
+        if (is_primitive(p.kind)) {
+            const PrimitiveParams &u = p.prim, &v = q.prim;
+            if (u.p0 != v.p0 || u.p1 != v.p1 || u.p2 != v.p2 || u.size != v.size || u.radius != v.radius ||
+                u.weight != v.weight)
+                return false;
+        } else if (is_warp(p.kind)) {
+            const WarpParams &u = p.warp, &v = q.warp;
+            if (u.translate != v.translate || u.rotate_deg != v.rotate_deg || u.scale != v.scale ||
+                u.axis != v.axis || u.rate != v.rate)
+                return false;
+        } else if (p.kind == NodeKind::ricci && p.ricci_n != q.ricci_n) {
+            return false;
+        }
+        for (std::size_t i = 0; i < p.children.size(); ++i) todo.emplace_back(p.children[i], q.children[i]);
+    }
+    return true;
+}
+
+// (Σ u_i^n)^(1/n) without overflow or underflow.
+double ricci_sum(const std::vector<double>& u, double n) {
+    double m = 0.0;
+    for (double x : u) m = std::max(m, x);
+    if (m <= 0.0) return 0.0;
+    double s = 0.0;
+    for (double x : u)
+        if (x > 0.0) s += std::pow(x / m, n);
+    return m * std::pow(s, 1.0 / n);
+}
+
+// Checks of the whole tree: the model's bounds, the iso value against the
+// field's range, differences that remove their own base, primitives much
+// smaller than the model.
+void check_tree(const Model& m, const std::vector<JsonPath>& paths, std::vector<std::string>& warnings) {
+    const BlobTree& tree = m.tree;
+    const std::size_t n = tree.nodes.size();
+
+    // Upper and lower bounds of each node's field.
+    std::vector<double> hi(n), lo(n);
+    double max_weight = 0.0;
+    std::vector<double> pos;
+    for (std::size_t i = 0; i < n; ++i) {
+        const Node& node = tree.nodes[i];
+        switch (node.kind) {
+        case NodeKind::blend:
+            hi[i] = lo[i] = 0.0;
+            for (auto c : node.children) hi[i] += hi[c], lo[i] += lo[c];
+            break;
+        case NodeKind::union_:
+            hi[i] = lo[i] = -std::numeric_limits<double>::infinity();
+            for (auto c : node.children) hi[i] = std::max(hi[i], hi[c]), lo[i] = std::max(lo[i], lo[c]);
+            break;
+        case NodeKind::intersection:
+            hi[i] = lo[i] = std::numeric_limits<double>::infinity();
+            for (auto c : node.children) hi[i] = std::min(hi[i], hi[c]), lo[i] = std::min(lo[i], lo[c]);
+            break;
+        case NodeKind::difference:
+            hi[i] = hi[node.children[0]];
+            lo[i] = lo[node.children[0]];
+            for (std::size_t k = 1; k < node.children.size(); ++k) {
+                hi[i] = std::min(hi[i], 2.0 * m.iso - lo[node.children[k]]);
+                lo[i] = std::min(lo[i], 2.0 * m.iso - hi[node.children[k]]);
+            }
+            break;
+        case NodeKind::ricci:
+            pos.clear();
+            for (auto c : node.children) pos.push_back(std::max(hi[c], 0.0));
+            hi[i] = ricci_sum(pos, node.ricci_n);
+            lo[i] = 0.0;
+            break;
+        default:
+            if (is_primitive(node.kind)) {
+                hi[i] = std::max(node.prim.weight, 0.0);
+                lo[i] = std::min(node.prim.weight, 0.0);
+                max_weight = std::max(max_weight, node.prim.weight);
+            } else {
+                hi[i] = hi[node.children[0]];
+                lo[i] = lo[node.children[0]];
+            }
+        }
+    }
+    const double top = hi[tree.root];
+    if (m.iso >= top)
+        fail_model("iso: expected a number below " + fmt_number(top) +
+                   ", the most the field can reach, got " + fmt_number(m.iso) + " (there would be no surface)");
+    if (m.iso >= max_weight)
+        warnings.push_back("iso: " + fmt_number(m.iso) + " is not below the largest primitive weight (" +
+                           fmt_number(max_weight) +
+                           "): the surface is only where blended fields add up past it, and may be empty");
+    else if (m.iso < kLowIsoFraction * max_weight)
+        warnings.push_back("iso: " + fmt_number(m.iso) + " is below 1% of the largest primitive weight (" +
+                           fmt_number(max_weight) +
+                           "): the surface lies where the field flattens out at the edge of the primitives' "
+                           "supports, and lines there may be lost");
+
+    // A difference that removes a copy of its own base is empty.
+    const std::vector<std::uint64_t> h = structure_hashes(tree);
+    for (std::size_t i = 0; i < n; ++i) {
+        const Node& node = tree.nodes[i];
+        if (node.kind != NodeKind::difference) continue;
+        for (std::size_t k = 1; k < node.children.size(); ++k) {
+            const std::uint32_t a = node.children[0], b = node.children[k];
+            if (h[a] == h[b] && same_structure(tree, a, b))
+                fail(paths[b], "expected a shape other than " + paths[a].str() +
+                                   " (subtracting a copy of the base leaves nothing)");
+        }
+    }
+
+    // Bounds in the model's frame, and primitives much smaller than the model.
+    const std::vector<Box> bounds = node_bounds(tree);
+    const Box& world = bounds[tree.root];
+    if (!bounded_box(world))
+        fail(paths[tree.root], "expected a model whose bounds stay within +-1e+07");
+    // Scale of each node's frame relative to the model's (transforms only;
+    // parents follow their children, so a reverse pass goes top-down).
+    std::vector<double> scale(n, 1.0);
+    for (std::size_t i = n; i-- > 0;) {
+        const Node& node = tree.nodes[i];
+        const double s = scale[i] * (node.kind == NodeKind::transform ? node.warp.scale : 1.0);
+        for (auto c : node.children) scale[c] = s;
+    }
+    const double extent = world.empty() ? 0.0 : std::max({world.extent().x, world.extent().y, world.extent().z});
+    std::size_t smallest = n, small_count = 0;
+    double smallest_size = std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i < n; ++i) {
+        const Node& node = tree.nodes[i];
+        if (!is_primitive(node.kind) || node.prim.weight <= 0.0) continue;
+        const double size = 2.0 * node.prim.radius * scale[i];
+        if (size < kMinLength)
+            fail(paths[i].key("radius"), "expected a radius of at least 1e-06 in the model's frame, got " +
+                                             fmt_number(0.5 * size) + " after the transforms' scales");
+        if (size < kSmallPrimitiveFraction * extent) {
+            ++small_count;
+            if (size < smallest_size) smallest_size = size, smallest = i;
+        }
+    }
+    if (smallest < n) {
+        const double res = std::ceil(extent / (0.45 * smallest_size));
+        warnings.push_back(paths[smallest].str() + ": the model spans " + fmt_number(extent) +
+                           " but this primitive's support is only " + fmt_number(smallest_size) + " across" +
+                           (small_count > 1 ? " (" + std::to_string(small_count - 1) + " more are small too)" : "") +
+                           ": below --res " + fmt_number(res) +
+                           " its surface is smaller than a voxel and may not be drawn");
+    }
+}
+
+Camera read_camera(const json& j, const Box& bounds, std::vector<std::string>& warnings) {
+    const JsonPath path("camera");
     if (!j.is_object()) expected(path, "an object", j);
-    reader.check_keys(j, path,
-                      {"eye", "target", "up", "fov_deg", "width", "height", "orthographic", "ortho_height"});
+    check_keys(j, path, {"eye", "target", "up", "fov_deg", "width", "height", "orthographic", "ortho_height"},
+               warnings);
     Camera cam = default_camera(bounds);
-    if (auto it = j.find("eye"); it != j.end()) cam.eye = Reader::vec3(*it, path + ".eye");
-    if (auto it = j.find("target"); it != j.end()) cam.target = Reader::vec3(*it, path + ".target");
-    if (auto it = j.find("up"); it != j.end()) cam.up = Reader::nonzero_vec3(*it, path + ".up");
+    if (auto it = j.find("eye"); it != j.end()) cam.eye = vec3(*it, path.key("eye"));
+    if (auto it = j.find("target"); it != j.end()) cam.target = vec3(*it, path.key("target"));
+    if (auto it = j.find("up"); it != j.end()) cam.up = nonzero_vec3(*it, path.key("up"));
     if (auto it = j.find("fov_deg"); it != j.end()) {
-        cam.fov_deg = Reader::number(*it, path + ".fov_deg");
-        if (cam.fov_deg <= 0.0 || cam.fov_deg >= 180.0) expected(path + ".fov_deg", "a number in (0, 180)", *it);
+        cam.fov_deg = number(*it, path.key("fov_deg"));
+        if (cam.fov_deg <= 0.0 || cam.fov_deg >= 180.0) expected(path.key("fov_deg"), "a number in (0, 180)", *it);
     }
     for (const char* key : {"width", "height"}) {
         if (auto it = j.find(key); it != j.end()) {
             if (!it->is_number_integer() || it->get<long long>() <= 0 || it->get<long long>() > kMaxImageSide)
-                expected(path + "." + key, "an integer in [1, " + std::to_string(kMaxImageSide) + "]", *it);
+                expected(path.key(key), "an integer in [1, " + std::to_string(kMaxImageSide) + "]", *it);
             (std::string(key) == "width" ? cam.width : cam.height) = it->get<int>();
         }
     }
     if (auto it = j.find("orthographic"); it != j.end()) {
-        if (!it->is_boolean()) expected(path + ".orthographic", "true or false", *it);
+        if (!it->is_boolean()) expected(path.key("orthographic"), "true or false", *it);
         cam.orthographic = it->get<bool>();
     }
-    if (auto it = j.find("ortho_height"); it != j.end())
-        cam.ortho_height = Reader::positive(*it, path + ".ortho_height");
+    if (auto it = j.find("ortho_height"); it != j.end()) cam.ortho_height = length(*it, path.key("ortho_height"));
     const glm::dvec3 view = cam.target - cam.eye;
     if (glm::dot(view, view) <= 1e-24) fail(path, "expected \"eye\" and \"target\" to differ");
     if (glm::length(glm::cross(glm::normalize(view), glm::normalize(cam.up))) < 1e-6)
-        fail(path + ".up", "expected a vector not parallel to the view direction");
+        fail(path.key("up"), "expected a vector not parallel to the view direction");
     return cam;
 }
 
 }  // namespace
+
+std::string printable(std::string_view s) {
+    static const char* kHex = "0123456789abcdef";
+    std::string out;
+    out.reserve(s.size());
+    for (std::size_t i = 0; i < s.size();) {
+        const auto c = static_cast<unsigned char>(s[i]);
+        const std::size_t n = utf8_length(s, i);
+        if (n == 0 || c < 0x20 || c == 0x7f) {
+            out += "\\x";
+            out += kHex[c >> 4];
+            out += kHex[c & 15];
+            ++i;
+        } else if (n == 2 && c == 0xc2 && static_cast<unsigned char>(s[i + 1]) <= 0x9f) {
+            const auto d = static_cast<unsigned char>(s[i + 1]);  // C1 control U+0080..U+009F
+            out += "\\u00";
+            out += kHex[d >> 4];
+            out += kHex[d & 15];
+            i += 2;
+        } else {
+            out.append(s.substr(i, n));
+            i += n;
+        }
+    }
+    return out;
+}
 
 std::vector<Box> node_bounds(const BlobTree& tree) {
     // Where the field may be positive (so where its surface can be, iso > 0).
@@ -348,68 +916,64 @@ std::vector<Box> node_bounds(const BlobTree& tree) {
 LoadResult parse_model(std::string_view text, const LoadLimits& limits, std::string default_name) {
     LoadResult result;
     if (text.size() > limits.max_file_bytes)
-        throw ModelError("file larger than " + std::to_string(limits.max_file_bytes) + " bytes (the size limit)");
+        fail_model("file larger than " + std::to_string(limits.max_file_bytes) + " bytes (the size limit)");
 
-    const std::size_t max_json_depth = limits.max_depth * kJsonLevelsPerNode + kJsonSlack;
+    // Limits beyond what can be represented are clamped: node indices are
+    // 32-bit, and the JSON depth count saturates.
+    const std::size_t max_nodes = std::min<std::size_t>(limits.max_nodes, std::numeric_limits<std::uint32_t>::max());
+    const std::size_t max_depth = std::max<std::size_t>(limits.max_depth, 1);
+    constexpr std::size_t kHuge = std::numeric_limits<std::size_t>::max();
+    const std::size_t max_json_depth =
+        max_depth > (kHuge - kJsonSlack) / kJsonLevelsPerNode ? kHuge : max_depth * kJsonLevelsPerNode + kJsonSlack;
+
     json doc;
-    try {
-        // The callback sees the depth before nested values are built, so a
-        // pathologically deep file is rejected without deep recursion anywhere.
-        doc = json::parse(text, [&](int depth, json::parse_event_t, json&) {
-            if (static_cast<std::size_t>(depth) > max_json_depth) throw TooDeep{};
-            return true;
-        });
-    } catch (const TooDeep&) {
-        throw ModelError("invalid JSON: nesting deeper than " + std::to_string(max_json_depth) +
-                         " levels (the limit for " + std::to_string(limits.max_depth) + " BlobTree levels)");
-    } catch (const json::parse_error& e) {
-        std::string msg = e.what();
-        const auto at = msg.find("parse error");
-        msg = at == std::string::npos ? msg : msg.substr(at);
-        throw ModelError("invalid JSON: " + msg);
-    } catch (const json::exception& e) {
-        // e.g. out_of_range 406 for 1e999: strip nlohmann's "[json.exception...] " tag.
-        std::string msg = e.what();
-        const auto tag = msg.find("] ");
-        if (tag != std::string::npos) msg = msg.substr(tag + 2);
-        throw ModelError("invalid JSON: " + msg + " (numbers must be finite)");
+    {
+        DocumentBuilder builder(doc, max_json_depth, max_depth);
+        bool ok = false;
+        try {
+            ok = json::sax_parse(text, &builder);
+        } catch (const std::bad_alloc&) {
+            throw;
+        } catch (const json::exception& e) {
+            fail_model(std::string("invalid JSON: ") + e.what());
+        }
+        if (!ok) fail_model(builder.message().empty() ? "invalid JSON" : builder.message());
     }
 
-    if (!doc.is_object()) throw ModelError("expected a JSON object at the top level, got " + describe(doc));
-    Reader reader(limits, result.warnings);
-    reader.check_keys(doc, "model", {"name", "iso", "root", "camera", "lights"});
-    // Unknown top-level keys are reported by their own name.
-    for (auto& w : result.warnings)
-        if (w.rfind("model.", 0) == 0) w = w.substr(6);
+    if (!doc.is_object()) fail_model("expected a JSON object at the top level, got " + describe(doc));
+    for (auto it = doc.begin(); it != doc.end(); ++it) {
+        const std::string& k = it.key();
+        if (k != "name" && k != "iso" && k != "root" && k != "camera" && k != "lights")
+            result.warnings.push_back(printable(k + ": unknown key, ignored"));
+    }
 
     Model& m = result.model;
     m.name = std::move(default_name);
-    if (auto it = doc.find("name"); it != doc.end()) {
-        if (!it->is_string()) expected("name", "a string", *it);
-        m.name = it->get<std::string>();
-    }
-    if (auto it = doc.find("iso"); it != doc.end()) m.iso = Reader::positive(*it, "iso");
+    if (auto it = doc.find("name"); it != doc.end()) m.name = label(*it, JsonPath("name"));
+    if (auto it = doc.find("iso"); it != doc.end()) m.iso = positive(*it, JsonPath("iso"));
     auto root = doc.find("root");
-    if (root == doc.end()) throw ModelError("missing key \"root\" (expected the BlobTree's root node)");
-    m.tree.root = reader.read_node(*root, "root", 1, m.tree);
+    if (root == doc.end()) fail_model("missing key \"root\" (expected the BlobTree's root node)");
+    TreeReader reader(max_depth, max_nodes, result.warnings);
+    m.tree.root = reader.read(*root, m.tree);
+    check_tree(m, reader.paths(), result.warnings);
 
     const Box bounds = node_bounds(m.tree)[m.tree.root];
     if (auto it = doc.find("camera"); it != doc.end()) {
-        m.camera = read_camera(*it, reader, bounds);
+        m.camera = read_camera(*it, bounds, result.warnings);
         m.camera_given = true;
     } else {
         m.camera = default_camera(bounds);
     }
     if (auto it = doc.find("lights"); it != doc.end()) {
         if (!it->is_array() || it->size() > kMaxLights)
-            expected("lights", "an array of at most " + std::to_string(kMaxLights) + " lights", *it);
+            expected(JsonPath("lights"), "an array of at most " + std::to_string(kMaxLights) + " lights", *it);
         for (std::size_t i = 0; i < it->size(); ++i) {
-            const std::string path = "lights[" + std::to_string(i) + "]";
+            const JsonPath path = JsonPath("lights").index(i);
             const json& l = (*it)[i];
             if (!l.is_object()) expected(path, "an object with \"position\"", l);
-            reader.check_keys(l, path, {"position"});
-            m.lights.push_back(Light{Reader::vec3(Reader::require(l, path, "position", "an array of 3 numbers"),
-                                                  path + ".position")});
+            check_keys(l, path, {"position"}, result.warnings);
+            m.lights.push_back(
+                Light{vec3(require(l, path, "position", "an array of 3 numbers"), path.key("position"))});
         }
     }
     if (m.lights.empty()) m.lights.push_back(default_light(m.camera));
@@ -425,9 +989,10 @@ LoadResult load_model_file(const std::string& path, const LoadLimits& limits) {
         throw ModelError("file larger than " + std::to_string(limits.max_file_bytes) + " bytes (the size limit)");
     std::ifstream in(path, std::ios::binary);
     if (!in) throw ModelError("cannot read file");
-    std::ostringstream text;
-    text << in.rdbuf();
-    return parse_model(text.str(), limits, std::filesystem::path(path).stem().string());
+    std::string text(static_cast<std::size_t>(size), '\0');
+    in.read(text.data(), static_cast<std::streamsize>(size));
+    if (static_cast<std::size_t>(in.gcount()) != size) throw ModelError("cannot read file: it changed while read");
+    return parse_model(text, limits, std::filesystem::path(path).stem().string());
 }
 
 }  // namespace smarticles::field

@@ -2,6 +2,12 @@
 // Reading models (SPEC §2) from JSON with precise errors: every problem names
 // the JSON path and what was expected, e.g.
 //   root.children[3].radius: expected a positive number, got -1
+//
+// Reading costs time and memory linear in the file, whatever its nesting:
+// the JSON is parsed without recursion (nlohmann's SAX parser into a
+// document built here), the tree is read with an explicit stack, and the
+// paths kept for messages are shortened as they are built. Bytes from the
+// file are escaped in every message and warning (see printable()).
 
 #include "field/model.hpp"
 
@@ -13,7 +19,9 @@
 
 namespace smarticles::field {
 
-/// @brief Explicit limits on what a model file may hold.
+/// @brief Explicit limits on what a model file may hold. Any value is
+/// accepted: limits beyond what the loader can represent are clamped (the
+/// node count to 2³² − 1, the depth to what fits the JSON depth count).
 struct LoadLimits {
     std::size_t max_depth = 256;                 ///< nesting depth of the BlobTree
     std::size_t max_nodes = 1'000'000;           ///< nodes in the BlobTree
@@ -21,7 +29,7 @@ struct LoadLimits {
 };
 
 /// @brief A model that cannot be read; what() is one line, starting with the
-/// JSON path when there is one.
+/// JSON path when there is one, with the file's bytes escaped.
 class ModelError : public std::runtime_error {
 public:
     using std::runtime_error::runtime_error;
@@ -29,7 +37,9 @@ public:
 
 struct LoadResult {
     Model model;
-    std::vector<std::string> warnings;  ///< unknown keys and other oddities, one line each
+    /// Unknown keys and numbers whose effect is questionable (what would
+    /// happen), one line each, escaped like errors.
+    std::vector<std::string> warnings;
 };
 
 /// @brief Parses a model from JSON text.
@@ -46,5 +56,10 @@ LoadResult load_model_file(const std::string& path, const LoadLimits& limits = {
 /// Bounds of every node of a tree whose children precede their parents:
 /// primitive supports, combined through operators and mapped through warps.
 std::vector<Box> node_bounds(const BlobTree& tree);
+
+/// @brief Text made safe for a terminal and a log line: valid UTF-8 is kept,
+/// except control characters (C0, DEL, C1), which become \\xNN (\\u00NN for
+/// C1); bytes that are not valid UTF-8 become \\xNN.
+std::string printable(std::string_view text);
 
 }  // namespace smarticles::field

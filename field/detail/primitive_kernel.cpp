@@ -22,6 +22,20 @@ CompiledPrimitive compile_primitive(NodeKind kind, const PrimitiveParams& prm) {
         const double uu = glm::dot(prm.p1, prm.p1), uv = glm::dot(prm.p1, prm.p2),
                      vv = glm::dot(prm.p2, prm.p2);
         const double det = uu * vv - uv * uv;
+        if (!(det > 1e-18 * uu * vv)) {
+            // u and v (nearly) parallel, or zero: the parallelogram is the
+            // segment c ± (|u| + |v|) d along their common direction d (the
+            // loader refuses such rects; trees built in code may hold them).
+            const glm::dvec3 d = uu >= vv ? prm.p1 : prm.p2;
+            const double dl = std::sqrt(std::max(uu, vv));
+            const glm::dvec3 e = dl > 0.0 ? (std::sqrt(uu) + std::sqrt(vv)) / dl * d : glm::dvec3(0.0);
+            p.kind = NodeKind::line;
+            p.p0 = prm.p0 - e;
+            p.p1 = 2.0 * e;
+            const double len2 = glm::dot(p.p1, p.p1);
+            p.inv_len2 = len2 > 0.0 ? 1.0 / len2 : 0.0;
+            return p;
+        }
         p.g_uu = vv / det;
         p.g_uv = -uv / det;
         p.g_vv = uu / det;
