@@ -89,12 +89,17 @@ Field::Field(const Model& model, FieldOptions options) : iso_(model.iso) {
     for (std::size_t i = flat_.size(); i-- > 1;)
         flat_[flat_[i].parent].end = std::max(flat_[flat_[i].parent].end, flat_[i].end);
 
+    // The nearest warp strictly above each node (kNoWarp for none), so that
+    // mapping to world space costs the warps above a node, not its depth.
+    warp_above_.assign(flat_.size(), kNoWarp);
+    for (std::uint32_t i = 1; i < flat_.size(); ++i) {
+        const std::uint32_t parent = flat_[i].parent;  // precedes i in preorder
+        warp_above_[i] = is_warp(flat_[parent].kind) ? parent : warp_above_[parent];
+    }
     // Maps a box from node i's frame to world space through its ancestors' warps.
     auto to_world = [&](std::uint32_t i, Box b) {
-        while (i != 0) {
-            i = flat_[i].parent;
-            if (is_warp(flat_[i].kind)) b = detail::warp_bounds(warps_[flat_[i].arg], b);
-        }
+        for (std::uint32_t w = warp_above_[i]; w != kNoWarp; w = warp_above_[w])
+            b = detail::warp_bounds(warps_[flat_[w].arg], b);
         return b;
     };
 
@@ -115,6 +120,11 @@ Field::Field(const Model& model, FieldOptions options) : iso_(model.iso) {
         node_bounds_[t] = i == 0 ? local[t] : to_world(i, local[t]);
     }
     bounds_ = local[tree.root];
+    for (const Box* b : {&bounds_, &support_})
+        if (!b->empty() && !(std::isfinite(b->diagonal()) && std::isfinite(b->lo.x + b->lo.y + b->lo.z) &&
+                             std::isfinite(b->hi.x + b->hi.y + b->hi.z)))
+            throw std::invalid_argument("the field's bounds are not finite (a transform's scale or a warp's rate "
+                                        "too large)");
 
     std::vector<std::uint32_t> all(flat_.size());
     for (std::uint32_t i = 0; i < all.size(); ++i) all[i] = i;
@@ -140,10 +150,8 @@ glm::dvec3 Field::primitive_anchor(std::uint32_t i) const {
     } else if (c.kind == NodeKind::line) {
         p += 0.5 * c.p1;  // p1 holds b - a
     }
-    for (std::uint32_t n = prim_flat_[i]; n != 0;) {
-        n = flat_[n].parent;
-        if (is_warp(flat_[n].kind)) p = detail::forward_warp(warps_[flat_[n].arg], p);
-    }
+    for (std::uint32_t w = warp_above_[prim_flat_[i]]; w != kNoWarp; w = warp_above_[w])
+        p = detail::forward_warp(warps_[flat_[w].arg], p);
     return p;
 }
 

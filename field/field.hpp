@@ -104,6 +104,8 @@ private:
     std::vector<FlatNode> flat_;
     std::vector<detail::CompiledPrimitive> prims_;
     std::vector<std::uint32_t> prim_flat_;       ///< preorder index of primitive i
+    static constexpr std::uint32_t kNoWarp = 0xffffffffu;
+    std::vector<std::uint32_t> warp_above_;      ///< nearest warp above each preorder node, or kNoWarp
     std::vector<std::uint32_t> prim_tree_node_;
     std::vector<std::uint32_t> prim_label_;
     std::vector<std::string> labels_;            ///< labels_[0] == ""

@@ -13,6 +13,9 @@
 #include <fstream>
 #include <initializer_list>
 #include <limits>
+#include <memory>
+#include <optional>
+#include <unordered_set>
 #include <sstream>
 
 namespace smarticles::field {
@@ -130,45 +133,300 @@ private:
     std::size_t size_ = 0;
 };
 
+// --- The document -------------------------------------------------------------
+
+// A parsed JSON document in two flat arrays: every value is a 16-byte Item,
+// the elements of a container lie side by side (an object's as key, value,
+// key, value, ...), and string bytes share one buffer. Building it costs no
+// allocation per value, and reading it no recursion.
+class Document {
+public:
+    enum class Type : std::uint8_t { null, boolean, integer, unsigned_, floating, string, array, object };
+    struct Item {
+        Type type = Type::null;
+        std::uint32_t count = 0;  // string: bytes; array: elements; object: entries
+        union {
+            double d;
+            std::int64_t i;
+            std::uint64_t u;
+            bool b;
+            std::uint64_t first;  // string: offset in chars; container: index of its first element
+        };
+        Item() : u(0) {}
+    };
+    std::vector<Item> items;
+    std::string chars;
+    std::uint64_t root = 0;
+};
+
+// A read-only view of one value of a Document, with the subset of
+// nlohmann::json's interface the reader uses.
+class Value {
+public:
+    using Type = Document::Type;
+    Value(const Document& d, std::uint64_t i) : d_(&d), i_(i) {}
+
+    [[nodiscard]] Type type() const { return item().type; }
+    [[nodiscard]] bool is_object() const { return type() == Type::object; }
+    [[nodiscard]] bool is_array() const { return type() == Type::array; }
+    [[nodiscard]] bool is_string() const { return type() == Type::string; }
+    [[nodiscard]] bool is_boolean() const { return type() == Type::boolean; }
+    [[nodiscard]] bool is_number_integer() const { return type() == Type::integer || type() == Type::unsigned_; }
+    [[nodiscard]] bool is_number_float() const { return type() == Type::floating; }
+    [[nodiscard]] bool is_number() const { return is_number_integer() || is_number_float(); }
+
+    [[nodiscard]] double number() const {
+        switch (type()) {
+        case Type::integer: return static_cast<double>(item().i);
+        case Type::unsigned_: return static_cast<double>(item().u);
+        case Type::floating: return item().d;
+        default: return 0.0;
+        }
+    }
+    // An integer value clamped to the range of long long.
+    [[nodiscard]] long long integer() const {
+        if (type() == Type::integer) return item().i;
+        if (type() == Type::unsigned_)
+            return item().u > static_cast<std::uint64_t>(std::numeric_limits<long long>::max())
+                       ? std::numeric_limits<long long>::max()
+                       : static_cast<long long>(item().u);
+        return 0;
+    }
+    [[nodiscard]] bool boolean() const { return item().b; }
+    [[nodiscard]] std::string_view str() const {
+        return is_string() ? std::string_view(d_->chars).substr(item().first, item().count) : std::string_view();
+    }
+    [[nodiscard]] bool operator==(std::string_view s) const { return is_string() && str() == s; }
+
+    // Containers.
+    [[nodiscard]] std::size_t size() const { return is_array() || is_object() ? item().count : 0; }
+    [[nodiscard]] bool empty() const { return size() == 0; }
+    [[nodiscard]] Value operator[](std::size_t k) const { return {*d_, item().first + k}; }  // array element
+    [[nodiscard]] Value key(std::size_t k) const { return {*d_, item().first + 2 * k}; }     // object key
+    [[nodiscard]] Value value(std::size_t k) const { return {*d_, item().first + 2 * k + 1}; }
+    [[nodiscard]] std::optional<Value> find(std::string_view k) const {
+        if (!is_object()) return std::nullopt;
+        for (std::size_t e = 0; e < size(); ++e)
+            if (key(e).str() == k) return value(e);
+        return std::nullopt;
+    }
+    [[nodiscard]] bool contains(std::string_view k) const { return find(k).has_value(); }
+    // An object's value that must exist.
+    [[nodiscard]] Value at(std::string_view k) const { return *find(k); }
+
+private:
+    [[nodiscard]] const Document::Item& item() const { return d_->items[i_]; }
+    const Document* d_;
+    std::uint64_t i_;
+};
+
+// nlohmann's SAX parser is iterative; this handler builds the Document with
+// an explicit stack (nlohmann's own DOM builder allocates for every value,
+// and the depth-limit callback of json::parse would turn it quadratic in the
+// number of siblings), enforces the nesting limit as it goes and rejects
+// duplicate keys.
+class DocumentBuilder {
+public:
+    using Item = Document::Item;
+    using Type = Document::Type;
+    DocumentBuilder(Document& doc, std::size_t max_depth, std::size_t blob_depth)
+        : doc_(doc), max_depth_(max_depth), blob_depth_(blob_depth) {}
+
+    bool null() { return push(Item{}); }
+    bool boolean(bool v) {
+        Item it;
+        it.type = Type::boolean;
+        it.b = v;
+        return push(it);
+    }
+    bool number_integer(json::number_integer_t v) {
+        Item it;
+        it.type = Type::integer;
+        it.i = v;
+        return push(it);
+    }
+    bool number_unsigned(json::number_unsigned_t v) {
+        Item it;
+        it.type = Type::unsigned_;
+        it.u = v;
+        return push(it);
+    }
+    bool number_float(json::number_float_t v, const std::string&) {
+        Item it;
+        it.type = Type::floating;
+        it.d = v;
+        return push(it);
+    }
+    bool string(std::string& v) { return push(string_item(v)); }
+    bool binary(json::binary_t&) { return error("invalid JSON: binary values are not JSON"); }
+
+    bool start_object(std::size_t) { return open(Type::object); }
+    bool start_array(std::size_t) { return open(Type::array); }
+    bool end_object() { return close(); }
+    bool end_array() { return close(); }
+
+    bool key(std::string& k) {
+        Level& l = open_.back();
+        if (is_duplicate(l, k)) {
+            const JsonPath p = open_.size() == 1 ? JsonPath(k) : path_here().key(k);
+            return error(printable(p.str() + ": duplicate key (expected each key once per object)"));
+        }
+        pending_.push_back(string_item(k));
+        return true;
+    }
+
+    bool parse_error(std::size_t, const std::string&, const nlohmann::detail::exception& e) {
+        std::string msg = e.what();
+        if (e.id == 406) {
+            // out_of_range 406 for 1e999: strip nlohmann's "[json.exception...] " tag.
+            const auto tag = msg.find("] ");
+            if (tag != std::string::npos) msg = msg.substr(tag + 2);
+            return error(printable("invalid JSON: " + msg + " (numbers must be finite)"));
+        }
+        const auto at = msg.find("parse error");
+        msg = at == std::string::npos ? msg : msg.substr(at);
+        return error(printable("invalid JSON: " + msg));
+    }
+
+    [[nodiscard]] const std::string& message() const { return message_; }
+
+    // After a successful parse: moves the root into the document.
+    void finish() {
+        doc_.items.push_back(pending_.back());
+        doc_.root = doc_.items.size() - 1;
+        pending_.clear();
+    }
+
+private:
+    // An open container: its elements so far are pending_[start, end).
+    struct Level {
+        Type type;
+        std::size_t start;
+        std::unique_ptr<std::unordered_set<std::string>> keys;  // large objects: the keys seen
+    };
+    static constexpr std::size_t kScanKeys = 16;  // objects with more keys use a hash set
+
+    bool error(std::string msg) {
+        if (message_.empty()) message_ = std::move(msg);
+        return false;
+    }
+
+    Item string_item(const std::string& s) {
+        Item it;
+        it.type = Type::string;
+        it.first = doc_.chars.size();
+        it.count = static_cast<std::uint32_t>(s.size());
+        if (s.size() > std::numeric_limits<std::uint32_t>::max()) it.count = std::numeric_limits<std::uint32_t>::max();
+        doc_.chars.append(s, 0, it.count);
+        return it;
+    }
+
+    std::string_view chars(const Item& it) const { return std::string_view(doc_.chars).substr(it.first, it.count); }
+
+    bool is_duplicate(Level& l, const std::string& k) {
+        const std::size_t entries = (pending_.size() - l.start) / 2;
+        if (!l.keys && entries < kScanKeys) {
+            for (std::size_t e = l.start; e < pending_.size(); e += 2)
+                if (chars(pending_[e]) == k) return true;
+            return false;
+        }
+        if (!l.keys) {
+            l.keys = std::make_unique<std::unordered_set<std::string>>();
+            for (std::size_t e = l.start; e < pending_.size(); e += 2) l.keys->emplace(chars(pending_[e]));
+        }
+        return !l.keys->insert(k).second;
+    }
+
+    bool push(const Item& it) {
+        pending_.push_back(it);
+        return true;
+    }
+
+    bool open(Type t) {
+        if (open_.size() + 1 > max_depth_)
+            return error("invalid JSON: nesting deeper than " + std::to_string(max_depth_) +
+                         " levels (the limit for " + std::to_string(blob_depth_) + " BlobTree levels)");
+        open_.push_back(Level{t, pending_.size(), nullptr});
+        return true;
+    }
+
+    // Moves the container's elements into the document, side by side, and
+    // leaves the container itself pending in its parent.
+    bool close() {
+        Level& l = open_.back();
+        Item c;
+        c.type = l.type;
+        const std::size_t n = pending_.size() - l.start;
+        c.count = static_cast<std::uint32_t>(l.type == Type::object ? n / 2 : n);
+        c.first = doc_.items.size();
+        doc_.items.insert(doc_.items.end(), pending_.begin() + static_cast<std::ptrdiff_t>(l.start), pending_.end());
+        pending_.resize(l.start);
+        open_.pop_back();
+        pending_.push_back(c);
+        return true;
+    }
+
+    // Path of the innermost open container (for duplicate keys).
+    JsonPath path_here() const {
+        JsonPath p;
+        for (std::size_t i = 1; i < open_.size(); ++i) {
+            const Level& parent = open_[i - 1];
+            const std::size_t start = open_[i].start;  // the child's elements follow the parent's
+            if (parent.type == Type::array) {
+                const std::size_t index = start - parent.start;
+                p = i == 1 ? JsonPath("[" + std::to_string(index) + "]") : p.index(index);
+            } else {
+                const std::string_view k = chars(pending_[start - 1]);  // the key before the child
+                p = i == 1 ? JsonPath(k) : p.key(k);
+            }
+        }
+        return p;
+    }
+
+    Document& doc_;
+    std::size_t max_depth_, blob_depth_;
+    std::vector<Level> open_;
+    std::vector<Item> pending_;
+    std::string message_;
+};
+
 // --- Messages -----------------------------------------------------------------
 
 // At most max_len bytes of a JSON value as JSON text, without recursion
 // deeper than the text shown (each level adds a byte).
-void describe_into(const json& j, std::string& out, std::size_t max_len) {
+void describe_into(const Value& j, std::string& out, std::size_t max_len) {
     if (out.size() > max_len) return;
-    if (j.is_object()) {
+    switch (j.type()) {
+    case Value::Type::object:
         out += '{';
-        bool first = true;
-        for (auto it = j.begin(); it != j.end() && out.size() <= max_len; ++it) {
-            if (!first) out += ',';
-            first = false;
-            out += json(it.key()).dump();
+        for (std::size_t e = 0; e < j.size() && out.size() <= max_len; ++e) {
+            if (e) out += ',';
+            // Strings from the parser are valid UTF-8 (its lexer checks), so
+            // dump() does not throw; control characters come out as \u00NN.
+            out += json(std::string(j.key(e).str())).dump();
             out += ':';
-            describe_into(*it, out, max_len);
+            describe_into(j.value(e), out, max_len);
         }
         out += '}';
-    } else if (j.is_array()) {
+        break;
+    case Value::Type::array:
         out += '[';
-        bool first = true;
-        for (auto it = j.begin(); it != j.end() && out.size() <= max_len; ++it) {
-            if (!first) out += ',';
-            first = false;
-            describe_into(*it, out, max_len);
+        for (std::size_t e = 0; e < j.size() && out.size() <= max_len; ++e) {
+            if (e) out += ',';
+            describe_into(j[e], out, max_len);
         }
         out += ']';
-    } else if (j.is_number_float()) {
-        const double v = j.get<double>();
-        if (std::isnan(v)) out += "nan";
-        else if (std::isinf(v)) out += v > 0 ? "inf" : "-inf";
-        else out += j.dump();
-    } else {
-        // Strings from the parser are valid UTF-8 (its lexer checks), so
-        // dump() does not throw; control characters come out as \u00NN.
-        out += j.dump();
+        break;
+    case Value::Type::floating: out += json(j.number()).dump(); break;
+    case Value::Type::integer: out += std::to_string(j.integer()); break;
+    case Value::Type::unsigned_: out += json(static_cast<std::uint64_t>(j.number())).dump(); break;
+    case Value::Type::string: out += json(std::string(j.str())).dump(); break;
+    case Value::Type::boolean: out += j.boolean() ? "true" : "false"; break;
+    case Value::Type::null: out += "null"; break;
     }
 }
 
-std::string describe(const json& j) {
+std::string describe(const Value& j) {
     std::string s;
     describe_into(j, s, 48);
     if (s.size() > 48) s = std::string(utf8_prefix(s, 45)) + "...";
@@ -180,7 +438,7 @@ std::string describe(const json& j) {
 }
 [[noreturn]] void fail_model(const std::string& what) { throw ModelError(printable(what)); }
 
-[[noreturn]] void expected(const JsonPath& path, const std::string& what, const json& got) {
+[[noreturn]] void expected(const JsonPath& path, const std::string& what, const Value& got) {
     fail(path, "expected " + what + ", got " + describe(got));
 }
 
@@ -223,179 +481,63 @@ bool bounded_box(const Box& b) {
     return std::max({m.x, m.y, m.z}) <= kMaxCoordinate;
 }
 
-// --- JSON into a document, without recursion ----------------------------------
-
-// nlohmann's SAX parser is iterative; this handler builds the document with
-// an explicit stack (like nlohmann's own DOM builder, which the depth-limit
-// callback of json::parse would turn quadratic in the number of siblings),
-// enforces the nesting limit as it goes and rejects duplicate keys.
-class DocumentBuilder {
-public:
-    DocumentBuilder(json& root, std::size_t max_depth, std::size_t blob_depth)
-        : root_(root), max_depth_(max_depth), blob_depth_(blob_depth) {}
-
-    bool null() { return value(nullptr); }
-    bool boolean(bool v) { return value(v); }
-    bool number_integer(json::number_integer_t v) { return value(v); }
-    bool number_unsigned(json::number_unsigned_t v) { return value(v); }
-    bool number_float(json::number_float_t v, const std::string&) { return value(v); }
-    bool string(std::string& v) { return value(std::move(v)); }
-    bool binary(json::binary_t&) { return error("invalid JSON: binary values are not JSON"); }
-
-    bool start_object(std::size_t) { return open(json::value_t::object); }
-    bool start_array(std::size_t) { return open(json::value_t::array); }
-    bool end_object() { return close(); }
-    bool end_array() { return close(); }
-
-    bool key(std::string& k) {
-        Level& l = stack_.back();
-        if (l.value->contains(k)) {
-            const JsonPath p = stack_.size() == 1 ? JsonPath(k) : path_here().key(k);
-            error(printable(p.str() + ": duplicate key (expected each key once per object)"));
-            return false;
-        }
-        l.key = &(*l.value)[k];
-        l.key_name = k;
-        return true;
-    }
-
-    bool parse_error(std::size_t, const std::string&, const nlohmann::detail::exception& e) {
-        std::string msg = e.what();
-        if (e.id == 406) {
-            // out_of_range 406 for 1e999: strip nlohmann's "[json.exception...] " tag.
-            const auto tag = msg.find("] ");
-            if (tag != std::string::npos) msg = msg.substr(tag + 2);
-            return error(printable("invalid JSON: " + msg + " (numbers must be finite)"));
-        }
-        const auto at = msg.find("parse error");
-        msg = at == std::string::npos ? msg : msg.substr(at);
-        return error(printable("invalid JSON: " + msg));
-    }
-
-    [[nodiscard]] const std::string& message() const { return message_; }
-
-private:
-    struct Level {
-        json* value;              // the object or array being filled
-        json* key = nullptr;      // object: the slot of the current key
-        std::string key_name;     // object: the current key
-    };
-
-    bool error(std::string msg) {
-        if (message_.empty()) message_ = std::move(msg);
-        return false;
-    }
-
-    // Where the next value goes.
-    json* slot() {
-        if (stack_.empty()) return &root_;
-        Level& l = stack_.back();
-        if (l.value->is_array()) {
-            l.value->push_back(nullptr);
-            return &l.value->back();
-        }
-        return l.key;
-    }
-
-    template <typename V>
-    bool value(V&& v) {
-        *slot() = json(std::forward<V>(v));
-        return true;
-    }
-
-    bool open(json::value_t t) {
-        if (stack_.size() + 1 > max_depth_)
-            return error("invalid JSON: nesting deeper than " + std::to_string(max_depth_) +
-                         " levels (the limit for " + std::to_string(blob_depth_) + " BlobTree levels)");
-        json* s = slot();
-        *s = json(t);
-        stack_.push_back(Level{s, nullptr, {}});
-        return true;
-    }
-
-    bool close() {
-        stack_.pop_back();
-        return true;
-    }
-
-    // Path of the innermost open container (for duplicate keys).
-    JsonPath path_here() const {
-        JsonPath p;
-        bool top = true;
-        for (std::size_t i = 1; i < stack_.size(); ++i) {
-            const Level& parent = stack_[i - 1];
-            if (parent.value->is_array()) {
-                p = top ? JsonPath("[" + std::to_string(parent.value->size() - 1) + "]")
-                        : p.index(parent.value->size() - 1);
-            } else {
-                p = top ? JsonPath(parent.key_name) : p.key(parent.key_name);
-            }
-            top = false;
-        }
-        return p;
-    }
-
-    json& root_;
-    std::size_t max_depth_, blob_depth_;
-    std::vector<Level> stack_;
-    std::string message_;
-};
 
 // --- Values ---------------------------------------------------------------------
 
-const json& require(const json& obj, const JsonPath& path, const char* key, const char* what) {
+Value require(const Value& obj, const JsonPath& path, const char* key, const char* what) {
     auto it = obj.find(key);
-    if (it == obj.end()) fail(path, std::string("missing key \"") + key + "\" (expected " + what + ")");
+    if (!it) fail(path, std::string("missing key \"") + key + "\" (expected " + what + ")");
     return *it;
 }
 
-double number(const json& j, const JsonPath& path) {
+double number(const Value& j, const JsonPath& path) {
     if (!j.is_number()) expected(path, "a number", j);
-    const double v = j.get<double>();
+    const double v = j.number();
     if (!std::isfinite(v)) expected(path, "a finite number", j);
     return v;
 }
-double positive(const json& j, const JsonPath& path) {
-    if (!j.is_number() || !std::isfinite(j.get<double>()) || j.get<double>() <= 0.0)
+double positive(const Value& j, const JsonPath& path) {
+    if (!j.is_number() || !std::isfinite(j.number()) || j.number() <= 0.0)
         expected(path, "a positive number", j);
-    return j.get<double>();
+    return j.number();
 }
 // A positive length within [kMinLength, kMaxLength].
-double length(const json& j, const JsonPath& path) {
+double length(const Value& j, const JsonPath& path) {
     const double v = positive(j, path);
     if (v < kMinLength || v > kMaxLength) expected(path, "a length between 1e-06 and 1e+06", j);
     return v;
 }
-glm::dvec3 vec3(const json& j, const JsonPath& path) {
+glm::dvec3 vec3(const Value& j, const JsonPath& path) {
     if (!j.is_array() || j.size() != 3) expected(path, "an array of 3 numbers", j);
     glm::dvec3 v;
     for (int i = 0; i < 3; ++i) {
         if (!j[i].is_number()) expected(path, "an array of 3 numbers", j);
-        v[i] = j[i].get<double>();
+        v[i] = j[i].number();
         if (!std::isfinite(v[i]) || std::abs(v[i]) > kMaxLength)
             expected(path.index(static_cast<std::size_t>(i)), "a finite number within +-1e+06", j[i]);
     }
     return v;
 }
-glm::dvec3 nonzero_vec3(const json& j, const JsonPath& path) {
+glm::dvec3 nonzero_vec3(const Value& j, const JsonPath& path) {
     const glm::dvec3 v = vec3(j, path);
     if (glm::dot(v, v) <= 1e-24) expected(path, "a non-zero vector", j);
     return v;
 }
-std::string label(const json& j, const JsonPath& path) {
+std::string label(const Value& j, const JsonPath& path) {
     if (!j.is_string()) expected(path, "a string", j);
-    std::string s = j.get<std::string>();
+    std::string s = std::string(j.str());
     if (has_control_characters(s)) expected(path, "a string without control characters", j);
     return s;
 }
 
 // Warns about keys of `obj` not in `known`.
-void check_keys(const json& obj, const JsonPath& path, std::initializer_list<const char*> known,
+void check_keys(const Value& obj, const JsonPath& path, std::initializer_list<const char*> known,
                 std::vector<std::string>& warnings) {
-    for (auto it = obj.begin(); it != obj.end(); ++it) {
+    for (std::size_t e = 0; e < obj.size(); ++e) {
+        const std::string_view key = obj.key(e).str();
         bool ok = false;
-        for (const char* k : known) ok = ok || it.key() == k;
-        if (!ok) warnings.push_back(printable(path.key(it.key()).str() + ": unknown key, ignored"));
+        for (const char* k : known) ok = ok || key == k;
+        if (!ok) warnings.push_back(printable(path.key(key).str() + ": unknown key, ignored"));
     }
 }
 
@@ -408,16 +550,18 @@ public:
 
     // Reads the node at `j` and its subtree; children are stored before
     // their parents. Returns the root's index.
-    std::uint32_t read(const json& j, BlobTree& tree) {
+    std::uint32_t read(const Value& j, BlobTree& tree, std::size_t expected_nodes) {
+        tree.nodes.reserve(std::min(expected_nodes, max_nodes_));
+        support_.reserve(std::min(expected_nodes, max_nodes_));
         std::vector<Frame> stack;
-        stack.push_back(Frame{&j, JsonPath("root"), 1});
+        stack.emplace_back(j, JsonPath("root"), 1);
         enter(stack.back());
         std::uint32_t last = 0;
         while (!stack.empty()) {
             Frame& f = stack.back();
             if (f.next < f.child_count) {
                 const std::size_t i = f.next++;
-                Frame child{f.single ? f.children : &(*f.children)[i],
+                Frame child{f.single ? *f.children : (*f.children)[i],
                             f.single ? f.path.key("child") : f.path.key("children").index(i), f.depth + 1};
                 stack.push_back(std::move(child));
                 enter(stack.back());
@@ -432,23 +576,22 @@ public:
 
     // Support (where f may be non-zero) of every node read, in its parent's frame.
     [[nodiscard]] const std::vector<Box>& supports() const { return support_; }
-    // The JSON path of every node read.
-    [[nodiscard]] const std::vector<JsonPath>& paths() const { return paths_; }
 
 private:
     struct Frame {
-        const json* j;
+        Frame(Value v, JsonPath p, std::size_t d) : j(v), path(std::move(p)), depth(d) {}
+        Value j;
         JsonPath path;
         std::size_t depth;
         Node node{};
-        const json* children = nullptr;  // the "children" array, or the "child" object
+        std::optional<Value> children;  // the "children" array, or the "child" object
         bool single = false;
         std::size_t child_count = 0, next = 0;
     };
 
     // Everything about a node that does not need its children.
     void enter(Frame& f) {
-        const json& j = *f.j;
+        const Value& j = f.j;
         const JsonPath& path = f.path;
         if (f.depth > max_depth_)
             fail(path, "nesting deeper than " + std::to_string(max_depth_) + " levels (the depth limit)");
@@ -459,14 +602,14 @@ private:
 
         Node& node = f.node;
         node.path = path.str();
-        if (auto it = j.find("attr"); it != j.end()) node.attr = label(*it, path.key("attr"));
+        if (auto it = j.find("attr")) node.attr = label(*it, path.key("attr"));
         if (has_prim) {
             read_primitive(j, path, node);
             return;
         }
-        const json& op = j["op"];
+        const Value& op = j.at("op");
         if (!op.is_string()) expected(path.key("op"), "a string", op);
-        const std::string name = op.get<std::string>();
+        const std::string name = std::string(op.str());
         static const std::pair<const char*, NodeKind> kOps[] = {
             {"blend", NodeKind::blend},         {"union", NodeKind::union_},
             {"intersection", NodeKind::intersection}, {"difference", NodeKind::difference},
@@ -485,10 +628,10 @@ private:
         else enter_warp(f);
     }
 
-    void read_primitive(const json& j, const JsonPath& path, Node& node) {
-        const json& prim = j["prim"];
+    void read_primitive(const Value& j, const JsonPath& path, Node& node) {
+        const Value& prim = j.at("prim");
         if (!prim.is_string()) expected(path.key("prim"), "a string", prim);
-        const std::string name = prim.get<std::string>();
+        const std::string name = std::string(prim.str());
         PrimitiveParams& p = node.prim;
         if (name == "point") {
             node.kind = NodeKind::point;
@@ -515,12 +658,12 @@ private:
             p.p2 = nonzero_vec3(require(j, path, "v", "a non-zero vector"), path.key("v"));
             const double c = glm::length(glm::cross(p.p1, p.p2));
             if (c <= 1e-9 * glm::length(p.p1) * glm::length(p.p2))
-                expected(path.key("v"), "a vector not parallel to u", j["v"]);
+                expected(path.key("v"), "a vector not parallel to u", j.at("v"));
         } else {
             expected(path.key("prim"), "one of " + join({"point", "line", "circle", "disc", "rect"}), prim);
         }
         p.radius = length(require(j, path, "radius", "a positive number"), path.key("radius"));
-        if (auto it = j.find("weight"); it != j.end()) {
+        if (auto it = j.find("weight")) {
             p.weight = number(*it, path.key("weight"));
             if (p.weight == 0.0) expected(path.key("weight"), "a finite non-zero number", *it);
             if (std::abs(p.weight) < kMinWeight || std::abs(p.weight) > kMaxWeight)
@@ -529,29 +672,29 @@ private:
     }
 
     void enter_operator(Frame& f) {
-        const json& j = *f.j;
+        const Value& j = f.j;
         Node& node = f.node;
         if (node.kind == NodeKind::ricci) {
             check_keys(j, f.path, {"op", "attr", "children", "n"}, warnings_);
-            const json& n = require(j, f.path, "n", "a positive number");
+            const Value& n = require(j, f.path, "n", "a positive number");
             node.ricci_n = positive(n, f.path.key("n"));
             if (node.ricci_n < kMinRicciN)
                 expected(f.path.key("n"), "an exponent of at least 0.05 (smaller ones overflow the blend)", n);
         } else {
             check_keys(j, f.path, {"op", "attr", "children"}, warnings_);
         }
-        const json& ch = require(j, f.path, "children", "a non-empty array of nodes");
+        const Value& ch = require(j, f.path, "children", "a non-empty array of nodes");
         const JsonPath cpath = f.path.key("children");
         if (!ch.is_array() || ch.empty()) expected(cpath, "a non-empty array of nodes", ch);
         if (ch.size() > max_nodes_)
             fail(cpath, "more than " + std::to_string(max_nodes_) + " nodes (the node limit)");
         node.children.reserve(ch.size());
-        f.children = &ch;
+        f.children = ch;
         f.child_count = ch.size();
     }
 
-    static Axis axis(const json& obj, const JsonPath& path) {
-        const json& a = require(obj, path, "axis", "\"x\", \"y\" or \"z\"");
+    static Axis axis(const Value& obj, const JsonPath& path) {
+        const Value& a = require(obj, path, "axis", "\"x\", \"y\" or \"z\"");
         if (a == "x") return Axis::x;
         if (a == "y") return Axis::y;
         if (a == "z") return Axis::z;
@@ -559,15 +702,15 @@ private:
     }
 
     void enter_warp(Frame& f) {
-        const json& j = *f.j;
+        const Value& j = f.j;
         const JsonPath& path = f.path;
         Node& node = f.node;
         WarpParams& w = node.warp;
         if (node.kind == NodeKind::transform) {
             check_keys(j, path, {"op", "attr", "child", "translate", "rotate_deg", "scale"}, warnings_);
-            if (auto it = j.find("translate"); it != j.end()) w.translate = vec3(*it, path.key("translate"));
-            if (auto it = j.find("rotate_deg"); it != j.end()) w.rotate_deg = vec3(*it, path.key("rotate_deg"));
-            if (auto it = j.find("scale"); it != j.end()) {
+            if (auto it = j.find("translate")) w.translate = vec3(*it, path.key("translate"));
+            if (auto it = j.find("rotate_deg")) w.rotate_deg = vec3(*it, path.key("rotate_deg"));
+            if (auto it = j.find("scale")) {
                 w.scale = positive(*it, path.key("scale"));
                 if (w.scale < kMinScale || w.scale > kMaxScale)
                     expected(path.key("scale"), "a scale between 1e-06 and 1e+06", *it);
@@ -579,7 +722,7 @@ private:
         }
         if (j.contains("children") && !j.contains("child"))
             fail(path, std::string("a ") + to_string(node.kind) + " takes one \"child\" object, not \"children\"");
-        f.children = &require(j, path, "child", "a node object");
+        f.children = require(j, path, "child", "a node object");
         f.single = true;
         f.child_count = 1;
     }
@@ -609,18 +752,17 @@ private:
                                              "radians, got a turn of " + fmt_number(turn) + " radians");
             }
             support = detail::warp_bounds(w, child);
-            if (!bounded_box(support))
+            if (!bounded_box(support)) {
+                const glm::dvec3 m = glm::max(glm::abs(support.lo), glm::abs(support.hi));
                 fail(f.path, "expected a " + std::string(to_string(node.kind)) +
                                  " whose image of the child's bounds stays within +-1e+07, got " +
-                                 (finite_box(support) ? "bounds out to " +
-                                                            fmt_number(std::max(glm::length(support.lo),
-                                                                                glm::length(support.hi)))
+                                 (finite_box(support) ? "bounds out to " + fmt_number(std::max({m.x, m.y, m.z}))
                                                       : std::string("bounds that overflow")));
+            }
         }
         if (tree.nodes.size() >= max_nodes_)
             fail(f.path, "more than " + std::to_string(max_nodes_) + " nodes (the node limit)");
         support_.push_back(support);
-        paths_.push_back(f.path);
         tree.nodes.push_back(std::move(node));
         return static_cast<std::uint32_t>(tree.nodes.size() - 1);
     }
@@ -628,7 +770,6 @@ private:
     std::size_t max_depth_, max_nodes_;
     std::vector<std::string>& warnings_;
     std::vector<Box> support_;
-    std::vector<JsonPath> paths_;
 };
 
 // --- Checks on the whole tree ---------------------------------------------------------
@@ -711,8 +852,10 @@ double ricci_sum(const std::vector<double>& u, double n) {
 // Checks of the whole tree: the model's bounds, the iso value against the
 // field's range, differences that remove their own base, primitives much
 // smaller than the model.
-void check_tree(const Model& m, const std::vector<JsonPath>& paths, std::vector<std::string>& warnings) {
+void check_tree(const Model& m, std::vector<std::string>& warnings) {
     const BlobTree& tree = m.tree;
+    // The JSON path of node i (as kept in the node, shortened when long).
+    auto paths = [&](std::size_t i) { return JsonPath(tree.nodes[i].path); };
     const std::size_t n = tree.nodes.size();
 
     // Upper and lower bounds of each node's field.
@@ -781,7 +924,7 @@ void check_tree(const Model& m, const std::vector<JsonPath>& paths, std::vector<
         for (std::size_t k = 1; k < node.children.size(); ++k) {
             const std::uint32_t a = node.children[0], b = node.children[k];
             if (h[a] == h[b] && same_structure(tree, a, b))
-                fail(paths[b], "expected a shape other than " + paths[a].str() +
+                fail(paths(b), "expected a shape other than " + paths(a).str() +
                                    " (subtracting a copy of the base leaves nothing)");
         }
     }
@@ -790,7 +933,7 @@ void check_tree(const Model& m, const std::vector<JsonPath>& paths, std::vector<
     const std::vector<Box> bounds = node_bounds(tree);
     const Box& world = bounds[tree.root];
     if (!bounded_box(world))
-        fail(paths[tree.root], "expected a model whose bounds stay within +-1e+07");
+        fail(paths(tree.root), "expected a model whose bounds stay within +-1e+07");
     // Scale of each node's frame relative to the model's (transforms only;
     // parents follow their children, so a reverse pass goes top-down).
     std::vector<double> scale(n, 1.0);
@@ -807,7 +950,7 @@ void check_tree(const Model& m, const std::vector<JsonPath>& paths, std::vector<
         if (!is_primitive(node.kind) || node.prim.weight <= 0.0) continue;
         const double size = 2.0 * node.prim.radius * scale[i];
         if (size < kMinLength)
-            fail(paths[i].key("radius"), "expected a radius of at least 1e-06 in the model's frame, got " +
+            fail(paths(i).key("radius"), "expected a radius of at least 1e-06 in the model's frame, got " +
                                              fmt_number(0.5 * size) + " after the transforms' scales");
         if (size < kSmallPrimitiveFraction * extent) {
             ++small_count;
@@ -816,7 +959,7 @@ void check_tree(const Model& m, const std::vector<JsonPath>& paths, std::vector<
     }
     if (smallest < n) {
         const double res = std::ceil(extent / (0.45 * smallest_size));
-        warnings.push_back(paths[smallest].str() + ": the model spans " + fmt_number(extent) +
+        warnings.push_back(paths(smallest).str() + ": the model spans " + fmt_number(extent) +
                            " but this primitive's support is only " + fmt_number(smallest_size) + " across" +
                            (small_count > 1 ? " (" + std::to_string(small_count - 1) + " more are small too)" : "") +
                            ": below --res " + fmt_number(res) +
@@ -824,31 +967,31 @@ void check_tree(const Model& m, const std::vector<JsonPath>& paths, std::vector<
     }
 }
 
-Camera read_camera(const json& j, const Box& bounds, std::vector<std::string>& warnings) {
+Camera read_camera(const Value& j, const Box& bounds, std::vector<std::string>& warnings) {
     const JsonPath path("camera");
     if (!j.is_object()) expected(path, "an object", j);
     check_keys(j, path, {"eye", "target", "up", "fov_deg", "width", "height", "orthographic", "ortho_height"},
                warnings);
     Camera cam = default_camera(bounds);
-    if (auto it = j.find("eye"); it != j.end()) cam.eye = vec3(*it, path.key("eye"));
-    if (auto it = j.find("target"); it != j.end()) cam.target = vec3(*it, path.key("target"));
-    if (auto it = j.find("up"); it != j.end()) cam.up = nonzero_vec3(*it, path.key("up"));
-    if (auto it = j.find("fov_deg"); it != j.end()) {
+    if (auto it = j.find("eye")) cam.eye = vec3(*it, path.key("eye"));
+    if (auto it = j.find("target")) cam.target = vec3(*it, path.key("target"));
+    if (auto it = j.find("up")) cam.up = nonzero_vec3(*it, path.key("up"));
+    if (auto it = j.find("fov_deg")) {
         cam.fov_deg = number(*it, path.key("fov_deg"));
         if (cam.fov_deg <= 0.0 || cam.fov_deg >= 180.0) expected(path.key("fov_deg"), "a number in (0, 180)", *it);
     }
     for (const char* key : {"width", "height"}) {
-        if (auto it = j.find(key); it != j.end()) {
-            if (!it->is_number_integer() || it->get<long long>() <= 0 || it->get<long long>() > kMaxImageSide)
+        if (auto it = j.find(key)) {
+            if (!it->is_number_integer() || it->integer() <= 0 || it->integer() > kMaxImageSide)
                 expected(path.key(key), "an integer in [1, " + std::to_string(kMaxImageSide) + "]", *it);
-            (std::string(key) == "width" ? cam.width : cam.height) = it->get<int>();
+            (std::string(key) == "width" ? cam.width : cam.height) = static_cast<int>(it->integer());
         }
     }
-    if (auto it = j.find("orthographic"); it != j.end()) {
+    if (auto it = j.find("orthographic")) {
         if (!it->is_boolean()) expected(path.key("orthographic"), "true or false", *it);
-        cam.orthographic = it->get<bool>();
+        cam.orthographic = it->boolean();
     }
-    if (auto it = j.find("ortho_height"); it != j.end()) cam.ortho_height = length(*it, path.key("ortho_height"));
+    if (auto it = j.find("ortho_height")) cam.ortho_height = length(*it, path.key("ortho_height"));
     const glm::dvec3 view = cam.target - cam.eye;
     if (glm::dot(view, view) <= 1e-24) fail(path, "expected \"eye\" and \"target\" to differ");
     if (glm::length(glm::cross(glm::normalize(view), glm::normalize(cam.up))) < 1e-6)
@@ -926,9 +1069,9 @@ LoadResult parse_model(std::string_view text, const LoadLimits& limits, std::str
     const std::size_t max_json_depth =
         max_depth > (kHuge - kJsonSlack) / kJsonLevelsPerNode ? kHuge : max_depth * kJsonLevelsPerNode + kJsonSlack;
 
-    json doc;
+    Document document;
     {
-        DocumentBuilder builder(doc, max_json_depth, max_depth);
+        DocumentBuilder builder(document, max_json_depth, max_depth);
         bool ok = false;
         try {
             ok = json::sax_parse(text, &builder);
@@ -938,38 +1081,42 @@ LoadResult parse_model(std::string_view text, const LoadLimits& limits, std::str
             fail_model(std::string("invalid JSON: ") + e.what());
         }
         if (!ok) fail_model(builder.message().empty() ? "invalid JSON" : builder.message());
+        builder.finish();
     }
+    const Value doc(document, document.root);
 
     if (!doc.is_object()) fail_model("expected a JSON object at the top level, got " + describe(doc));
-    for (auto it = doc.begin(); it != doc.end(); ++it) {
-        const std::string& k = it.key();
+    for (std::size_t e = 0; e < doc.size(); ++e) {
+        const std::string k(doc.key(e).str());
         if (k != "name" && k != "iso" && k != "root" && k != "camera" && k != "lights")
             result.warnings.push_back(printable(k + ": unknown key, ignored"));
     }
 
     Model& m = result.model;
     m.name = std::move(default_name);
-    if (auto it = doc.find("name"); it != doc.end()) m.name = label(*it, JsonPath("name"));
-    if (auto it = doc.find("iso"); it != doc.end()) m.iso = positive(*it, JsonPath("iso"));
+    if (auto it = doc.find("name")) m.name = label(*it, JsonPath("name"));
+    if (auto it = doc.find("iso")) m.iso = positive(*it, JsonPath("iso"));
     auto root = doc.find("root");
-    if (root == doc.end()) fail_model("missing key \"root\" (expected the BlobTree's root node)");
+    if (!root) fail_model("missing key \"root\" (expected the BlobTree's root node)");
     TreeReader reader(max_depth, max_nodes, result.warnings);
-    m.tree.root = reader.read(*root, m.tree);
-    check_tree(m, reader.paths(), result.warnings);
+    std::size_t objects = 0;  // an upper bound of the node count, to reserve for
+    for (const Document::Item& it : document.items) objects += it.type == Document::Type::object;
+    m.tree.root = reader.read(*root, m.tree, objects);
+    check_tree(m, result.warnings);
 
     const Box bounds = node_bounds(m.tree)[m.tree.root];
-    if (auto it = doc.find("camera"); it != doc.end()) {
+    if (auto it = doc.find("camera")) {
         m.camera = read_camera(*it, bounds, result.warnings);
         m.camera_given = true;
     } else {
         m.camera = default_camera(bounds);
     }
-    if (auto it = doc.find("lights"); it != doc.end()) {
+    if (auto it = doc.find("lights")) {
         if (!it->is_array() || it->size() > kMaxLights)
             expected(JsonPath("lights"), "an array of at most " + std::to_string(kMaxLights) + " lights", *it);
         for (std::size_t i = 0; i < it->size(); ++i) {
             const JsonPath path = JsonPath("lights").index(i);
-            const json& l = (*it)[i];
+            const Value& l = (*it)[i];
             if (!l.is_object()) expected(path, "an object with \"position\"", l);
             check_keys(l, path, {"position"}, result.warnings);
             m.lights.push_back(

@@ -15,7 +15,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
+#include <cmath>
 #include <filesystem>
+#include <limits>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -594,4 +596,272 @@ TEST_CASE("models/pear.json: the stalk joins the body and the bite cuts into it"
     CHECK(ev.value({0.75, -0.3, 0.4}) < iso);
     CHECK(ev.value({-0.75, -0.3, -0.4}) > iso);
     CHECK(ev.attribute({0.75, -0.3, 0.4}).label == "bite");
+}
+
+// ---------------------------------------------------------------------------
+// Hostile input: deep and wide trees, huge limits, duplicate keys, bytes that
+// must not reach a terminal, numbers whose effect is degenerate.
+
+namespace {
+
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+constexpr double kSlowdown = 8.0;  // sanitizer builds
+#else
+constexpr double kSlowdown = 1.0;
+#endif
+
+template <typename F>
+double seconds_of(F&& f) {
+    const auto start = std::chrono::steady_clock::now();
+    f();
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+// Every byte of a message a terminal shows as text: no control bytes.
+bool printable_line(const std::string& s) {
+    for (const char c : s)
+        if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) return false;
+    return true;
+}
+
+}  // namespace
+
+TEST_CASE("parse_model reads deep trees under a raised depth limit without recursion") {
+    SECTION("100 000 nested blends") {
+        const std::string text = nested_blends(100'000);
+        field::LoadResult loaded;
+        const double s = seconds_of([&] { loaded = field::parse_model(text, LoadLimits{.max_depth = 100'000}); });
+        CAPTURE(s);
+        CHECK(s < 10.0 * kSlowdown);
+        CHECK(loaded.model.tree.nodes.size() == 100'000);
+        CHECK(loaded.model.tree.depth() == 100'000);
+        // The paths kept for messages stay short whatever the depth.
+        std::size_t longest = 0;
+        for (const auto& n : loaded.model.tree.nodes) longest = std::max(longest, n.path.size());
+        CHECK(longest <= 160);
+        CHECK(loaded.model.tree.nodes.front().path.find("...") != std::string::npos);
+        // One level fewer allowed: the deepest node is named.
+        const std::string what = model_error(text, LoadLimits{.max_depth = 99'999});
+        CHECK(what.size() < 260);
+        CHECK_THAT(what, Catch::Matchers::EndsWith("children[0]: nesting deeper than 99999 levels (the depth limit)"));
+    }
+    SECTION("20 000 nested transforms and the CLI's --max-depth") {
+        std::string text = R"({"root": )";
+        for (int i = 1; i < 20'000; ++i) text += R"({"op": "transform", "translate": [1e-4, 0, 0], "child": )";
+        text += kPoint + std::string(20'000 - 1, '}') + "}";
+        const auto loaded = field::parse_model(text, LoadLimits{.max_depth = 20'000});
+        CHECK(loaded.model.tree.depth() == 20'000);
+        const field::Field f(loaded.model);
+        CHECK(f.primitive_count() == 1);
+        const fs::path file = write_file("deep_transforms.json", text);
+        const CliRun r = run_info(file, "--max-depth 20000");
+        CHECK(r.status == 0);
+        CHECK(r.err.empty());
+        CHECK_THAT(r.out, Catch::Matchers::Contains("depth: 20000"));
+    }
+}
+
+TEST_CASE("limits beyond what the loader can represent are clamped, not wrapped") {
+    const std::string text = nested_blends(300);
+    SECTION("in the library") {
+        constexpr std::size_t kMax = std::numeric_limits<std::size_t>::max();
+        const auto loaded = field::parse_model(text, LoadLimits{.max_depth = kMax, .max_nodes = kMax});
+        CHECK(loaded.model.tree.depth() == 300);
+        CHECK_NOTHROW(field::parse_model(text, LoadLimits{.max_depth = kMax / 2 + 1}));
+    }
+    SECTION("through the CLI") {
+        const fs::path file = write_file("deep300.json", text);
+        for (const char* limit : {"9223372036854775808", "18446744073709551615", "9223372036854775804"}) {
+            CAPTURE(limit);
+            const CliRun r = run_info(file, std::string("--max-depth ") + limit);
+            CHECK(r.status == 0);
+            CHECK(r.err.empty());
+            CHECK_THAT(r.out, Catch::Matchers::Contains("depth: 300"));
+        }
+    }
+}
+
+TEST_CASE("parse_model takes time linear in the number of siblings") {
+    // nlohmann's DOM builder with a depth callback rescans the siblings at
+    // the end of every object: 100 000 children took seconds, a million
+    // minutes.
+    const std::string text = wide_blend(300'000);
+    field::LoadResult loaded;
+    const double s = seconds_of([&] { loaded = field::parse_model(text); });
+    CAPTURE(s);
+    CHECK(loaded.model.tree.nodes.size() == 300'001);
+    CHECK(s < 10.0 * kSlowdown);
+}
+
+TEST_CASE("parse_model rejects duplicate keys, naming the path") {
+    std::string many = R"({"root": {"prim": "point", "center": [0, 0, 0], "radius": 1)";
+    for (int i = 0; i < 40; ++i) many += ", \"k" + std::to_string(i) + "\": 0";
+    many += R"(, "k17": 1}})";
+    check_cases({
+        {"at the top level", R"({"iso": 0.5, "iso": 0.6, "root": )" + kPoint + "}",
+         "iso: duplicate key (expected each key once per object)"},
+        {"in a node", with_root(R"({"op": "blend", "children": [)" + kPoint +
+                                R"(, {"prim": "point", "center": [1, 0, 0], "radius": 1, "radius": 2}]})"),
+         "root.children[1].radius: duplicate key (expected each key once per object)"},
+        {"in the camera", R"({"root": )" + kPoint + R"(, "camera": {"eye": [0, 0, 5], "eye": [0, 0, 6]}})",
+         "camera.eye: duplicate key (expected each key once per object)"},
+        {"in a light", R"({"root": )" + kPoint + R"(, "lights": [{"position": [1, 2, 3], "position": [1, 2, 3]}]})",
+         "lights[0].position: duplicate key (expected each key once per object)"},
+        {"among many unknown keys", many, "root.k17: duplicate key (expected each key once per object)"},
+    });
+}
+
+TEST_CASE("bytes from the file are escaped in messages and warnings") {
+    SECTION("invalid UTF-8 in the JSON text") {
+        const std::string text = "{\"name\": \"\xff\xfe\", \"root\": " + kPoint + "}";
+        const std::string what = model_error(text);
+        CHECK(printable_line(what));
+        CHECK_THAT(what, Catch::Matchers::StartsWith("invalid JSON: parse error at line 1, column 11"));
+        CHECK_THAT(what, Catch::Matchers::Contains("ill-formed UTF-8 byte; last read: '\"\\xff'"));
+        check_cli(write_file("bad_utf8.json", text), "last read: '\"\\xff'");
+    }
+    SECTION("a raw control character and an escape sequence outside strings") {
+        const std::string text = "{\"root\": \x1b[2J}";
+        const std::string what = model_error(text);
+        CHECK(printable_line(what));
+        CHECK_THAT(what, Catch::Matchers::Contains("last read: '\"root\": <U+001B>'"));
+    }
+    SECTION("an unknown key holding an escape sequence is warned about escaped") {
+        const auto loaded = field::parse_model(
+            R"({"root": {"prim": "point", "center": [0, 0, 0], "radius": 1, "\u001b[31mred\u0085": 1}})");
+        REQUIRE(loaded.warnings.size() == 1);
+        CHECK(loaded.warnings[0] == "root.\\x1b[31mred\\u0085: unknown key, ignored");
+        const CliRun r = run_info(write_file("escape_key.json", R"({"root": {"prim": "point", "center": [0, 0, 0], )"
+                                                                R"("radius": 1, "\u001b[31mred": 1}})"));
+        CHECK(r.status == 0);
+        REQUIRE(r.err.size() == 1);
+        CHECK(printable_line(r.err[0]));
+    }
+    SECTION("names and labels with control characters are refused") {
+        check_cases({
+            {"attr", with_root(R"({"prim": "point", "center": [0, 0, 0], "radius": 1, "attr": "a\u001b[2J"})"),
+             R"(root.attr: expected a string without control characters, got "a\u001b[2J")"},
+            {"name with a C1 control", R"({"name": "x\u009by", "root": )" + kPoint + "}",
+             "name: expected a string without control characters, got \"x\\u009by\""},
+        });
+    }
+    SECTION("printable keeps valid UTF-8 and escapes the rest") {
+        CHECK(field::printable("poire \xc3\xa9t\xc3\xa9") == "poire \xc3\xa9t\xc3\xa9");
+        CHECK(field::printable(std::string("a\0b\x7f\n", 5)) == "a\\x00b\\x7f\\x0a");
+        CHECK(field::printable("\xc0\xaf \xed\xa0\x80 \xf4\x90\x80\x80") ==
+              "\\xc0\\xaf \\xed\\xa0\\x80 \\xf4\\x90\\x80\\x80");  // overlong, surrogate, > U+10FFFF
+        CHECK(field::printable("\xc2\x9b") == "\\u009b");
+        CHECK(field::printable("\xe2\x82") == "\\xe2\\x82");  // truncated sequence
+    }
+}
+
+TEST_CASE("parse_model rejects numbers whose effect is degenerate") {
+    const std::string two_points = R"({"op": "blend", "children": [{"prim": "point", "center": [-0.5, 0, 0], "radius": 1},
+                                      {"prim": "point", "center": [0.5, 0, 0], "radius": 1}]})";
+    check_cases({
+        {"a transform scale whose bounds would overflow",
+         with_root(R"({"op": "transform", "scale": 1e155, "child": )" + kPoint + "}"),
+         "root.scale: expected a scale between 1e-06 and 1e+06, got 1e+155"},
+        {"nested transforms whose bounds leave the supported range",
+         with_root(R"({"op": "transform", "scale": 1000, "child": {"op": "transform", "scale": 1e5, "child": )" +
+                   kPoint + "}}"),
+         "root: expected a transform whose image of the child's bounds stays within +-1e+07, got bounds out to "
+         "1e+08"},
+        {"nested transforms that shrink a primitive below the smallest length",
+         with_root(R"({"op": "transform", "scale": 1e-4, "child": {"op": "transform", "scale": 1e-4, "child": )" +
+                   kPoint + "}}"),
+         "root.child.child.radius: expected a radius of at least 1e-06 in the model's frame, got 1e-08 after the "
+         "transforms' scales"},
+        {"a blend weight of 1e308",
+         with_root(R"({"prim": "point", "center": [0, 0, 0], "radius": 1, "weight": 1e308})"),
+         "root.weight: expected a weight of magnitude between 1e-06 and 1e+06, got 1e+308"},
+        {"a tiny weight", with_root(R"({"prim": "point", "center": [0, 0, 0], "radius": 1, "weight": -1e-9})"),
+         "root.weight: expected a weight of magnitude between 1e-06 and 1e+06, got -1e-09"},
+        {"a ricci exponent that overflows", with_root(R"({"op": "ricci", "n": 0.01, "children": [)" + kPoint + "]}"),
+         "root.n: expected an exponent of at least 0.05 (smaller ones overflow the blend), got 0.01"},
+        {"iso equal to the field's maximum", R"({"iso": 1, "root": )" + kPoint + "}",
+         "iso: expected a number below 1, the most the field can reach, got 1 (there would be no surface)"},
+        {"iso of 1e9", R"({"iso": 1e9, "root": )" + two_points + "}",
+         "iso: expected a number below 2, the most the field can reach, got 1e+09 (there would be no surface)"},
+        {"only negative weights",
+         with_root(R"({"prim": "point", "center": [0, 0, 0], "radius": 1, "weight": -1})"),
+         "iso: expected a number below 0, the most the field can reach, got 0.5 (there would be no surface)"},
+        {"the difference of identical shapes",
+         with_root(R"({"op": "difference", "children": [)" + two_points + ", " + two_points + "]}"),
+         "root.children[1]: expected a shape other than root.children[0] (subtracting a copy of the base leaves "
+         "nothing)"},
+        {"a twist of 1e300 radians per unit",
+         with_root(R"({"op": "twist", "axis": "y", "rate": 1e300, "child": )" + kPoint + "}"),
+         "root.rate: expected a rate that turns the child's bounds by at most 1000 radians, got a turn of 1e+300 "
+         "radians"},
+        {"a taper that blows the bounds up",
+         with_root(R"({"op": "taper", "axis": "x", "rate": 1e300, "child": )"
+                   R"({"prim": "point", "center": [2, 0, 0], "radius": 1}})"),
+         "root: expected a taper whose image of the child's bounds stays within +-1e+07, got bounds out to 3e+300"},
+        {"an orthographic height of 1e300", R"({"root": )" + kPoint + R"(, "camera": {"ortho_height": 1e300}})",
+         "camera.ortho_height: expected a length between 1e-06 and 1e+06, got 1e+300"},
+    });
+}
+
+TEST_CASE("parse_model warns about numbers whose effect is questionable") {
+    auto warnings_of = [](const std::string& text) { return field::parse_model(text).warnings; };
+    const std::string two_points = R"({"op": "blend", "children": [{"prim": "point", "center": [-0.5, 0, 0], "radius": 1},
+                                      {"prim": "point", "center": [0.5, 0, 0], "radius": 1}]})";
+    SECTION("iso above every weight") {
+        const auto w = warnings_of(R"({"iso": 1.5, "root": )" + two_points + "}");
+        REQUIRE(w.size() == 1);
+        CHECK(w[0] == "iso: 1.5 is not below the largest primitive weight (1): the surface is only where blended "
+                      "fields add up past it, and may be empty");
+        const CliRun r = run_info(write_file("iso15.json", R"({"iso": 1.5, "root": )" + two_points + "}"));
+        CHECK(r.status == 0);
+        REQUIRE(r.err.size() == 1);
+        CHECK_THAT(r.err[0], Catch::Matchers::Contains(w[0]));
+    }
+    SECTION("iso near 0") {
+        const auto w = warnings_of(R"({"iso": 0.001, "root": )" + kPoint + "}");
+        REQUIRE(w.size() == 1);
+        CHECK(w[0] == "iso: 0.001 is below 1% of the largest primitive weight (1): the surface lies where the field "
+                      "flattens out at the edge of the primitives' supports, and lines there may be lost");
+    }
+    SECTION("primitives far apart") {
+        const auto w = warnings_of(R"({"root": {"op": "union", "children": [
+            {"prim": "point", "center": [-1e5, 0, 0], "radius": 1},
+            {"prim": "point", "center": [1e5, 0, 0], "radius": 1}]}})");
+        REQUIRE(w.size() == 1);
+        CHECK(w[0] == "root.children[0]: the model spans 200002 but this primitive's support is only 2 across (1 more "
+                      "are small too): below --res 222225 its surface is smaller than a voxel and may not be drawn");
+    }
+    SECTION("none for the usual values") {
+        CHECK(warnings_of(with_root(two_points)).empty());
+        CHECK(warnings_of(R"({"iso": 0.9, "root": )" + two_points + "}").empty());
+    }
+}
+
+TEST_CASE("a ricci blend with a huge exponent is a union, not zero") {
+    const auto loaded = field::parse_model(with_root(R"({"op": "ricci", "n": 1e300, "children": [
+        {"prim": "point", "center": [-0.3, 0, 0], "radius": 1},
+        {"prim": "point", "center": [0.3, 0, 0], "radius": 1}]})"));
+    CHECK(loaded.warnings.empty());
+    const field::Field f(loaded.model);
+    field::Evaluator ev(f);
+    for (const glm::dvec3 p : {glm::dvec3(0.0), glm::dvec3(0.4, 0.1, 0.0), glm::dvec3(-0.5, 0.3, 0.2)}) {
+        CAPTURE(p.x, p.y, p.z);
+        auto kernel = [](double d2) { return std::pow(1.0 - d2, 3.0); };
+        const double a = kernel(glm::dot(p - glm::dvec3(-0.3, 0, 0), p - glm::dvec3(-0.3, 0, 0)));
+        const double b = kernel(glm::dot(p - glm::dvec3(0.3, 0, 0), p - glm::dvec3(0.3, 0, 0)));
+        const field::Sample s = ev.sample(p);
+        CHECK(s.value == Approx(std::max(a, b)).epsilon(1e-12));
+        CHECK(std::isfinite(glm::length(s.gradient)));
+    }
+}
+
+TEST_CASE("Field refuses a tree built in code whose bounds are not finite") {
+    field::Model m;
+    m.tree.nodes.resize(2);
+    m.tree.nodes[0].kind = field::NodeKind::point;
+    m.tree.nodes[1].kind = field::NodeKind::transform;
+    m.tree.nodes[1].warp.scale = 1e300;
+    m.tree.nodes[1].children = {0};
+    m.tree.root = 1;
+    CHECK_THROWS_AS(field::Field(m), std::invalid_argument);
 }

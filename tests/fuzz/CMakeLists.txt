@@ -1,0 +1,17 @@
+# libFuzzer harnesses (clang only), built by scripts/fuzz in their own build
+# folder with -DSMARTICLES_FUZZ=ON, SMARTICLES_SANITIZE=address and the
+# libraries instrumented for coverage (-fsanitize=fuzzer-no-link).
+if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  message(FATAL_ERROR "SMARTICLES_FUZZ needs clang (libFuzzer), not ${CMAKE_CXX_COMPILER_ID}")
+endif()
+
+function(smarticles_add_fuzzer name)
+  cmake_parse_arguments(F "" "" "LIBS" ${ARGN})
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE ${F_LIBS})
+  target_compile_options(${name} PRIVATE ${SMARTICLES_WARNINGS} -fsanitize=fuzzer)
+  target_link_options(${name} PRIVATE -fsanitize=fuzzer)
+endfunction()
+
+smarticles_add_fuzzer(fuzz_loader LIBS smarticles::field)
+smarticles_add_fuzzer(fuzz_render LIBS smarticles::engine)
