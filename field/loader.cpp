@@ -28,6 +28,11 @@ namespace {
 // "children" array.
 constexpr std::size_t kJsonLevelsPerNode = 2;
 constexpr std::size_t kJsonSlack = 8;
+// JSON values (keys included) allowed per node of the node limit, plus some
+// for the camera, the lights and unknown keys: a rect, the largest node,
+// takes 25.
+constexpr std::size_t kJsonValuesPerNode = 32;
+constexpr std::size_t kJsonValuesSlack = 1u << 16;
 constexpr std::size_t kMaxLights = 64;
 constexpr int kMaxImageSide = 16384;
 // Lengths (radii, coordinates) outside this range lose the kernel to
@@ -229,8 +234,9 @@ class DocumentBuilder {
 public:
     using Item = Document::Item;
     using Type = Document::Type;
-    DocumentBuilder(Document& doc, std::size_t max_depth, std::size_t blob_depth)
-        : doc_(doc), max_depth_(max_depth), blob_depth_(blob_depth) {}
+    DocumentBuilder(Document& doc, std::size_t max_depth, std::size_t blob_depth, std::size_t max_values,
+                    std::size_t max_nodes)
+        : doc_(doc), max_depth_(max_depth), blob_depth_(blob_depth), max_values_(max_values), max_nodes_(max_nodes) {}
 
     bool null() { return push(Item{}); }
     bool boolean(bool v) {
@@ -337,7 +343,14 @@ private:
         return !l.keys->insert(k).second;
     }
 
+    bool count_value() {
+        if (++values_ <= max_values_) return true;
+        return error("invalid JSON: more than " + std::to_string(max_values_) + " values (the limit for " +
+                     std::to_string(max_nodes_) + " nodes)");
+    }
+
     bool push(const Item& it) {
+        if (!count_value()) return false;
         pending_.push_back(it);
         return true;
     }
@@ -346,6 +359,7 @@ private:
         if (open_.size() + 1 > max_depth_)
             return error("invalid JSON: nesting deeper than " + std::to_string(max_depth_) +
                          " levels (the limit for " + std::to_string(blob_depth_) + " BlobTree levels)");
+        if (!count_value()) return false;
         open_.push_back(Level{t, pending_.size(), nullptr});
         return true;
     }
@@ -384,7 +398,8 @@ private:
     }
 
     Document& doc_;
-    std::size_t max_depth_, blob_depth_;
+    std::size_t max_depth_, blob_depth_, max_values_, max_nodes_;
+    std::size_t values_ = 0;
     std::vector<Level> open_;
     std::vector<Item> pending_;
     std::string message_;
@@ -594,7 +609,8 @@ private:
         const Value& j = f.j;
         const JsonPath& path = f.path;
         if (f.depth > max_depth_)
-            fail(path, "nesting deeper than " + std::to_string(max_depth_) + " levels (the depth limit)");
+            fail(path, "nesting deeper than " + std::to_string(max_depth_) + (max_depth_ == 1 ? " level" : " levels") +
+                           " (the depth limit)");
         if (!j.is_object()) expected(path, "a node object with \"prim\" or \"op\"", j);
         const bool has_prim = j.contains("prim"), has_op = j.contains("op");
         if (has_prim && has_op) fail(path, "expected either \"prim\" or \"op\", not both");
@@ -1064,14 +1080,17 @@ LoadResult parse_model(std::string_view text, const LoadLimits& limits, std::str
     // Limits beyond what can be represented are clamped: node indices are
     // 32-bit, and the JSON depth count saturates.
     const std::size_t max_nodes = std::min<std::size_t>(limits.max_nodes, std::numeric_limits<std::uint32_t>::max());
-    const std::size_t max_depth = std::max<std::size_t>(limits.max_depth, 1);
+    const std::size_t max_depth = limits.max_depth;
+    // JSON values (keys included), so that memory follows the node limit
+    // whatever the file holds besides nodes.
+    const std::size_t max_values = max_nodes * kJsonValuesPerNode + kJsonValuesSlack;
     constexpr std::size_t kHuge = std::numeric_limits<std::size_t>::max();
     const std::size_t max_json_depth =
         max_depth > (kHuge - kJsonSlack) / kJsonLevelsPerNode ? kHuge : max_depth * kJsonLevelsPerNode + kJsonSlack;
 
     Document document;
     {
-        DocumentBuilder builder(document, max_json_depth, max_depth);
+        DocumentBuilder builder(document, max_json_depth, max_depth, max_values, max_nodes);
         bool ok = false;
         try {
             ok = json::sax_parse(text, &builder);

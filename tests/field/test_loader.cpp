@@ -865,3 +865,23 @@ TEST_CASE("Field refuses a tree built in code whose bounds are not finite") {
     m.tree.root = 1;
     CHECK_THROWS_AS(field::Field(m), std::invalid_argument);
 }
+
+TEST_CASE("the JSON values a file may hold follow the node limit") {
+    // Memory follows the limits whatever the file holds besides nodes: 32
+    // values per node of the limit plus 65 536.
+    std::string junk = R"({"root": )" + kPoint + R"(, "junk": [0)";
+    for (int i = 0; i < 70'000; ++i) junk += ",0";
+    junk += "]}";
+    check_rejected({"", junk, "invalid JSON: more than 65856 values (the limit for 10 nodes)"},
+                   LoadLimits{.max_nodes = 10}, "--max-nodes 10");
+    const auto loaded = field::parse_model(junk);  // within the default limit: ignored with a warning
+    CHECK(loaded.warnings == std::vector<std::string>{"junk: unknown key, ignored"});
+}
+
+TEST_CASE("a depth limit of 0 or 1 is honoured as given") {
+    CHECK(model_error(with_root(kPoint), LoadLimits{.max_depth = 0}) ==
+          "root: nesting deeper than 0 levels (the depth limit)");
+    CHECK(model_error(nested_blends(2), LoadLimits{.max_depth = 1}) ==
+          "root.children[0]: nesting deeper than 1 level (the depth limit)");
+    CHECK_NOTHROW(field::parse_model(with_root(kPoint), LoadLimits{.max_depth = 1}));
+}
