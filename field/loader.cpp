@@ -53,6 +53,9 @@ constexpr double kMaxTwistRadians = 1000.0;
 // kernel flattens out; a primitive whose support is smaller than this
 // fraction of the model's extent is smaller than a voxel at coarse resolutions.
 constexpr double kLowIsoFraction = 0.01;
+// Below this fraction of the largest weight the kernel is too flat at the
+// surface (|∇f| ~ iso^(2/3)) for the polygoniser and the trackers.
+constexpr double kMinIsoFraction = 1e-7;
 constexpr double kSmallPrimitiveFraction = 1.0 / (0.45 * 40.0);  // smaller than a voxel at --res 40
 
 // --- Escaping -------------------------------------------------------------
@@ -197,6 +200,7 @@ public:
                        : static_cast<long long>(item().u);
         return 0;
     }
+    [[nodiscard]] std::uint64_t unsigned_integer() const { return item().u; }
     [[nodiscard]] bool boolean() const { return item().b; }
     [[nodiscard]] std::string_view str() const {
         return is_string() ? std::string_view(d_->chars).substr(item().first, item().count) : std::string_view();
@@ -434,7 +438,7 @@ void describe_into(const Value& j, std::string& out, std::size_t max_len) {
         break;
     case Value::Type::floating: out += json(j.number()).dump(); break;
     case Value::Type::integer: out += std::to_string(j.integer()); break;
-    case Value::Type::unsigned_: out += json(static_cast<std::uint64_t>(j.number())).dump(); break;
+    case Value::Type::unsigned_: out += std::to_string(j.unsigned_integer()); break;
     case Value::Type::string: out += json(std::string(j.str())).dump(); break;
     case Value::Type::boolean: out += j.boolean() ? "true" : "false"; break;
     case Value::Type::null: out += "null"; break;
@@ -922,6 +926,10 @@ void check_tree(const Model& m, std::vector<std::string>& warnings) {
     if (m.iso >= top)
         fail_model("iso: expected a number below " + fmt_number(top) +
                    ", the most the field can reach, got " + fmt_number(m.iso) + " (there would be no surface)");
+    if (m.iso < kMinIsoFraction * max_weight)
+        fail_model("iso: expected a number of at least " + fmt_number(kMinIsoFraction * max_weight) +
+                   " (1e-07 times the largest primitive weight), got " + fmt_number(m.iso) +
+                   " (the field is too flat there to find the surface)");
     if (m.iso >= max_weight)
         warnings.push_back("iso: " + fmt_number(m.iso) + " is not below the largest primitive weight (" +
                            fmt_number(max_weight) +
@@ -930,7 +938,7 @@ void check_tree(const Model& m, std::vector<std::string>& warnings) {
         warnings.push_back("iso: " + fmt_number(m.iso) + " is below 1% of the largest primitive weight (" +
                            fmt_number(max_weight) +
                            "): the surface lies where the field flattens out at the edge of the primitives' "
-                           "supports, and lines there may be lost");
+                           "supports, and lines there may be lost or broken up");
 
     // A difference that removes a copy of its own base is empty.
     const std::vector<std::uint64_t> h = structure_hashes(tree);

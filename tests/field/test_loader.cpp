@@ -781,6 +781,9 @@ TEST_CASE("parse_model rejects numbers whose effect is degenerate") {
          "root.n: expected an exponent of at least 0.05 (smaller ones overflow the blend), got 0.01"},
         {"iso equal to the field's maximum", R"({"iso": 1, "root": )" + kPoint + "}",
          "iso: expected a number below 1, the most the field can reach, got 1 (there would be no surface)"},
+        {"iso of 1e-9", R"({"iso": 1e-9, "root": )" + kPoint + "}",
+         "iso: expected a number of at least 1e-07 (1e-07 times the largest primitive weight), got 1e-09 (the field "
+         "is too flat there to find the surface)"},
         {"iso of 1e9", R"({"iso": 1e9, "root": )" + two_points + "}",
          "iso: expected a number below 2, the most the field can reach, got 1e+09 (there would be no surface)"},
         {"only negative weights",
@@ -798,6 +801,8 @@ TEST_CASE("parse_model rejects numbers whose effect is degenerate") {
          with_root(R"({"op": "taper", "axis": "x", "rate": 1e300, "child": )"
                    R"({"prim": "point", "center": [2, 0, 0], "radius": 1}})"),
          "root: expected a taper whose image of the child's bounds stays within +-1e+07, got bounds out to 3e+300"},
+        {"a width beyond 64-bit integers", R"({"root": )" + kPoint + R"(, "camera": {"width": 18446744073709551615}})",
+         "camera.width: expected an integer in [1, 16384], got 18446744073709551615"},
         {"an orthographic height of 1e300", R"({"root": )" + kPoint + R"(, "camera": {"ortho_height": 1e300}})",
          "camera.ortho_height: expected a length between 1e-06 and 1e+06, got 1e+300"},
     });
@@ -821,7 +826,7 @@ TEST_CASE("parse_model warns about numbers whose effect is questionable") {
         const auto w = warnings_of(R"({"iso": 0.001, "root": )" + kPoint + "}");
         REQUIRE(w.size() == 1);
         CHECK(w[0] == "iso: 0.001 is below 1% of the largest primitive weight (1): the surface lies where the field "
-                      "flattens out at the edge of the primitives' supports, and lines there may be lost");
+                      "flattens out at the edge of the primitives' supports, and lines there may be lost or broken up");
     }
     SECTION("primitives far apart") {
         const auto w = warnings_of(R"({"root": {"op": "union", "children": [
