@@ -34,6 +34,7 @@ constexpr std::size_t kJsonSlack = 8;
 constexpr std::size_t kJsonValuesPerNode = 32;
 constexpr std::size_t kJsonValuesSlack = 1u << 16;
 constexpr std::size_t kMaxLights = 64;
+constexpr std::size_t kMaxWarnings = 100;  // more are counted, not listed
 constexpr int kMaxImageSide = 16384;
 // Lengths (radii, coordinates) outside this range lose the kernel to
 // underflow or the float BVH to rounding: refused with a clear message.
@@ -1151,6 +1152,11 @@ LoadResult parse_model(std::string_view text, const LoadLimits& limits, std::str
         }
     }
     if (m.lights.empty()) m.lights.push_back(default_light(m.camera));
+    if (result.warnings.size() > kMaxWarnings) {
+        const std::size_t more = result.warnings.size() - kMaxWarnings;
+        result.warnings.resize(kMaxWarnings);
+        result.warnings.push_back(std::to_string(more) + " more warnings not shown");
+    }
     return result;
 }
 

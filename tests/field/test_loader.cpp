@@ -890,3 +890,14 @@ TEST_CASE("a depth limit of 0 or 1 is honoured as given") {
           "root.children[0]: nesting deeper than 1 level (the depth limit)");
     CHECK_NOTHROW(field::parse_model(with_root(kPoint), LoadLimits{.max_depth = 1}));
 }
+
+TEST_CASE("at most 100 warnings are listed, the rest counted") {
+    std::string text = R"({"root": {"prim": "point", "center": [0, 0, 0], "radius": 1)";
+    for (int i = 0; i < 250; ++i) text += ", \"k" + std::to_string(i) + "\": 0";
+    text += "}}";
+    const auto loaded = field::parse_model(text);
+    REQUIRE(loaded.warnings.size() == 101);
+    CHECK(loaded.warnings[0] == "root.k0: unknown key, ignored");
+    CHECK(loaded.warnings[99] == "root.k99: unknown key, ignored");
+    CHECK(loaded.warnings[100] == "150 more warnings not shown");
+}
