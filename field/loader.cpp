@@ -376,6 +376,9 @@ private:
         Item c;
         c.type = l.type;
         const std::size_t n = pending_.size() - l.start;
+        if (n / 2 > std::numeric_limits<std::uint32_t>::max() ||
+            (l.type == Type::array && n > std::numeric_limits<std::uint32_t>::max()))
+            return error("invalid JSON: a container of more than 4294967295 elements");
         c.count = static_cast<std::uint32_t>(l.type == Type::object ? n / 2 : n);
         c.first = doc_.items.size();
         doc_.items.insert(doc_.items.end(), pending_.begin() + static_cast<std::ptrdiff_t>(l.start), pending_.end());
