@@ -99,18 +99,9 @@ TEST_CASE("concurrent runs on one shared Field and on Fields of their own give t
         CHECK(results[t].stats.voxels == alone[m].stats.voxels);
         CHECK(results[t].stats.tasks == alone[m].stats.tasks);
         CHECK(results[t].stats.steps == alone[m].stats.steps);
-        if (own) {
-            // A Field of its own counts only this run's evaluations.
-            CHECK(results[t].stats.field_evals == alone[m].stats.field_evals);
-        } else {
-            // Each run's own statistics: field_evals counts this run's
-            // evaluations only (SPEC §5.1). Today it is the difference of
-            // the shared Field's global counter, which the concurrent runs
-            // on the same Field inflate; enable this once the engine counts
-            // evaluations per run.
-            // CHECK(results[t].stats.field_evals == alone[m].stats.field_evals);
-            CHECK(results[t].stats.field_evals >= alone[m].stats.field_evals);
-        }
+        // Each run counts its own evaluations, on a Field of its own or on
+        // one it shares with the other runs.
+        CHECK(results[t].stats.field_evals == alone[m].stats.field_evals);
     }
 }
 
