@@ -128,8 +128,9 @@ TEST_CASE("Model::parse") {
         const Error e = error_of([] {
             (void)Model::parse(R"({"root": {"prim": "point", "center": [0,0,0], "radius": 1, "weight": -1}})");
         });
-        CHECK(e.json_path() == "root");
-        CHECK(e.message() == "the model has no surface (its field is never positive)");
+        // The loader refuses an iso the field can never reach, at "iso".
+        CHECK(e.json_path() == "iso");
+        CHECK_THAT(e.message(), Catch::Matchers::Contains("there would be no surface"));
     }
     SECTION("limits") {
         LoadLimits limits;

@@ -104,9 +104,9 @@ TEST_CASE("priorities follow the work: a voxel worked on falls back in the task 
     // Two neighbouring voxels, the first with more workload (ψᶜ 1 against 0.75).
     blackboard::Blackboard board(field::Box{{0, 0, 0}, {10, 10, 10}}, {64, 10});
     const blackboard::VoxelKey a{2, 2, 2}, b{3, 2, 2};
-    for (const auto& [k, inside] : {std::pair{a, 4}, std::pair{b, 3}})
-        board.update(k, [&](blackboard::Voxel& v) {
-            v.corners_inside = inside;
+    for (const auto& voxel : {std::pair{a, 4}, std::pair{b, 3}})
+        board.update(voxel.first, [&](blackboard::Voxel& v) {
+            v.corners_inside = voxel.second;
             v.priority.theta = 0.5;
         });
     const std::vector<blackboard::VoxelKey> keys = board.keys();

@@ -669,14 +669,17 @@ TEST_CASE("limits beyond what the loader can represent are clamped, not wrapped"
         CHECK(loaded.model.tree.depth() == 300);
         CHECK_NOTHROW(field::parse_model(text, LoadLimits{.max_depth = kMax / 2 + 1}));
     }
-    SECTION("through the CLI") {
+    SECTION("through the CLI, which takes depths up to 1 000 000 and names its range otherwise") {
         const fs::path file = write_file("deep300.json", text);
-        for (const char* limit : {"9223372036854775808", "18446744073709551615", "9223372036854775804"}) {
+        const CliRun ok = run_info(file, "--max-depth 1000000");
+        CHECK(ok.status == 0);
+        CHECK_THAT(ok.out, Catch::Matchers::Contains("depth: 300"));
+        for (const char* limit : {"9223372036854775808", "18446744073709551615", "-1"}) {
             CAPTURE(limit);
             const CliRun r = run_info(file, std::string("--max-depth ") + limit);
-            CHECK(r.status == 0);
-            CHECK(r.err.empty());
-            CHECK_THAT(r.out, Catch::Matchers::Contains("depth: 300"));
+            CHECK(r.status == 2);
+            REQUIRE(r.err.size() == 1);
+            CHECK_THAT(r.err[0], Catch::Matchers::Contains("--max-depth: expected a whole number from 1 to 1000000, got"));
         }
     }
 }
