@@ -7,8 +7,10 @@
 
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
+#include <tbb/global_control.h>
 #include <tbb/task_arena.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -275,7 +277,11 @@ TEST_CASE("Model::run") {
         RunOptions shared;
         shared.arena = &arena;
         const Result r2 = model.run(shared);
-        CHECK(r2.stats.threads == std::min(2, tbb::this_task_arena::max_concurrency()));
+        // What the process allows: Embree's device caps oneTBB's threads in
+        // the ThreadSanitizer build (threads=1).
+        const int allowed = static_cast<int>(
+            tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism));
+        CHECK(r2.stats.threads == std::min({2, tbb::this_task_arena::max_concurrency(), allowed}));
         CHECK(same_lines(r1, r2));
         CHECK(r1.model == "two");
         CHECK(r1.camera.eye == model.camera().eye);
