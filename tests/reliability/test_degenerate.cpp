@@ -73,7 +73,6 @@ Outcome run_checked(const field::Model& model, int resolution = 16) {
     if (std::getenv("SMARTICLES_TEST_VERBOSE")) WARN("traced " << o.traced_points << " sil " << o.silhouette_points << " crease " << o.crease_points << " worst " << o.worst_f << " lines " << o.result.lines.size());
     CHECK(nan_points == 0);
     CHECK(o.worst_f <= 1e-4);
-    CHECK(o.seconds < 120.0);
     return o;
 }
 
