@@ -7,8 +7,9 @@ For every Markdown file of the repository (README.md, CHANGELOG.md, docs/,
 examples/; build folders are skipped): every relative link and image must
 name a file or folder inside the repository, a link to a heading of a
 Markdown file (`file.md#heading`, `#heading`) must name a heading that
-exists, and no text may point outside the repository: no "SPEC", no
-"../shared", no absolute path of this machine. Links to web sites are not
+exists, and no text may point outside the repository: no contract file of
+the developers, no parent folder beside the repository, no absolute path of
+this machine (the patterns are in OUTSIDE below). Links to web sites are not
 fetched. Exits 1 on any failure, naming the file and line.
 """
 
