@@ -74,6 +74,13 @@ TEST_CASE("concurrent runs on one shared Field and on Fields of their own give t
 
     constexpr int kThreads = 8;  // 2 models x (shared Field, own Field) x 2
     const field::Field shared[2] = {field::Field(models[0]), field::Field(models[1])};
+    // The Fields of their own are built before the threads start: Embree
+    // builds its BVHs on oneTBB, and building several at once from plain
+    // threads is reported by ThreadSanitizer inside Embree (which it does not
+    // instrument). The runs on them are what run concurrently here.
+    std::vector<std::unique_ptr<field::Field>> own_fields(kThreads);
+    for (int t = 0; t < kThreads; ++t)
+        if ((t / 2) % 2 == 1) own_fields[t] = std::make_unique<field::Field>(models[t % 2]);
     std::vector<engine::RunResult> results(kThreads);
     std::vector<std::thread> threads;
     for (int t = 0; t < kThreads; ++t) {
@@ -81,8 +88,7 @@ TEST_CASE("concurrent runs on one shared Field and on Fields of their own give t
             const int m = t % 2;
             const bool own = (t / 2) % 2 == 1;
             if (own) {
-                const field::Field f(models[m]);
-                results[t] = engine::run(models[m], f, opt);
+                results[t] = engine::run(models[m], *own_fields[t], opt);
             } else {
                 results[t] = engine::run(models[m], shared[m], opt);
             }
