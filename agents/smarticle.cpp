@@ -72,6 +72,7 @@ std::string_view to_string(Termination t) {
     case Termination::max_steps: return "max steps";
     case Termination::left_model: return "left the model";
     case Termination::reached_sampled: return "reached a sampled voxel";
+    case Termination::met_task: return "met another task";
     case Termination::done: return "done";
     }
     return "?";
@@ -149,6 +150,22 @@ void Smarticle::jump(const SurfacePoint& p) {
     index_own(history_.size() - 1);
 }
 
+bool Smarticle::rival_ahead(const Proposal& proposal) const {
+    // The line's point, with the member's own heading (a crease team's
+    // members walk beside the line).
+    const glm::dvec3& p = proposal.line_point.position;
+    const glm::dvec3 heading = unit_or_zero(proposal.point.position - history_.back().position);
+    const double own = glm::length(p - criteria.own_seed);
+    constexpr double kCos30 = 0.8660254037844386;
+    for (const glm::dvec3& r : *criteria.rivals) {
+        if (r == criteria.own_seed) continue;
+        const glm::dvec3 to = r - p;
+        const double d = glm::length(to);
+        if (d <= own + criteria.rival_margin && glm::dot(to, heading) >= kCos30 * d) return true;
+    }
+    return false;
+}
+
 Situation Smarticle::sense(const Proposal& proposal) const {
     Situation s;
     const glm::dvec3& p = proposal.point.position;
@@ -166,6 +183,7 @@ Situation Smarticle::sense(const Proposal& proposal) const {
     if (criteria.traced_radius > 0.0)
         s.traced_nearby = traced_.near(kind, p, criteria.traced_radius,
                                        history_.empty() ? glm::dvec3(0.0) : p - history_.back().position);
+    if (criteria.rivals && !history_.empty()) s.rival_ahead = rival_ahead(proposal);
     if (!history_.empty() && criteria.loop_radius > 0.0) {
         const double to_start = glm::length(p - history_.front().position);
         s.own_start_nearby = to_start <= criteria.loop_radius;
@@ -205,6 +223,7 @@ Decision Smarticle::decide(const Situation& sit, const Proposal& proposal) const
         return stop_for(Termination::looped, "back at its start");
     if (sit.own_path_nearby) return stop_for(Termination::hit_traced, "ran into its own path");
     if (sit.traced_nearby) return stop_for(Termination::hit_traced, "ran into a committed line");
+    if (sit.rival_ahead) return stop_for(Termination::met_task, "reached another task's stretch");
     if (criteria.stop_in_sampled && sit.left_voxel && sit.voxel_samples > 0)
         return stop_for(Termination::reached_sampled, "entered a voxel sampled before");
     if (history_.size() >= criteria.max_steps) return stop_for(Termination::max_steps, "step limit");

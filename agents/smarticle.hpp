@@ -84,6 +84,7 @@ enum class Termination : std::uint8_t {
     max_steps,
     left_model,     ///< left the model's bounds
     reached_sampled,  ///< entered a voxel that paths sampled before (exploration)
+    met_task,       ///< reached the stretch of another task of its iteration (Criteria::rivals)
     done,           ///< the behaviour's own goal reached (a length walked, a target)
 };
 std::string_view to_string(Termination t);
@@ -101,6 +102,7 @@ struct Situation {
     bool own_start_nearby = false;  ///< the proposal came back to the path's start
     bool nearing_start = false;     ///< ... and is still closing in on it (closer than the last step, not yet close)
     bool own_path_nearby = false;   ///< the proposal runs into the path's own earlier steps
+    bool rival_ahead = false;       ///< the proposal is nearer another task's seed ahead than its own seed
     double travelled = 0.0;         ///< path length so far
     // Its team.
     std::size_t mates = 0;          ///< team mates
@@ -132,6 +134,17 @@ struct Criteria {
     double min_loop_length = 0.0; ///< ... after travelling at least this far
     double traced_radius = 0.0;   ///< stops within this of a committed line of its kind (0: never)
     bool stop_in_sampled = false; ///< stops on entering a voxel that paths sampled before
+    /// Each stretch traced once: the seeds of the iteration's other tasks
+    /// that trace this kind (null: none). A path stops where it is nearer
+    /// one of them, lying ahead of it (within 30° of its heading), than its
+    /// own seed: two tasks on one line meet half-way, and each traces up to
+    /// the other's stretch (the seeds' Voronoi cells along the line).
+    const std::vector<glm::dvec3>* rivals = nullptr;
+    glm::dvec3 own_seed{0.0};
+    /// How much nearer its own seed a point must be to stay its own: no
+    /// point of either path lies this close to the half-way mark (so two
+    /// stretches never share a point there).
+    double rival_margin = 0.0;
     field::Box bounds;            ///< stops outside these
 };
 
@@ -223,6 +236,9 @@ private:
     // The fine spatial grid of its own path (§2.4.1): history indices by cell.
     std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> own_cells_;
     std::uint64_t own_cell(const glm::dvec3& p, int di = 0, int dj = 0, int dk = 0) const;
+    /// Whether the proposal's line point lies nearer another task's seed,
+    /// ahead of its heading, than its own seed (Criteria::rivals).
+    bool rival_ahead(const Proposal& proposal) const;
     void index_own(std::size_t i);
 };
 

@@ -11,6 +11,7 @@
 namespace smarticles::blackboard {
 
 enum class FeatureKind : std::uint8_t { silhouette, crease, curvature, user };
+inline constexpr std::size_t kFeatureKinds = 4;
 enum class Stage : std::uint8_t { rough, traced };
 
 inline std::string_view to_string(FeatureKind k) {

@@ -15,7 +15,8 @@ std::vector<Task> choose_batch(TaskList& list, const agents::TracedIndex& traced
             const Candidate& c = list[i];
             if (c.done) continue;
             const blackboard::FeatureKind kind = c.behaviour->kind;
-            if (traced.near(kind, c.point, rules.covered_radius(kind))) {  // already traced: skip
+            const double covered = c.scale > 0.0 ? std::min(c.scale, rules.covered_radius(kind)) : rules.covered_radius(kind);
+            if (traced.near(kind, c.point, covered)) {  // already traced: skip
                 list.mark_done(i);
                 continue;
             }
@@ -24,7 +25,7 @@ std::vector<Task> choose_batch(TaskList& list, const agents::TracedIndex& traced
             });
             if (crowded) continue;
             list.mark_done(i);
-            batch.push_back({c.behaviour, c.point, c.priority, c.first_priority, 0, {}});
+            batch.push_back({c.behaviour, c.point, c.priority, c.first_priority, 0, c.scale, nullptr, {}});
         }
     }
     return batch;

@@ -19,6 +19,8 @@ struct Task {
     double priority = 0.0;                   ///< its candidate's Φ when chosen
     double first_priority = 0.0;             ///< ... and when it was first listed
     std::uint64_t number = 0;                ///< the run's task number (the inbox order key)
+    double scale = 0.0;                      ///< its candidate's feature size (Candidate::scale)
+    const agents::TraceSettings* settings = nullptr;  ///< its step and criteria (the manager's)
     std::vector<agents::Smarticle*> members; ///< from the free pool
 };
 

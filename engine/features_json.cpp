@@ -58,6 +58,13 @@ std::string features_json(const field::Model& model, const RunResult& result) {
     st["smarticles"] = s.smarticles;
     st["steps"] = s.steps;
     st["voxels"] = s.voxels;
+    st["points_traced"] = s.points_traced;
+    st["points_kept"] = s.points_kept;
+    ordered_json stages;
+    for (std::size_t i = 0; i < kRunStages; ++i)
+        stages[std::string(to_string(static_cast<RunStage>(i)))] = {{"field_evals", s.stages[i].field_evals},
+                                                                    {"seconds", s.stages[i].seconds}};
+    st["stages"] = std::move(stages);
     doc["stats"] = st;
     return doc.dump(2) + "\n";
 }

@@ -22,27 +22,41 @@ std::uint64_t cell_key(const glm::dvec3& p, double cell, int di, int dj, int dk)
 std::vector<FeatureLine> new_parts(const agents::TraceOutcome& o, FeatureKind kind, const agents::TracedIndex& traced,
                                    double radius) {
     std::vector<FeatureLine> parts;
+    const std::size_t n = o.points.size();
+    // A point runs along a traced line when one of its kind is within
+    // `radius` and heads the same way; a run of fewer than kMinRun such
+    // points is where two lines meet (a junction, or two tasks' stretches
+    // meeting half-way), and is kept.
+    constexpr std::size_t kMinRun = 3;
+    std::vector<char> along(n, 0);
+    for (std::size_t i = 0; i < n; ++i)
+        along[i] = traced.near(kind, o.points[i].position, radius,
+                               o.points[i + 1 < n ? i + 1 : i].position - o.points[i > 0 ? i - 1 : i].position);
+    for (std::size_t i = 0; i < n;) {
+        if (!along[i]) {
+            ++i;
+            continue;
+        }
+        std::size_t j = i;
+        while (j < n && along[j]) ++j;
+        if (j - i < kMinRun && j - i < n) std::fill(along.begin() + static_cast<std::ptrdiff_t>(i), along.begin() + static_cast<std::ptrdiff_t>(j), 0);
+        i = j;
+    }
     FeatureLine cur{kind, blackboard::Stage::traced, false, {}};
     bool all_kept = true;
-    const std::size_t n = o.points.size();
-    auto along = [&](std::size_t i) {
-        return traced.near(kind, o.points[i].position, radius,
-                           o.points[i + 1 < n ? i + 1 : i].position - o.points[i > 0 ? i - 1 : i].position);
-    };
     for (std::size_t i = 0; i < n; ++i) {
-        const SurfacePoint& p = o.points[i];
-        if (along(i)) {
+        if (along[i]) {
             all_kept = false;
             if (cur.points.size() >= 2) parts.push_back(cur);
             cur.points.clear();
         } else {
-            cur.points.push_back(p.position);
+            cur.points.push_back(o.points[i].position);
         }
     }
     if (cur.points.size() >= 2) parts.push_back(cur);
     if (o.closed && all_kept && parts.size() == 1) parts[0].closed = true;
     // A closed line cut somewhere: its last part continues into its first.
-    if (o.closed && !all_kept && parts.size() >= 2 && !along(0) && !along(n - 1)) {
+    if (o.closed && !all_kept && parts.size() >= 2 && !along[0] && !along[n - 1]) {
         parts.front().points.insert(parts.front().points.begin(), parts.back().points.begin(), parts.back().points.end());
         parts.pop_back();
     }
@@ -100,8 +114,13 @@ void link_end_points(std::vector<FeatureLine>& lines, double radius) {
                         const glm::dvec3 v = point(y) - point(x);
                         const double d = glm::length(v);
                         if (d > radius) continue;
-                        const bool heads = d <= 1e-3 * radius || (glm::dot(outward(x), v) >= kCos60 * d &&
-                                                                  glm::dot(outward(y), -v) >= kCos60 * d);
+                        // Heading for each other; or overlapping by up to a
+                        // third of the radius while running on opposite ways
+                        // (two stretches of one line that met a little late).
+                        const bool heads = d <= 1e-3 * radius ||
+                                           (glm::dot(outward(x), v) >= kCos60 * d &&
+                                            glm::dot(outward(y), -v) >= kCos60 * d) ||
+                                           (d <= radius / 3.0 && glm::dot(outward(x), outward(y)) <= -kCos60);
                         if (heads) pairs.push_back({d, static_cast<std::uint32_t>(e), f});
                     }
                 }
@@ -128,8 +147,17 @@ void link_end_points(std::vector<FeatureLine>& lines, double radius) {
         while (true) {
             used[line] = 1;
             const auto& p = lines[line].points;
-            if (ends[in].back) joined.points.insert(joined.points.end(), p.rbegin(), p.rend());
-            else joined.points.insert(joined.points.end(), p.begin(), p.end());
+            // Where two lines overlap, the points of the next one behind the
+            // joined end are left out (the join does not turn back).
+            std::size_t skip = 0;
+            if (joined.points.size() >= 2) {
+                const glm::dvec3 last = joined.points.back();
+                const glm::dvec3 ahead = last - joined.points[joined.points.size() - 2];
+                auto at = [&](std::size_t k) -> const glm::dvec3& { return ends[in].back ? p[p.size() - 1 - k] : p[k]; };
+                while (skip + 2 < p.size() && glm::dot(at(skip) - last, ahead) <= 0.0) ++skip;
+            }
+            if (ends[in].back) joined.points.insert(joined.points.end(), p.rbegin() + static_cast<std::ptrdiff_t>(skip), p.rend());
+            else joined.points.insert(joined.points.end(), p.begin() + static_cast<std::ptrdiff_t>(skip), p.end());
             const std::uint32_t exit = in ^ 1u;
             const std::uint32_t next = link[exit];
             if (next == kNone) break;

@@ -12,7 +12,8 @@ namespace smarticles::engine {
 
 /// The parts of a traced line that no line traced before runs along (two
 /// smarticles of one iteration may have traced the same feature); lines that
-/// only cross or meet it (junctions) keep every point.
+/// only cross or meet it (junctions, stretches of one line meeting) keep
+/// every point: only runs of three or more points along it are cut.
 std::vector<blackboard::FeatureLine> new_parts(const agents::TraceOutcome& outcome, blackboard::FeatureKind kind,
                                                const agents::TracedIndex& traced, double radius);
 

@@ -7,6 +7,7 @@
 #include "engine/commit.hpp"
 #include "engine/line_linking.hpp"
 #include "engine/pool.hpp"
+#include "engine/primitive_seeds.hpp"
 #include "engine/task_list.hpp"
 #include "engine/visibility.hpp"
 
@@ -19,6 +20,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <map>
 #include <memory>
 #include <numbers>
 #include <stdexcept>
@@ -47,10 +49,10 @@ struct TaskResult {
 /// The tracing settings of a run: the step from the LOD (2.5 voxels / LOD),
 /// the termination criteria from the step and the model's size.
 agents::TraceSettings trace_settings(const EngineOptions& opt, double voxel, const field::Field& field,
-                                     double flat_curvature_scale) {
+                                     double flat_curvature_scale, double step = 0.0) {
     const double diag = field.bounds().diagonal();
     agents::TraceSettings ts;
-    ts.step = 2.5 * voxel / opt.lod;
+    ts.step = step > 0.0 ? step : 2.5 * voxel / opt.lod;
     ts.crease_angle = opt.crease_angle_deg * std::numbers::pi / 180.0;
     ts.precision = 1e-7 * diag;
     ts.zero_tolerance = 1e-7;
@@ -60,6 +62,7 @@ agents::TraceSettings trace_settings(const EngineOptions& opt, double voxel, con
     ts.criteria.loop_radius = 1.5 * ts.step;
     ts.criteria.min_loop_length = 4.0 * ts.step;
     ts.criteria.traced_radius = 0.5 * ts.step;
+    ts.criteria.rival_margin = 0.25 * ts.step;
     ts.criteria.bounds = field.support().inflated(voxel);
     return ts;
 }
@@ -80,14 +83,18 @@ public:
     RunResult run() {
         initialise_blackboard();  // §3.6.4: rough polygonisation, polygon processing, priorities
         list_tasks();             // §3.5.3: the prioritised task list
+        charge(RunStage::polygon_processing);
         while (stats().tasks < opt_.max_tasks && !should_stop()) {  // §3.4: system iterations
             std::vector<Task> batch = choose();
             if (batch.empty()) break;
             std::vector<TaskResult> results = run_batch(batch);
             commit(batch, results);  // §3.6.3
             update_priorities();     // §3.5: priorities follow the work
+            charge(exploring_ ? RunStage::exploration : RunStage::tracing);
         }
-        link_end_points(lines_, 2.0 * ts_.step);  // §2.4.1
+        // §2.4.1; two stretches of a line end at most 2.25 steps apart.
+        link_end_points(lines_, 3.0 * ts_.step);
+        charge(RunStage::tracing);
         remove_hidden_lines();                    // §6.2.7
         return finish();
     }
@@ -129,6 +136,16 @@ private:
         if (const char* why = stop_requested()) stop_for(why);
         return result_.partial;
     }
+    /// Charges the evaluations and time since the last charge to a stage.
+    void charge(RunStage stage) {
+        const std::uint64_t evals = evaluations_.total();
+        const clock::time_point now = clock::now();
+        StageStats& s = stats().stages[static_cast<std::size_t>(stage)];
+        s.field_evals += evals - charged_evals_;
+        s.seconds += std::chrono::duration<double>(now - charged_at_).count();
+        charged_evals_ = evals;
+        charged_at_ = now;
+    }
     double stage_time() {
         const double s = since(stage_start_);
         stage_start_ = clock::now();
@@ -141,6 +158,7 @@ private:
         po.counter = &evaluations_;
         po.stop = [this] { return stop_requested() != nullptr; };
         blackboard::polygonise(field_, board_, po);
+        charge(RunStage::polygonise);
         spdlog::debug("manager: polygonised in {:.3f} s, {} field evaluations", stage_time(), evaluations_.total());
         ts_ = trace_settings(opt_, voxel_, field_, agents::PolygonProcessingOptions{}.flat_curvature_scale);
         if (should_stop()) return;  // stopped while polygonising: no rough lines, no tracing
@@ -168,6 +186,16 @@ private:
             for (const FeatureLine& l : rough_.lines)
                 if (const BehaviourInfo* b = behaviours_.tracer_for(l.kind))
                     for (const glm::dvec3& p : l.points) tasks_.add(*b, p);
+        // Primitives too thin for the voxels: seeds from their skeletons.
+        if (opt_.automatic && opt_.primitive_seeds)
+            if (const BehaviourInfo* b = behaviours_.tracer_for(FeatureKind::silhouette)) {
+                PrimitiveSeedRules rules;
+                rules.voxel = voxel_;
+                const PrimitiveSeeds seeds =
+                    primitive_seeds(field_, model_.camera, [this]() -> field::Evaluator& { return evaluator(); }, rules);
+                for (std::size_t q = 0; q < seeds.points.size(); ++q) tasks_.add(*b, seeds.points[q], seeds.scales[q]);
+                spdlog::debug("manager: {} seeds from {} small primitives", seeds.points.size(), seeds.primitives);
+            }
         explorer_ = opt_.automatic && opt_.explore ? behaviours_.find("explore") : nullptr;
         explored_.assign(keys_.size(), 0);
         for (std::size_t i = 0; i < keys_.size(); ++i) key_index_[keys_[i]] = i;
@@ -179,19 +207,23 @@ private:
     std::vector<Task> choose() {
         const auto t = clock::now();
         tasks_.refresh(board_);
-        const BatchRules rules{opt_.batch, 16, 4.0 * voxel_, voxel_,
+        // Tasks of a batch share their lines (share_lines): each gets at
+        // least six steps of its line.
+        const BatchRules rules{opt_.batch, 16, 4.0 * voxel_, std::max(voxel_, 6.0 * ts_.step),
                                [this](FeatureKind k) { return covered_radius(k); }};
         const std::size_t left = opt_.max_tasks - stats().tasks;
         std::vector<Task> batch = choose_batch(tasks_, traced_, rules, left);
-        if (batch.empty() && explorer_)
+        exploring_ = batch.empty() && explorer_;
+        if (exploring_)
             for (const VoxelKey& k : under_sampled(board_, keys_, explored_, std::min(opt_.batch, left))) {
                 explored_[key_index_.at(k)] = 1;
                 board_.read(k, [&](const blackboard::Voxel& v) {
-                    batch.push_back({explorer_, v.vertices.front().position, v.priority.phi, v.priority.phi, 0, {}});
+                    batch.push_back({explorer_, v.vertices.front().position, v.priority.phi, v.priority.phi, 0, 0.0, nullptr, {}});
                 });
             }
         for (std::size_t i = 0; i < batch.size(); ++i) {
             batch[i].number = stats().tasks + i;
+            batch[i].settings = &settings_for(batch[i]);
             for (std::size_t m = 0; m < batch[i].behaviour->team_size; ++m) batch[i].members.push_back(pool_.acquire());
         }
         choose_s_ += since(t);
@@ -202,6 +234,12 @@ private:
     std::vector<TaskResult> run_batch(std::vector<Task>& batch) {
         const auto t0 = clock::now();
         std::vector<TaskResult> results(batch.size());
+        // Each stretch traced once: the line-tracing tasks of a kind share
+        // their line between them (Criteria::rivals).
+        for (auto& seeds : rivals_) seeds.clear();
+        if (opt_.share_lines)
+            for (const Task& t : batch)
+                if (t.behaviour->keeps_line) rivals_[static_cast<std::size_t>(t.behaviour->kind)].push_back(t.seed);
         if (opt_.record_decisions) {
             std::size_t q = decisions_.size();
             for (const Task& t : batch) decisions_.resize(decisions_.size() + t.members.size());
@@ -219,15 +257,31 @@ private:
         return results;
     }
 
+    /// The tracing settings of a task: the run's, with a shorter step on a
+    /// feature narrower than the step allows (a thin primitive's).
+    const agents::TraceSettings& settings_for(const Task& t) {
+        const double step = t.scale > 0.0 ? std::max(ts_.step / 8.0, 2.0 * t.scale) : ts_.step;
+        if (step >= ts_.step) return ts_;
+        auto [it, fresh] = scaled_settings_.try_emplace(step);
+        if (fresh)
+            it->second = trace_settings(opt_, voxel_, field_, agents::PolygonProcessingOptions{}.flat_curvature_scale, step);
+        return it->second;
+    }
+
     TaskResult run_task(Task& t, field::Evaluator& ev) const {
-        const agents::BehaviourContext context{model_.camera, ts_, opt_.seed * 0x9e3779b97f4a7c15ull + t.number};
+        const agents::TraceSettings& ts = *t.settings;
+        const agents::BehaviourContext context{model_.camera, ts, opt_.seed * 0x9e3779b97f4a7c15ull + t.number};
         const std::unique_ptr<agents::Behaviour> behaviour = t.behaviour->make(context);
         for (std::size_t m = 0; m < t.members.size(); ++m) {
             agents::Smarticle& s = *t.members[m];
             s.assign(ev, t.number, static_cast<std::uint32_t>(m));
             s.kind = t.behaviour->kind;
             s.sample_curvature = t.behaviour->samples_curvature;
-            s.criteria = ts_.criteria;
+            s.criteria = ts.criteria;
+            if (opt_.share_lines && t.behaviour->keeps_line) {
+                s.criteria.rivals = &rivals_[static_cast<std::size_t>(t.behaviour->kind)];
+                s.criteria.own_seed = t.seed;
+            }
         }
         agents::Team team(t.members);
         TaskResult out;
@@ -249,6 +303,7 @@ private:
         const Committed committed = commit_inboxes(board_, std::move(touched));
         changed_ = !committed.voxels.empty();
         for (std::size_t i = 0; i < batch.size(); ++i) commit_task(batch[i], results[i]);
+        add_continuations();
         if (opt_.automatic) {
             std::vector<char> fresh(committed.points.size());
             tbb::parallel_for(std::size_t{0}, committed.points.size(), [&](std::size_t q) {
@@ -267,6 +322,7 @@ private:
 
     void commit_task(const Task& t, TaskResult& r) {
         stats().steps += r.steps;
+        if (t.behaviour->keeps_line) stats().points_traced += r.outcome.points.size();
         for (std::size_t a = 0; a < agents::kActions; ++a) stats().actions[a] += r.actions[a];
         result_.tasks.push_back({t.behaviour->name, t.seed, t.priority, t.first_priority, stats().iterations,
                                  r.outcome.points.size(), r.outcome.forward, r.outcome.backward});
@@ -277,16 +333,44 @@ private:
         if (!t.behaviour->keeps_line) return;
         // Nothing to follow here: the candidates right around the seed would
         // fail the same way.
-        if (r.outcome.points.size() < 2) tasks_.mark_around(t.behaviour, t.seed, voxel_);
+        if (r.outcome.points.size() < 2) tasks_.mark_around(t.behaviour, t.seed, t.scale > 0.0 ? std::min(t.scale, voxel_) : voxel_);
         spdlog::debug("manager: task {} {} from ({:.3f}, {:.3f}, {:.3f}), phi {:.3f}: {} points, {}{} / {}", t.number,
                       t.behaviour->name, t.seed.x, t.seed.y, t.seed.z, t.priority, r.outcome.points.size(),
                       r.outcome.closed ? "closed, " : "", agents::to_string(r.outcome.forward),
                       agents::to_string(r.outcome.backward));
+        if (opt_.automatic) continue_met_ends(t, r.outcome);
         for (FeatureLine& part : new_parts(r.outcome, t.behaviour->kind, traced_, ts_.criteria.traced_radius)) {
             traced_.add(part.kind, part.points);
             if (opt_.on_line && !opt_.on_line(part)) stop_for("stopped");
             lines_.push_back(std::move(part));
         }
+    }
+
+    // A path that stopped where another task's stretch begins expects that
+    // task's path there. Where it did not come (its seed did not lead onto
+    // this line), a candidate a step beyond the end continues the line in a
+    // later iteration. Checked after the whole batch is committed.
+    void continue_met_ends(const Task& t, const agents::TraceOutcome& o) {
+        if (o.points.size() < 2) return;
+        const auto& p = o.points;
+        const double step = t.settings->step;
+        auto end = [&](bool back) {
+            const glm::dvec3 e = back ? p.back().position : p.front().position;
+            const glm::dvec3 out = agents::unit_or_zero(back ? p[p.size() - 1].position - p[p.size() - 2].position
+                                                             : p[0].position - p[1].position);
+            met_ends_.push_back({t.behaviour, e, out, step, t.scale});
+        };
+        if (o.forward == agents::Termination::met_task) end(true);
+        if (o.backward == agents::Termination::met_task) end(false);
+    }
+    void add_continuations() {
+        for (const MetEnd& m : met_ends_) {
+            const FeatureKind kind = m.behaviour->kind;
+            const double reach = std::min(m.step, traced_.cell());
+            if (traced_.near(kind, m.end + 2.0 * m.step * m.outward, reach)) continue;  // the other stretch is there
+            tasks_.add(*m.behaviour, m.end + m.step * m.outward, m.scale > 0.0 ? std::min(m.scale, 0.25 * m.step) : 0.25 * m.step);
+        }
+        met_ends_.clear();
     }
 
     // Every voxel's terms again (each depends on its neighbourhood), then
@@ -307,7 +391,10 @@ private:
                       evaluations_.total());
         progress(0.85, "hidden lines");
         for (const FeatureLine& l : rough_.lines) result_.lines.push_back({l, {}});
-        for (FeatureLine& l : lines_) result_.lines.push_back({std::move(l), {}});
+        for (FeatureLine& l : lines_) {
+            stats().points_kept += l.points.size();
+            result_.lines.push_back({std::move(l), {}});
+        }
         std::vector<const FeatureLine*> lines;
         for (const OutputLine& l : result_.lines) lines.push_back(&l.line);
         const Visibility visibility(field_, model_.camera, 0.2 * voxel_);
@@ -324,6 +411,7 @@ private:
 
     RunResult finish() {
         evaluators_.clear();  // their counts are in evaluations_ once they are gone
+        charge(RunStage::visibility);
         RunStats& s = stats();
         s.field_evals = evaluations_.total();
         s.wall_seconds = since(t0_);
@@ -350,6 +438,17 @@ private:
     field::EvaluationCounter evaluations_;
     RunResult result_;
     double shown_ = 0.0;
+    std::uint64_t charged_evals_ = 0;
+    clock::time_point charged_at_ = t0_;
+    bool exploring_ = false;  // the current batch is exploration
+    struct MetEnd {
+        const BehaviourInfo* behaviour;
+        glm::dvec3 end, outward;
+        double step, scale;
+    };
+    std::vector<MetEnd> met_ends_;  // this batch's path ends at another task's stretch
+    std::map<double, agents::TraceSettings> scaled_settings_;  // by step (settings_for)
+    std::array<std::vector<glm::dvec3>, blackboard::kFeatureKinds> rivals_;  // the batch's seeds by kind
 
     Blackboard board_;
     double voxel_;
@@ -370,6 +469,17 @@ private:
 };
 
 }  // namespace
+
+std::string_view to_string(RunStage s) {
+    switch (s) {
+        case RunStage::polygonise: return "polygonise";
+        case RunStage::polygon_processing: return "polygon_processing";
+        case RunStage::tracing: return "tracing";
+        case RunStage::exploration: return "exploration";
+        case RunStage::visibility: return "visibility";
+    }
+    return "?";
+}
 
 RunResult run(const field::Model& model, const field::Field& field, const EngineOptions& opt) {
     if (opt.resolution < 1 || opt.resolution > 1024) throw std::invalid_argument("resolution must be in [1, 1024]");

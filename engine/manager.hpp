@@ -29,6 +29,7 @@
 #include <cstdint>
 #include <functional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace smarticles::engine {
@@ -48,6 +49,13 @@ struct EngineOptions {
     std::size_t batch = 128;       ///< tasks per system iteration
     std::size_t max_tasks = 20000; ///< budget: tasks over the whole run
     bool explore = true;           ///< explore under-sampled voxels after the outlines
+    /// Tasks of an iteration that trace one kind share its lines: each stops
+    /// where it reaches another's stretch, so every stretch is traced once
+    /// (false: each traces its feature until it loops or ends).
+    bool share_lines = true;
+    /// Silhouette candidates from the skeletons of primitives thinner than a
+    /// few voxels, which the rough polygonisation may miss (automatic mode).
+    bool primitive_seeds = true;
     int neighbourhood = 3;         ///< n of the priority neighbourhood (§3.3)
     /// The behaviours the run may schedule (null: the built-in ones). The
     /// automatic run needs "silhouette", "crease", "curvature" and
@@ -85,6 +93,19 @@ struct OutputLine {
     std::vector<bool> visible;
 };
 
+/// The stages of a run, in the order they run; tracing and exploration
+/// alternate in the system iterations.
+enum class RunStage : std::uint8_t { polygonise, polygon_processing, tracing, exploration, visibility };
+inline constexpr std::size_t kRunStages = 5;
+/// The stage's name in features.json's `stats.stages`.
+std::string_view to_string(RunStage s);
+
+/// What one stage cost.
+struct StageStats {
+    std::uint64_t field_evals = 0;
+    double seconds = 0.0;
+};
+
 struct RunStats {
     std::uint64_t field_evals = 0;
     double wall_seconds = 0.0;
@@ -98,6 +119,14 @@ struct RunStats {
     /// Decisions taken, by action (agents::Action: move, stop, report,
     /// communicate, identify feature point).
     std::array<std::uint64_t, agents::kActions> actions{};
+    /// Points on the paths of every line-tracing task (before overlaps with
+    /// lines traced earlier are cut away); points_kept: the points of the
+    /// traced lines the run returns. Their ratio is the tracing's waste.
+    std::uint64_t points_traced = 0;
+    std::uint64_t points_kept = 0;
+    /// Evaluations and seconds by stage (RunStage); they add up to the run's.
+    std::array<StageStats, kRunStages> stages{};
+    [[nodiscard]] const StageStats& stage(RunStage s) const { return stages[static_cast<std::size_t>(s)]; }
 };
 
 /// A task as it ran: which behaviour, from where, its first candidate's

@@ -8,12 +8,13 @@
 
 namespace smarticles::engine {
 
-void TaskList::add(const agents::BehaviourInfo& behaviour, const glm::dvec3& p) {
+void TaskList::add(const agents::BehaviourInfo& behaviour, const glm::dvec3& p, double scale) {
     const std::size_t i = all_.size();
     Candidate c;
     c.behaviour = &behaviour;
     c.point = p;
     c.order = i;
+    c.scale = scale;
     all_.push_back(c);
     order_.push_back(i);
     grid_[cell_key(p, cell_)].push_back(i);

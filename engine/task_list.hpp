@@ -25,6 +25,9 @@ struct Candidate {
     bool refreshed = false;
     std::uint64_t order = 0; ///< age: the order it was added in
     bool done = false;       ///< tried, or found covered by a traced line
+    /// The size of the feature it may lie on (0: a voxel's, the default):
+    /// a traced line covers it within this distance.
+    double scale = 0.0;
 };
 
 class TaskList {
@@ -32,7 +35,7 @@ public:
     /// @param cell the grid cell for mark_around (at least its radius)
     explicit TaskList(double cell) : cell_(cell) {}
 
-    void add(const agents::BehaviourInfo& behaviour, const glm::dvec3& p);
+    void add(const agents::BehaviourInfo& behaviour, const glm::dvec3& p, double scale = 0.0);
     /// Reads every open candidate's Φ from the board and puts the open ones
     /// in the list's order (rank, Φ descending, age); drops the done ones.
     void refresh(const blackboard::Blackboard& board);

@@ -4,6 +4,7 @@ smarticles_add_module(field
     model.cpp
     loader.cpp
     field.cpp
+    skeleton.cpp
     evaluator.cpp
     detail/primitive_kernel.cpp
     detail/warp_map.cpp

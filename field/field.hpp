@@ -66,6 +66,18 @@ public:
     /// circle a point of the ring): where the polygoniser starts looking for
     /// the surface.
     [[nodiscard]] glm::dvec3 primitive_anchor(std::uint32_t i) const;
+    /// A point of a primitive's skeleton with the skeleton's unit tangent
+    /// there (zero where it has none: a point, a disc's or a rect's inside).
+    struct SkeletonSample {
+        glm::dvec3 position{0.0}, tangent{0.0};
+    };
+    /// Points along primitive i's skeleton, world space (through its warps
+    /// and transforms), about `spacing` apart in its own frame: a point's
+    /// centre; a segment's ends and points between; a circle's ring; a
+    /// disc's centre and rim; a rect's centre, corners and edges. At most
+    /// `max_samples` (≥ 1) of them. Defined in field/skeleton.cpp.
+    [[nodiscard]] std::vector<SkeletonSample> skeleton_samples(std::uint32_t i, double spacing,
+                                                               std::size_t max_samples = 64) const;
     /// BlobTree node index of primitive i.
     [[nodiscard]] std::uint32_t primitive_node(std::uint32_t i) const { return prim_tree_node_[i]; }
     /// Label of primitive i: its own attr or that of its nearest labelled ancestor ("" if none).

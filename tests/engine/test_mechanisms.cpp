@@ -232,7 +232,9 @@ TEST_CASE("each run counts its own evaluations, also beside another run on the s
 }
 
 TEST_CASE("a run's smarticles decide every action of §4.2, and the order of work follows the priorities") {
-    const field::Model m = test::sphere_cluster(12, 5);
+    // Forty spheres: enough features that many tasks start beside work
+    // done in earlier iterations (each task traces its stretch at once).
+    const field::Model m = test::sphere_cluster(40, 5);
     const field::Field f(m);
     engine::EngineOptions opt;
     opt.batch = 4;  // many iterations: the later tasks are chosen after work was done
