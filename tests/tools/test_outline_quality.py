@@ -104,6 +104,10 @@ class OutlineQuality(unittest.TestCase):
         self.assertEqual((k["curvature"]["reference_points"], k["curvature"]["run_points"]), (5, 14))
         self.assertAlmostEqual(k["curvature"]["coverage"], 1.0, places=12)
         self.assertAlmostEqual(k["curvature"]["precision"], 5 / 14, places=12)
+        o = q["outline"]  # silhouettes and creases
+        self.assertEqual((o["reference_points"], o["run_points"]), (202, 14))
+        self.assertAlmostEqual(o["coverage"], (61 + 101) / 202, places=12)
+        self.assertAlmostEqual(o["precision"], (7 + 2) / 14, places=12)
         o = q["overall"]
         self.assertEqual((o["reference_points"], o["run_points"]), (207, 28))
         self.assertAlmostEqual(o["coverage"], (61 + 101 + 5) / 207, places=12)
@@ -173,6 +177,7 @@ class OutlineQuality(unittest.TestCase):
         lines = r.stdout.splitlines()
         self.assertIn("eps: 0.05", lines)
         self.assertIn("silhouette         101          9    0.6040    0.7778", lines)
+        self.assertIn("outline            202         14    0.8020    0.6429", lines)
         self.assertIn("overall            207         28    0.8068    0.5000", lines)
         self.assertTrue(any(l.startswith("run: 7 traced lines, loose ends 7 (1.0000 per line; 6 visible)")
                             for l in lines), r.stdout)
