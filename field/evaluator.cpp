@@ -28,26 +28,58 @@ Evaluator::~Evaluator() {
     if (run_) run_->release(run_slot_);
 }
 
-Sample Evaluator::run(const Tape& tape, const glm::dvec3& p, std::vector<Contribution>* contributions) {
-    if (tape.empty()) return {};
+namespace {
+
+// The chain rule through a warp for a primitive evaluated at q(p): the
+// gradient g and Hessian h with respect to q become Jᵀ h J + Σ_i g_i ∂²q_i/∂p².
+glm::dmat3 hessian_to_world(const glm::dmat3& h, const glm::dvec3& g, const glm::dmat3& jac, const glm::dmat3 (&q2)[3],
+                            bool curved) {
+    glm::dmat3 out = glm::transpose(jac) * h * jac;
+    if (curved) out += g.x * q2[0] + g.y * q2[1] + g.z * q2[2];
+    return out;
+}
+
+}  // namespace
+
+template <bool kHessian>
+Sample Evaluator::walk(const Tape& tape, const glm::dvec3& p, std::vector<Contribution>* contributions,
+                       [[maybe_unused]] glm::dmat3* hessian) {
+    if (tape.empty()) {
+        if constexpr (kHessian) *hessian = glm::dmat3(0.0);
+        return {};
+    }
     if (values_.size() < tape.max_values) values_.resize(tape.max_values);
     if (points_.size() < tape.max_points) points_.resize(tape.max_points);
+    if constexpr (kHessian) {
+        if (hessians_.size() < tape.max_values) hessians_.resize(tape.max_values);
+        if (seconds_.size() < tape.max_points) seconds_.resize(tape.max_points);
+    }
     const auto& prims = field_.primitives();
     const auto& warps = field_.warps();
     const double two_iso = 2.0 * field_.iso();
 
     ValueEntry* vs = values_.data();  // value stack, vs[top - 1] is the top
+    [[maybe_unused]] glm::dmat3* hs = hessians_.data();  // Hessians of the value stack (kHessian)
     std::size_t top = 0;
     PointEntry* ps = points_.data();
+    [[maybe_unused]] PointSecond* ss = seconds_.data();  // second derivatives of the point stack (kHessian)
     std::size_t ptop = 0;
     ps[0].q = p;
     ps[0].jac = glm::dmat3(1.0);
+    if constexpr (kHessian) ss[0].curved = false;
 
     for (const Instruction& ins : tape.code) {
         switch (ins.op) {
         case Opcode::prim: {
             glm::dvec3 g;
-            const double v = detail::primitive_value(prims[ins.arg], ps[ptop].q, g);
+            double v;
+            if constexpr (kHessian) {
+                glm::dmat3 h;
+                v = detail::primitive_value(prims[ins.arg], ps[ptop].q, g, h);
+                hs[top] = ptop == 0 || v == 0.0 ? h : hessian_to_world(h, g, ps[ptop].jac, ss[ptop].q2, ss[ptop].curved);
+            } else {
+                v = detail::primitive_value(prims[ins.arg], ps[ptop].q, g);
+            }
             // ∇_p f = Jᵀ ∇_q f (g * J is the row vector gᵀ J).
             vs[top++] = {v, ptop == 0 ? g : g * ps[ptop].jac};
             if (contributions && v != 0.0) contributions->push_back({ins.arg, v});
@@ -56,20 +88,33 @@ Sample Evaluator::run(const Tape& tape, const glm::dvec3& p, std::vector<Contrib
         case Opcode::point_blend: {
             // Σ w (1 − d²/R²)³ over a block of point primitives, branch-free:
             // a primitive outside its support adds exactly 0, so a pruned
-            // block sums to the same bits as the whole one.
+            // block sums to the same bits as the whole one. The Hessian of
+            // each term is s I + 24 w t/R⁴ d dᵀ (s the gradient's factor).
             const PointBlock& b = tape.points;
             const glm::dvec3 q = ps[ptop].q;
             double v = 0.0, gx = 0.0, gy = 0.0, gz = 0.0;
+            [[maybe_unused]] double hd = 0.0, hxx = 0.0, hxy = 0.0, hxz = 0.0, hyy = 0.0, hyz = 0.0, hzz = 0.0;
             const std::uint32_t end = ins.arg + ins.count;
             for (std::uint32_t i = ins.arg; i < end; ++i) {
                 const double dx = q.x - b.x[i], dy = q.y - b.y[i], dz = q.z - b.z[i];
                 const double t = std::max(1.0 - (dx * dx + dy * dy + dz * dz) * b.inv_r2[i], 0.0);
-                const double wt2 = b.weight[i] * t * t;
+                const double wt = b.weight[i] * t;
+                const double wt2 = wt * t;
                 const double s = -6.0 * wt2 * b.inv_r2[i];
                 v += wt2 * t;
                 gx += s * dx;
                 gy += s * dy;
                 gz += s * dz;
+                if constexpr (kHessian) {
+                    const double c = 24.0 * wt * b.inv_r2[i] * b.inv_r2[i];
+                    hd += s;
+                    hxx += c * dx * dx;
+                    hxy += c * dx * dy;
+                    hxz += c * dx * dz;
+                    hyy += c * dy * dy;
+                    hyz += c * dy * dz;
+                    hzz += c * dz * dz;
+                }
             }
             if (contributions) {
                 for (std::uint32_t i = ins.arg; i < end; ++i) {
@@ -79,43 +124,71 @@ Sample Evaluator::run(const Tape& tape, const glm::dvec3& p, std::vector<Contrib
                 }
             }
             const glm::dvec3 g(gx, gy, gz);
+            if constexpr (kHessian) {
+                const glm::dmat3 h(hd + hxx, hxy, hxz, hxy, hd + hyy, hyz, hxz, hyz, hd + hzz);
+                hs[top] = ptop == 0 ? h : hessian_to_world(h, g, ps[ptop].jac, ss[ptop].q2, ss[ptop].curved);
+            }
             vs[top++] = {v, ptop == 0 ? g : g * ps[ptop].jac};
             break;
         }
         case Opcode::blend: {
-            ValueEntry* a = vs + top - ins.count;
+            const std::size_t base = top - ins.count;
+            ValueEntry* a = vs + base;
             for (std::uint32_t i = 1; i < ins.count; ++i) {
                 a[0].v += a[i].v;
                 a[0].g += a[i].g;
+                if constexpr (kHessian) hs[base] += hs[base + i];
             }
             top -= ins.count - 1;
             break;
         }
         case Opcode::union_:
         case Opcode::intersection: {
+            // The selected operand's value, gradient and Hessian (the first
+            // of tied ones: at a tie the field has a crease, no Hessian).
             const bool is_max = ins.op == Opcode::union_;
-            ValueEntry* a = vs + top - ins.count;
+            const std::size_t base = top - ins.count;
+            ValueEntry* a = vs + base;
             for (std::uint32_t i = 1; i < ins.count; ++i)
-                if (is_max ? a[i].v > a[0].v : a[i].v < a[0].v) a[0] = a[i];
-            if ((ins.flags & kHasInactive) && (is_max ? 0.0 > a[0].v : 0.0 < a[0].v)) a[0] = {0.0, glm::dvec3(0.0)};
+                if (is_max ? a[i].v > a[0].v : a[i].v < a[0].v) {
+                    a[0] = a[i];
+                    if constexpr (kHessian) hs[base] = hs[base + i];
+                }
+            if ((ins.flags & kHasInactive) && (is_max ? 0.0 > a[0].v : 0.0 < a[0].v)) {
+                a[0] = {0.0, glm::dvec3(0.0)};
+                if constexpr (kHessian) hs[base] = glm::dmat3(0.0);
+            }
             top -= ins.count - 1;
             break;
         }
         case Opcode::difference: {
             // min(f0, 2·iso − f1, 2·iso − f2, ...) (SPEC §2.2, seed erratum of eq 2.7)
-            ValueEntry* a = vs + top - ins.count;
+            const std::size_t base = top - ins.count;
+            ValueEntry* a = vs + base;
             ValueEntry best{0.0, glm::dvec3(0.0)};
+            [[maybe_unused]] glm::dmat3 best_h(0.0);
             std::uint32_t first = 0;
-            if (!(ins.flags & kBaseInactive)) best = a[first++];
+            if (!(ins.flags & kBaseInactive)) {
+                if constexpr (kHessian) best_h = hs[base];
+                best = a[first++];
+            }
             for (std::uint32_t i = first; i < ins.count; ++i) {
                 const double v = two_iso - a[i].v;
-                if (v < best.v) best = {v, -a[i].g};
+                if (v < best.v) {
+                    best = {v, -a[i].g};
+                    if constexpr (kHessian) best_h = -hs[base + i];
+                }
             }
-            if ((ins.flags & kHasInactive) && two_iso < best.v) best = {two_iso, glm::dvec3(0.0)};
+            if ((ins.flags & kHasInactive) && two_iso < best.v) {
+                best = {two_iso, glm::dvec3(0.0)};
+                if constexpr (kHessian) best_h = glm::dmat3(0.0);
+            }
             if (ins.count == 0) {
+                if constexpr (kHessian) hs[top] = best_h;
                 vs[top++] = best;
             } else {
                 a[0] = best;
+                if constexpr (kHessian) hs[base] = best_h;
                 top -= ins.count - 1;
             }
             break;
@@ -124,8 +197,10 @@ Sample Evaluator::run(const Tape& tape, const glm::dvec3& p, std::vector<Contrib
             // F = (Σ f_i^n)^(1/n) over the positive f_i, ∇F = Σ (f_i/F)^(n−1) ∇f_i;
             // computed as m (Σ (f_i/m)^n)^(1/n) with m = max f_i, so that large
             // exponents neither overflow nor underflow (F tends to the max).
+            // H_F = Σ (f_i/F)^(n−1) H_i + (n−1)/F (Σ (f_i/F)^(n−2) ∇f_i ∇f_iᵀ − ∇F ∇Fᵀ).
             const double n = field_.ricci_exponents()[ins.arg];
-            ValueEntry* a = vs + top - ins.count;
+            const std::size_t base = top - ins.count;
+            ValueEntry* a = vs + base;
             double m = 0.0;
             for (std::uint32_t i = 0; i < ins.count; ++i) m = std::max(m, a[i].v);
             if (m > 0.0) {
@@ -136,9 +211,20 @@ Sample Evaluator::run(const Tape& tape, const glm::dvec3& p, std::vector<Contrib
                 glm::dvec3 g(0.0);
                 for (std::uint32_t i = 0; i < ins.count; ++i)
                     if (a[i].v > 0.0) g += std::pow(a[i].v / f, n - 1.0) * a[i].g;
+                if constexpr (kHessian) {
+                    glm::dmat3 h(0.0), outer(0.0);
+                    for (std::uint32_t i = 0; i < ins.count; ++i) {
+                        if (!(a[i].v > 0.0)) continue;
+                        const double x = a[i].v / f;
+                        h += std::pow(x, n - 1.0) * hs[base + i];
+                        outer += std::pow(x, n - 2.0) * glm::outerProduct(a[i].g, a[i].g);
+                    }
+                    hs[base] = h + ((n - 1.0) / f) * (outer - glm::outerProduct(g, g));
+                }
                 a[0] = {f, g};
             } else {
                 a[0] = {0.0, glm::dvec3(0.0)};
+                if constexpr (kHessian) hs[base] = glm::dmat3(0.0);
             }
             top -= ins.count - 1;
             break;
@@ -146,7 +232,25 @@ Sample Evaluator::run(const Tape& tape, const glm::dvec3& p, std::vector<Contrib
         case Opcode::warp_push: {
             glm::dvec3 q;
             glm::dmat3 j;
-            detail::inverse_warp(warps[ins.arg], ps[ptop].q, q, j);
+            if constexpr (kHessian) {
+                // Second derivatives of the composed inverse map q(p) = W⁻¹(q_parent(p)):
+                // ∂²q_i/∂p² = J_pᵀ (∂²q_i/∂q_p²) J_p + Σ_k ∂q_i/∂q_p,k · ∂²q_p,k/∂p².
+                glm::dmat3 local[3];
+                const bool curved = detail::inverse_warp(warps[ins.arg], ps[ptop].q, q, j, local);
+                const PointSecond& up = ss[ptop];
+                PointSecond& down = ss[ptop + 1];
+                down.curved = curved || up.curved;
+                if (down.curved) {
+                    const glm::dmat3& jp = ps[ptop].jac;
+                    const glm::dmat3 jpt = glm::transpose(jp);
+                    for (int i = 0; i < 3; ++i) {
+                        down.q2[i] = curved ? jpt * local[i] * jp : glm::dmat3(0.0);
+                        if (up.curved) down.q2[i] += j[0][i] * up.q2[0] + j[1][i] * up.q2[1] + j[2][i] * up.q2[2];
+                    }
+                }
+            } else {
+                detail::inverse_warp(warps[ins.arg], ps[ptop].q, q, j);
+            }
             ps[ptop + 1].q = q;
             ps[ptop + 1].jac = j * ps[ptop].jac;  // ∂q/∂p = ∂q/∂q_parent · ∂q_parent/∂p
             ++ptop;
@@ -158,8 +262,12 @@ Sample Evaluator::run(const Tape& tape, const glm::dvec3& p, std::vector<Contrib
         }
     }
     assert(top == 1 && ptop == 0);
+    if constexpr (kHessian) *hessian = 0.5 * (hs[0] + glm::transpose(hs[0]));
     return {vs[0].v, vs[0].g};
 }
+
+template Sample Evaluator::walk<false>(const Tape&, const glm::dvec3&, std::vector<Contribution>*, glm::dmat3*);
+template Sample Evaluator::walk<true>(const Tape&, const glm::dvec3&, std::vector<Contribution>*, glm::dmat3*);
 
 Region Evaluator::make_region(const Box& box) {
     Region r;
@@ -234,37 +342,23 @@ Sample Evaluator::sample(const glm::dvec3& p) {
     return s;
 }
 
-Curvature Evaluator::curvature(const glm::dvec3& p) { return curvature(p, sample(p)); }
-
-Curvature Evaluator::curvature(const glm::dvec3& p, const Sample& s0) {
+Curvature curvature_from(double value, const glm::dvec3& gradient, const glm::dmat3& hessian) {
     Curvature c;
-    c.value = s0.value;
-    c.gradient = s0.gradient;
-    const double h = field_.hessian_step();
-    glm::dvec3 pts[6];
-    for (int j = 0; j < 3; ++j) {
-        pts[2 * j] = p;
-        pts[2 * j][j] += h;
-        pts[2 * j + 1] = p;
-        pts[2 * j + 1][j] -= h;
-    }
-    Sample g[6];
-    evaluate(pts, g);
-    for (int j = 0; j < 3; ++j) c.hessian[j] = (g[2 * j].gradient - g[2 * j + 1].gradient) / (2.0 * h);
-    c.hessian = 0.5 * (c.hessian + glm::transpose(c.hessian));
-
-    const double gl = glm::length(s0.gradient);
+    c.value = value;
+    c.gradient = gradient;
+    c.hessian = hessian;
+    const double gl = glm::length(gradient);
     if (!(gl > 1e-12)) return c;
-    const glm::dvec3 n = s0.gradient / gl;
+    const glm::dvec3 n = gradient / gl;
     // Tangent basis of the level set.
     const glm::dvec3 helper = std::abs(n.x) < 0.9 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0);
     const glm::dvec3 t1 = glm::normalize(glm::cross(n, helper));
     const glm::dvec3 t2 = glm::cross(n, t1);
     // Shape operator in (t1, t2); with the outward normal −∇f/|∇f| the
     // curvatures are the negated eigenvalues of tᵀ H t / |∇f|.
-    const double a = -glm::dot(t1, c.hessian * t1) / gl;
-    const double b = -glm::dot(t1, c.hessian * t2) / gl;
-    const double d = -glm::dot(t2, c.hessian * t2) / gl;
+    const double a = -glm::dot(t1, hessian * t1) / gl;
+    const double b = -glm::dot(t1, hessian * t2) / gl;
+    const double d = -glm::dot(t2, hessian * t2) / gl;
     const double m = 0.5 * (a + d);
     const double r = std::sqrt(0.25 * (a - d) * (a - d) + b * b);
     c.k1 = m + r;
@@ -282,6 +376,42 @@ Curvature Evaluator::curvature(const glm::dvec3& p, const Sample& s0) {
     c.dir2 = glm::normalize(glm::cross(n, c.dir1));
     c.valid = true;
     return c;
+}
+
+Curvature Evaluator::curvature(const glm::dvec3& p) {
+    Curvature c;
+    curvatures(std::span(&p, 1), std::span(&c, 1));
+    return c;
+}
+
+Curvature Evaluator::curvature(const glm::dvec3& p, const Sample& /*at_p*/) { return curvature(p); }
+
+void Evaluator::curvatures(std::span<const glm::dvec3> points, std::span<Curvature> out) {
+    assert(out.size() >= points.size());
+    for (std::size_t i = 0; i < points.size(); ++i) {
+        glm::dmat3 h;
+        const Sample s = walk<true>(tape_for(points[i]), points[i], nullptr, &h);
+        out[i] = curvature_from(s.value, s.gradient, h);
+    }
+    count(points.size());
+}
+
+Curvature Evaluator::curvature_numerical(const glm::dvec3& p) { return curvature_numerical(p, sample(p)); }
+
+Curvature Evaluator::curvature_numerical(const glm::dvec3& p, const Sample& s0) {
+    const double h = field_.hessian_step();
+    glm::dvec3 pts[6];
+    for (int j = 0; j < 3; ++j) {
+        pts[2 * j] = p;
+        pts[2 * j][j] += h;
+        pts[2 * j + 1] = p;
+        pts[2 * j + 1][j] -= h;
+    }
+    Sample g[6];
+    evaluate(pts, g);
+    glm::dmat3 hessian;
+    for (int j = 0; j < 3; ++j) hessian[j] = (g[2 * j].gradient - g[2 * j + 1].gradient) / (2.0 * h);
+    return curvature_from(s0.value, s0.gradient, 0.5 * (hessian + glm::transpose(hessian)));
 }
 
 std::vector<Contribution> Evaluator::contributions(const glm::dvec3& p) {

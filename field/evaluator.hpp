@@ -15,6 +15,11 @@
 //                             Embree box query, cached and reused while
 //                             evaluations stay in the cell
 // Curvature follows seed eq 2.16 / [Ebe99]; see Curvature for the sign.
+//
+// Counting (the seed's cost measure): every walk of the tape at one point is
+// one evaluation, whatever it computes: a value, a value and gradient, or a
+// value, gradient and Hessian (so curvature() counts 1).
+// curvature_numerical() walks the tape 7 times (6 with the sample given).
 
 #include "field/field.hpp"
 
@@ -41,9 +46,11 @@ struct Sample {
 /// n = −∇f/|∇f| (fields of the model decrease outwards), so a sphere of radius
 /// r has k1 = k2 = mean = 1/r and gaussian = 1/r², and a saddle has
 /// gaussian < 0. This is the negative of eq 2.16's γ, whose sign changes are
-/// the same. The Hessian comes from central differences of the analytic
-/// gradient (step Field::hessian_step(), 6 extra evaluations), as the seed
-/// computes it.
+/// the same. Evaluator::curvature() takes the Hessian in closed form in the
+/// same walk of the tape as the value and gradient;
+/// Evaluator::curvature_numerical() takes it from central differences of the
+/// analytic gradient (step Field::hessian_step(), 6 extra evaluations), as
+/// the seed computes it, and is kept as the reference.
 struct Curvature {
     double value = 0.0;
     glm::dvec3 gradient{0.0};
@@ -71,6 +78,12 @@ struct Attribute {
 };
 
 enum class Restriction { full, point_query, region };
+
+/// @brief The curvature of the level set through a point with the given
+/// value, gradient and Hessian (the shape operator's eigen-decomposition in
+/// the tangent plane, with the sign of Curvature). `valid` is false where the
+/// gradient vanishes.
+Curvature curvature_from(double value, const glm::dvec3& gradient, const glm::dmat3& hessian);
 
 /// @brief A tape pruned to the primitives whose support overlaps a box.
 /// Immutable once built; may be shared between threads (the blackboard's
@@ -101,10 +114,20 @@ public:
     Sample sample(const glm::dvec3& p);
     double value(const glm::dvec3& p) { return sample(p).value; }
 
-    /// Curvature of the iso-surface through p (7 evaluations).
+    /// @brief Curvature of the iso-surface through p, from the closed-form
+    /// Hessian (1 evaluation). value and gradient are the bits sample(p) gives.
     Curvature curvature(const glm::dvec3& p);
-    /// The same with the sample at p already known (six evaluations).
+    /// The same for callers that hold the sample at p: the Hessian's walk
+    /// computes value and gradient anyway, so `at_p` is not used (1 evaluation).
     Curvature curvature(const glm::dvec3& p, const Sample& at_p);
+    /// @brief Closed-form curvature at each point (one evaluation each).
+    void curvatures(std::span<const glm::dvec3> points, std::span<Curvature> out);
+    /// @brief Curvature with the Hessian from central differences of the
+    /// analytic gradient, step Field::hessian_step() (7 evaluations): the
+    /// reference the closed form is tested against.
+    Curvature curvature_numerical(const glm::dvec3& p);
+    /// The same with the sample at p already known (6 evaluations).
+    Curvature curvature_numerical(const glm::dvec3& p, const Sample& at_p);
     /// The primitives that contribute a non-zero value at p.
     std::vector<Contribution> contributions(const glm::dvec3& p);
     /// The attribute at p (§6.3.2).
@@ -122,7 +145,13 @@ public:
 
 private:
     const Tape& tape_for(const glm::dvec3& p);
-    Sample run(const Tape& tape, const glm::dvec3& p, std::vector<Contribution>* contributions);
+    /// One walk of the tape; with kHessian also the Hessian into *hessian.
+    template <bool kHessian>
+    Sample walk(const Tape& tape, const glm::dvec3& p, std::vector<Contribution>* contributions,
+                glm::dmat3* hessian);
+    Sample run(const Tape& tape, const glm::dvec3& p, std::vector<Contribution>* contributions) {
+        return walk<false>(tape, p, contributions, nullptr);
+    }
     void count(std::uint64_t n) {
         own_count_ += n;
         slot_->add(n);
@@ -139,8 +168,12 @@ private:
 
     struct ValueEntry { double v; glm::dvec3 g; };
     struct PointEntry { glm::dvec3 q; glm::dmat3 jac; };
+    /// Second derivatives ∂²q_i/∂p² of a point-stack entry (Hessian walks).
+    struct PointSecond { glm::dmat3 q2[3]; bool curved; };
     std::vector<ValueEntry> values_;
     std::vector<PointEntry> points_;
+    std::vector<glm::dmat3> hessians_;     // parallel to values_ in Hessian walks
+    std::vector<PointSecond> seconds_;     // parallel to points_ in Hessian walks
 
     // Region cache: cell key → pruned tape, plus the last cell used.
     std::unordered_map<std::uint64_t, std::unique_ptr<Region>> cache_;

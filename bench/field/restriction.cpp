@@ -4,6 +4,7 @@
 //
 //   bench_field --benchmark_filter='Eval'      steady-state costs
 //   bench_field --benchmark_filter='Build'     cost of building regions
+//   (curvature samples: bench/field/curvature.cpp)
 //
 // Query points follow short random walks (as smarticles sample along their
 // paths), so that consecutive evaluations share a region; the `Random`

@@ -39,6 +39,7 @@ CompiledPrimitive compile_primitive(NodeKind kind, const PrimitiveParams& prm) {
         p.g_uu = vv / det;
         p.g_uv = -uv / det;
         p.g_vv = uu / det;
+        p.normal = glm::normalize(glm::cross(prm.p1, prm.p2));
     } else if (kind == NodeKind::circle || kind == NodeKind::disc) {
         p.p1 = glm::normalize(prm.p1);
     }

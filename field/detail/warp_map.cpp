@@ -41,13 +41,20 @@ CompiledWarp compile_warp(NodeKind kind, const WarpParams& params) {
     return w;
 }
 
-void inverse_warp(const CompiledWarp& w, const glm::dvec3& p, glm::dvec3& q, glm::dmat3& jac) {
-    // glm matrices are column-major: jac[col][row], so jac[j][i] = ∂q_i/∂p_j.
+namespace {
+
+// q = W⁻¹(p), J = ∂q/∂p and, when `second` is given, ∂²q_i/∂p² (see the
+// header). Returns whether any second derivative is non-zero.
+bool inverse_map(const CompiledWarp& w, const glm::dvec3& p, glm::dvec3& q, glm::dmat3& jac, glm::dmat3* second) {
+    // glm matrices are column-major: jac[col][row], so jac[j][i] = ∂q_i/∂p_j;
+    // second[i][j][k] = ∂²q_i/∂p_j∂p_k.
+    if (second)
+        for (int i = 0; i < 3; ++i) second[i] = glm::dmat3(0.0);
     switch (w.kind) {
     case NodeKind::transform:
         q = w.inv_linear * (p - w.translate);
         jac = w.inv_linear;
-        return;
+        return false;
     case NodeKind::twist: {
         const double theta = -w.rate * p[w.a];
         const double cs = std::cos(theta), sn = std::sin(theta);
@@ -64,7 +71,19 @@ void inverse_warp(const CompiledWarp& w, const glm::dvec3& p, glm::dvec3& q, glm
         // dθ/dp_a = -rate
         jac[w.a][w.b] = (-sn * pb - cs * pc) * -w.rate;
         jac[w.a][w.c] = (cs * pb - sn * pc) * -w.rate;
-        return;
+        if (second) {
+            // ∂q_b/∂p_a = rate·q_c and ∂q_c/∂p_a = −rate·q_b; q is linear in (p_b, p_c).
+            const double k = w.rate;
+            glm::dmat3& hb = second[w.b];
+            glm::dmat3& hc = second[w.c];
+            hb[w.a][w.a] = -k * k * q[w.b];
+            hb[w.a][w.b] = hb[w.b][w.a] = k * sn;
+            hb[w.a][w.c] = hb[w.c][w.a] = k * cs;
+            hc[w.a][w.a] = -k * k * q[w.c];
+            hc[w.a][w.b] = hc[w.b][w.a] = -k * cs;
+            hc[w.a][w.c] = hc[w.c][w.a] = k * sn;
+        }
+        return w.rate != 0.0;
     }
     case NodeKind::taper: {
         const double raw = 1.0 + w.rate * p[w.a];
@@ -80,13 +99,20 @@ void inverse_warp(const CompiledWarp& w, const glm::dvec3& p, glm::dvec3& q, glm
         jac[w.c][w.c] = is;
         jac[w.a][w.b] = -p[w.b] * ds * is * is;
         jac[w.a][w.c] = -p[w.c] * ds * is * is;
-        return;
+        if (second) {
+            // q_b = p_b / s(p_a): ∂²/∂p_a² = 2 p_b s'²/s³, ∂²/∂p_a∂p_b = −s'/s².
+            for (const int i : {w.b, w.c}) {
+                second[i][w.a][w.a] = 2.0 * p[i] * ds * ds * is * is * is;
+                second[i][w.a][i] = second[i][i][w.a] = -ds * is * is;
+            }
+        }
+        return ds != 0.0;
     }
     case NodeKind::bend: {
         const double k = w.rate;
         jac = glm::dmat3(1.0);
         q = p;
-        if (std::abs(k) < kStraightBend) return;
+        if (std::abs(k) < kStraightBend) return false;
         const double u = 1.0 - k * p[w.b];
         const double v = k * p[w.a];
         const double rho = std::max(std::sqrt(u * u + v * v), 1e-300);
@@ -96,13 +122,36 @@ void inverse_warp(const CompiledWarp& w, const glm::dvec3& p, glm::dvec3& q, glm
         jac[w.b][w.a] = v / (rho * rho);
         jac[w.a][w.b] = -v / rho;
         jac[w.b][w.b] = u / rho;
-        return;
+        if (second) {
+            // Derivatives of u/ρ², v/ρ², −v/ρ, u/ρ through ∂u/∂p_b = −k, ∂v/∂p_a = k.
+            const double r2 = rho * rho, r3 = r2 * rho, r4 = r2 * r2;
+            glm::dmat3& ha = second[w.a];
+            glm::dmat3& hb = second[w.b];
+            ha[w.a][w.a] = -2.0 * k * u * v / r4;
+            ha[w.a][w.b] = ha[w.b][w.a] = k * (u * u - v * v) / r4;
+            ha[w.b][w.b] = 2.0 * k * u * v / r4;
+            hb[w.a][w.a] = -k * u * u / r3;
+            hb[w.a][w.b] = hb[w.b][w.a] = -k * u * v / r3;
+            hb[w.b][w.b] = -k * v * v / r3;
+        }
+        return true;
     }
     default:
         q = p;
         jac = glm::dmat3(1.0);
-        return;
+        return false;
     }
+}
+
+}  // namespace
+
+void inverse_warp(const CompiledWarp& w, const glm::dvec3& p, glm::dvec3& q, glm::dmat3& jac) {
+    inverse_map(w, p, q, jac, nullptr);
+}
+
+bool inverse_warp(const CompiledWarp& w, const glm::dvec3& p, glm::dvec3& q, glm::dmat3& jac,
+                  glm::dmat3 (&second)[3]) {
+    return inverse_map(w, p, q, jac, second);
 }
 
 glm::dvec3 forward_warp(const CompiledWarp& w, const glm::dvec3& q) {

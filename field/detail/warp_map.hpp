@@ -2,7 +2,9 @@
 // Warps and transforms (SPEC §2.2, BlobTree warps [WGG99]). A warp node
 // evaluates its child at the inverse-warped point q = W⁻¹(p); the gradient
 // follows by the chain rule, ∇_p f = Jᵀ ∇_q f with J = ∂q/∂p, which every
-// inverse map below returns analytically.
+// inverse map below returns analytically, and so does the Hessian,
+// H_p f = Jᵀ H_q f J + Σ_i ∂f/∂q_i · ∂²q_i/∂p², with the second derivatives
+// of each inverse map in closed form.
 //
 //   transform  p = translate + scale · Rz Ry Rx · q   (rotate_deg in x, y, z order)
 //   twist      rotation about `axis` by angle rate · q_axis
@@ -36,6 +38,14 @@ CompiledWarp compile_warp(NodeKind kind, const WarpParams& params);
 
 /// q = W⁻¹(p) and J = ∂q/∂p.
 void inverse_warp(const CompiledWarp& w, const glm::dvec3& p, glm::dvec3& q, glm::dmat3& jacobian);
+
+/// @brief q = W⁻¹(p), J = ∂q/∂p and the second derivatives of the inverse
+/// map: second[i] is the (symmetric) Hessian ∂²q_i/∂p² of component i.
+/// @return false when W⁻¹ is affine here (every second[i] is zero: a
+/// transform, a straight bend, a taper at its clamp), so that the caller may
+/// skip the second-order terms of the chain rule.
+bool inverse_warp(const CompiledWarp& w, const glm::dvec3& p, glm::dvec3& q, glm::dmat3& jacobian,
+                  glm::dmat3 (&second)[3]);
 
 /// Forward map p = W(q) (for bounds and tests).
 glm::dvec3 forward_warp(const CompiledWarp& w, const glm::dvec3& q);

@@ -94,12 +94,14 @@ TEST_CASE("Field::evaluations counts every evaluation") {
         field::Evaluator ev(f);
         ev.evaluate(pts, out);
         CHECK(ev.evaluations() == 500);
-        ev.curvature(pts[0]);  // 1 + 6 for the Hessian
-        CHECK(ev.evaluations() == 507);
-        ev.attribute(pts[1]);
+        ev.curvature(pts[0]);  // one walk with the closed-form Hessian
+        CHECK(ev.evaluations() == 501);
+        ev.curvature_numerical(pts[0]);  // the sample and 6 gradients
         CHECK(ev.evaluations() == 508);
+        ev.attribute(pts[1]);
+        CHECK(ev.evaluations() == 509);
     }
-    CHECK(f.evaluations() == 508);  // kept after the evaluator is gone
+    CHECK(f.evaluations() == 509);  // kept after the evaluator is gone
 
     SECTION("concurrently, one evaluator per thread") {
         tbb::enumerable_thread_specific<std::unique_ptr<field::Evaluator>> evaluators;
@@ -112,7 +114,7 @@ TEST_CASE("Field::evaluations counts every evaluation") {
             if (i % 100 == 0) reads += f.evaluations() > 0;  // summing while others count
         });
         CHECK(reads == 40);
-        CHECK(f.evaluations() == 508 + 4000);
+        CHECK(f.evaluations() == 509 + 4000);
     }
 }
 
