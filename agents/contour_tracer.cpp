@@ -11,6 +11,19 @@ double ContourTracer::scalar(field::Evaluator& ev, const SurfacePoint& p) const 
     return ev.curvature(p.position).mean * s_.step;
 }
 
+bool ContourTracer::curved(field::Evaluator& ev, const SurfacePoint& p, const glm::dvec3& along,
+                           double fraction) const {
+    if (set_ != ZeroSet::mean_curvature || s_.flat_curvature <= 0.0) return true;
+    const double e = fraction * s_.flat_curvature;
+    // Half a step to either side, across the line on the surface.
+    const glm::dvec3 across = unit_or_zero(glm::cross(along, p.gradient));
+    if (glm::dot(across, across) == 0.0) return false;
+    const double delta = 0.5 * s_.step;
+    const double h1 = ev.curvature(correct_to_surface(ev, p.position + delta * across, s_.surface_steps).position).mean;
+    const double h2 = ev.curvature(correct_to_surface(ev, p.position - delta * across, s_.surface_steps).position).mean;
+    return (h1 < 0.0) != (h2 < 0.0) && std::min(std::abs(h1), std::abs(h2)) >= e;
+}
+
 glm::dvec3 ContourTracer::predictor(field::Evaluator& ev, const SurfacePoint& p, const glm::dvec3& previous) const {
     glm::dvec3 d;
     if (set_ == ZeroSet::silhouette) {
@@ -69,6 +82,8 @@ public:
         field::Evaluator& ev = team.evaluator();
         const auto s0 = t_.snap(ev, seed, glm::dvec3(0.0));
         if (!s0) return std::nullopt;
+        if (!t_.curved(ev, *s0, t_.predictor(ev, *s0, glm::dvec3(0.0)), 1.0))
+            return std::nullopt;  // H = 0 on a flat part, not a sign change
         team[0].start(*s0);
         start_ = p_ = *s0;
         d0_ = dir_ = t_.predictor(ev, *s0, glm::dvec3(0.0));
@@ -105,6 +120,8 @@ public:
             }
             if (gradient_angle(p_.gradient, q->gradient) <= 0.25) break;
         }
+        if (prop.converged && !prop.crease && !t_.curved(ev, prop.point, d, s_.flat_hysteresis))
+            prop.ended = Termination::feature_ended;  // the sign change fades into a flat part
         prop.line_point = prop.point;
         return prop;
     }

@@ -37,6 +37,12 @@ public:
     /// direction, or zero to take the predictor's).
     std::optional<SurfacePoint> snap(field::Evaluator& ev, const glm::dvec3& p, glm::dvec3 dir) const;
 
+    /// Whether a point of a curvature line (running along `along`) lies on a
+    /// real sign change of H: half a step to either side across it, H has
+    /// opposite signs and |H| at least `fraction` of the flat curvature
+    /// (always true for silhouettes).
+    bool curved(field::Evaluator& ev, const SurfacePoint& p, const glm::dvec3& along, double fraction) const;
+
     /// The predictor's direction at p, oriented like `previous`.
     glm::dvec3 predictor(field::Evaluator& ev, const SurfacePoint& p, const glm::dvec3& previous) const;
 

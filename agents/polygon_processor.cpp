@@ -207,7 +207,7 @@ RoughFeatures process_polygons(const field::Field& field, Blackboard& board, con
     PolygonRoleContext context{camera};
     context.crease_angle = options.crease_angle_deg * std::numbers::pi / 180.0;
     context.confirm_angle = options.confirm_angle_deg * std::numbers::pi / 180.0;
-    context.flat_curvature = options.flat_curvature_scale / board.voxel_size();
+    context.flat_curvature = options.flat_curvature_scale / field.bounds().diagonal();
     context.surface_steps = options.surface_steps;
     context.crease_steps = options.crease_steps;
     // The first team: one smarticle per registered role, all scanning at once.

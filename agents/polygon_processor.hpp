@@ -28,8 +28,11 @@ struct PolygonProcessingOptions {
     double confirm_angle_deg = 3.0;  ///< ... confirmed when the bisection's final bracket keeps this angle
     int crease_steps = 24;           ///< bisection steps for a crease crossing
     int surface_steps = 8;           ///< cap on Newton steps back to the surface (SPEC §2.4)
-    /// |H| below this over the voxel size counts as flat (no sign to change).
-    double flat_curvature_scale = 0.02;
+    /// A vertex is flat (its sign of H means nothing) when |H| is below this
+    /// over the model's bounding-box diagonal and |K| below its square; an
+    /// edge with a flat end has no sign change. Scaled to the model, so the
+    /// same for every --res.
+    double flat_curvature_scale = 0.25;
     /// A run's own evaluation counter (null: only the Field's).
     field::EvaluationCounter* counter = nullptr;
     /// Where the roles come from (null: the built-in ones).

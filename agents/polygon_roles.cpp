@@ -59,15 +59,17 @@ class CurvatureRole final : public EdgeRole {
 public:
     using EdgeRole::EdgeRole;
     std::optional<glm::dvec3> cross(field::Evaluator& ev, const SamplePoint& p, const SamplePoint& q) const override {
-        // Flat parts (a disc's faces) have H = 0 up to rounding, whose sign
-        // means nothing: an end is flat when both H and K are below the
-        // flat curvature (and its square); a saddle on the zero set of H has
-        // K well below zero and counts.
+        // Flat parts (a disc's or a slab's faces) have H = 0 up to rounding,
+        // whose sign means nothing: an end is flat when both H and K are
+        // below the flat curvature (and its square), and an edge with a flat
+        // end changes no sign (from a flat face onto a rounded edge H only
+        // leaves zero). A saddle on the zero set of H has K well below zero
+        // and counts.
         const double e = c_.flat_curvature;
         auto flat = [e](const SamplePoint& v) {
             return std::abs(v.mean_curvature) < e && std::abs(v.gaussian_curvature) < e * e;
         };
-        if (flat(p) && flat(q)) return std::nullopt;
+        if (flat(p) || flat(q)) return std::nullopt;
         return zero(ev, p, q, p.mean_curvature, q.mean_curvature);
     }
 };

@@ -19,8 +19,11 @@ struct TraceSettings {
     double precision = 1e-6;       ///< bracket length at which a discontinuity is located
     double zero_tolerance = 1e-6;  ///< |n·V| (or |H| scaled) the correctors aim for
     /// Curvature below which a part counts as flat (|H| and √|K|, 1/length):
-    /// the sign of H there means nothing.
+    /// the sign of H there means nothing. A curvature line starts only where
+    /// |H| half a step to either side of it is at least this, with opposite
+    /// signs, and goes on while it is at least `flat_hysteresis` times this.
     double flat_curvature = 0.0;
+    double flat_hysteresis = 0.5;
     int surface_steps = 12;        ///< cap on Newton steps per surface correction
     int corrector_steps = 16;      ///< cap on corrector iterations per step
     double explore_length = 0.1;   ///< how far an explorer walks each way

@@ -56,7 +56,7 @@ agents::TraceSettings trace_settings(const EngineOptions& opt, double voxel, con
     ts.crease_angle = opt.crease_angle_deg * std::numbers::pi / 180.0;
     ts.precision = 1e-7 * diag;
     ts.zero_tolerance = 1e-7;
-    ts.flat_curvature = flat_curvature_scale / voxel;  // as polygon processing
+    ts.flat_curvature = flat_curvature_scale / diag;  // as polygon processing
     ts.explore_length = 1.5 * voxel;
     ts.criteria.max_steps = static_cast<std::size_t>(40.0 * diag / ts.step) + 100;
     ts.criteria.loop_radius = 1.5 * ts.step;

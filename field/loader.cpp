@@ -52,12 +52,14 @@ constexpr double kMinRicciN = 0.05;
 constexpr double kMaxTwistRadians = 1000.0;
 // Warnings: iso below this fraction of the largest weight lies where the
 // kernel flattens out; a primitive whose support is smaller than this
-// fraction of the model's extent is smaller than a voxel at coarse resolutions.
+// fraction of the model's extent is narrower than an eighth of a voxel at
+// coarse resolutions (the engine finds thin primitives from their skeletons
+// and traces them with steps down to an eighth of its own).
 constexpr double kLowIsoFraction = 0.01;
 // Below this fraction of the largest weight the kernel is too flat at the
 // surface (|∇f| ~ iso^(2/3)) for the polygoniser and the trackers.
 constexpr double kMinIsoFraction = 1e-7;
-constexpr double kSmallPrimitiveFraction = 1.0 / (0.45 * 40.0);  // smaller than a voxel at --res 40
+constexpr double kSmallPrimitiveFraction = 1.0 / (0.45 * 40.0 * 8.0);  // an eighth of a voxel at --res 40
 
 // --- Escaping -------------------------------------------------------------
 
@@ -986,12 +988,12 @@ void check_tree(const Model& m, std::vector<std::string>& warnings) {
         }
     }
     if (smallest < n) {
-        const double res = std::ceil(extent / (0.45 * smallest_size));
+        const double res = std::ceil(extent / (0.45 * 8.0 * smallest_size));
         warnings.push_back(paths(smallest).str() + ": the model spans " + fmt_number(extent) +
                            " but this primitive's support is only " + fmt_number(smallest_size) + " across" +
                            (small_count > 1 ? " (" + std::to_string(small_count - 1) + " more are small too)" : "") +
                            ": below --res " + fmt_number(res) +
-                           " its surface is smaller than a voxel and may not be drawn");
+                           " its surface is narrower than an eighth of a voxel and may be drawn incompletely");
     }
 }
 

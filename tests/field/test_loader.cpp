@@ -826,7 +826,8 @@ TEST_CASE("parse_model warns about numbers whose effect is questionable") {
             {"prim": "point", "center": [1e5, 0, 0], "radius": 1}]}})");
         REQUIRE(w.size() == 1);
         CHECK(w[0] == "root.children[0]: the model spans 200002 but this primitive's support is only 2 across (1 more "
-                      "are small too): below --res 222225 its surface is smaller than a voxel and may not be drawn");
+                      "are small too): below --res 27779 its surface is narrower than an eighth of a voxel and may be drawn "
+                      "incompletely");
     }
     SECTION("none for the usual values") {
         CHECK(warnings_of(with_root(two_points)).empty());

@@ -1,0 +1,246 @@
+// Complete, clean outlines, each traced once, against closed forms:
+// - the tasks of an iteration share their lines (each stretch traced once);
+// - primitives thinner than a voxel are found from their skeletons (capsules,
+//   whose silhouettes are two segments beside the axis);
+// - curvature lines only where H really changes sign: none on a rounded
+//   slab (convex everywhere), the two H = 0 circles of a fat torus;
+// - the run's cost by stage adds up to the run's.
+
+#include "engine/features_json.hpp"
+#include "engine/manager.hpp"
+#include "tests/util/random_models.hpp"
+#include "tests/util/tree_builder.hpp"
+
+#include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <numbers>
+#include <random>
+
+using namespace smarticles;
+using blackboard::FeatureKind;
+using blackboard::Stage;
+
+namespace {
+
+const double kIsoFactor = std::sqrt(1.0 - std::cbrt(0.5));  // surface radius / influence radius at iso 0.5
+
+std::vector<glm::dvec3> traced_points(const engine::RunResult& r, FeatureKind kind, bool visible_only = false) {
+    std::vector<glm::dvec3> out;
+    for (const engine::OutputLine& l : r.lines)
+        if (l.line.stage == Stage::traced && l.line.kind == kind)
+            for (std::size_t i = 0; i < l.line.points.size(); ++i)
+                if (!visible_only || l.visible[i]) out.push_back(l.line.points[i]);
+    return out;
+}
+
+double distance_to_segments(const glm::dvec3& p, const engine::RunResult& r, FeatureKind kind) {
+    double best = 1e300;
+    for (const engine::OutputLine& l : r.lines) {
+        if (l.line.stage != Stage::traced || l.line.kind != kind) continue;
+        const auto& q = l.line.points;
+        for (std::size_t i = 0; i + 1 < q.size(); ++i) {
+            const glm::dvec3 ab = q[i + 1] - q[i];
+            const double len2 = glm::dot(ab, ab);
+            const double t = len2 > 0.0 ? std::clamp(glm::dot(p - q[i], ab) / len2, 0.0, 1.0) : 0.0;
+            best = std::min(best, glm::length(p - (q[i] + t * ab)));
+        }
+        if (q.size() == 1) best = std::min(best, glm::length(p - q[0]));
+    }
+    return best;
+}
+
+std::uint64_t traced_line_points(const engine::RunResult& r) {
+    std::uint64_t n = 0;
+    for (const engine::OutputLine& l : r.lines)
+        if (l.line.stage == Stage::traced) n += l.line.points.size();
+    return n;
+}
+
+}  // namespace
+
+TEST_CASE("the tasks of an iteration share their lines: each stretch is traced once") {
+    // One sphere (several sizes and views): its silhouette is one loop, on
+    // which the first iteration starts several tasks, one per stretch of
+    // the line (the batch's rule that keeps the cores busy).
+    for (const unsigned seed : {3u, 11u, 29u}) {
+        CAPTURE(seed);
+        std::mt19937 rng(seed);
+        std::uniform_real_distribution<double> u(-1.0, 1.0);
+        test::TreeBuilder b;
+        b.point({0, 0, 0}, 1.5 + 0.5 * u(rng));
+        field::Model m = b.model();
+        m.camera.eye = glm::dvec3(u(rng), u(rng), 6.0);
+        m.camera.target = {0, 0, 0};
+        const field::Field f(m);
+        const engine::RunResult shared = engine::run(m, f);
+        engine::EngineOptions alone;
+        alone.share_lines = false;
+        const engine::RunResult each = engine::run(m, f, alone);
+        const auto& s = shared.stats;
+        CAPTURE(s.points_traced, s.points_kept, each.stats.points_traced, each.stats.points_kept);
+        REQUIRE(s.points_kept > 40);
+        CHECK(s.points_kept == traced_line_points(shared));
+        // Shared: at most a fifth more points traced than kept (the ends of
+        // stretches). Each task on its own traces its whole loop, as every
+        // other task of its iteration on that loop does.
+        CHECK(static_cast<double>(s.points_traced) <= 1.2 * static_cast<double>(s.points_kept));
+        CHECK(static_cast<double>(each.stats.points_traced) >= 2.0 * static_cast<double>(each.stats.points_kept));
+        CHECK(s.stage(engine::RunStage::tracing).field_evals < each.stats.stage(engine::RunStage::tracing).field_evals);
+        // The stretches meet and are linked: one closed silhouette.
+        std::size_t loops = 0, open = 0;
+        for (const auto& l : shared.lines)
+            if (l.line.stage == Stage::traced && l.line.kind == FeatureKind::silhouette) (l.line.closed ? loops : open) += 1;
+        CHECK(loops == 1);
+        CHECK(open == 0);
+    }
+}
+
+TEST_CASE("primitives thinner than a voxel are found from their skeletons") {
+    // A ball and four thin capsules beside it, seen along -z by a parallel
+    // camera: each capsule's silhouette is two segments at the surface
+    // radius from its axis. The capsules are 0.11 across, the default
+    // voxel about 0.3: the rough polygonisation misses them.
+    const double R = 0.12, r = kIsoFactor * R;
+    test::TreeBuilder b;
+    std::vector<std::uint32_t> kids{b.point({0, 0, 0}, 2.0)};
+    struct Capsule {
+        glm::dvec3 a, b;
+    };
+    std::vector<Capsule> capsules;
+    for (int k = 0; k < 4; ++k) {
+        const double y = -1.8 + 1.2 * k;
+        capsules.push_back({{1.5, y, 0.1 * k}, {3.0, y + 0.3 * k, 0.1 * k}});
+        kids.push_back(b.line(capsules.back().a, capsules.back().b, R));
+    }
+    b.op(field::NodeKind::union_, kids);
+    field::Model m = b.model();
+    m.camera.orthographic = true;
+    m.camera.ortho_height = 6.0;
+    m.camera.eye = {0.8, 0, 10};
+    m.camera.target = {0.8, 0, 0};
+    const field::Field f(m);
+    const double eps = 0.005 * f.bounds().diagonal();
+    // Ground truth: the segments at ±r beside each axis, in the view
+    // plane, away from the caps.
+    std::vector<glm::dvec3> truth;
+    for (const Capsule& c : capsules) {
+        const glm::dvec3 axis = glm::normalize(c.b - c.a);
+        const glm::dvec3 side = glm::normalize(glm::cross(axis, glm::dvec3(0, 0, 1)));
+        const double len = glm::length(c.b - c.a);
+        for (int i = 0; i <= 100; ++i) {
+            const glm::dvec3 p = c.a + (0.05 * len + 0.9 * len * i / 100.0) * axis;
+            truth.push_back(p + r * side);
+            truth.push_back(p - r * side);
+        }
+    }
+    auto coverage = [&](const engine::RunResult& run) {
+        std::size_t covered = 0;
+        for (const glm::dvec3& p : truth) covered += distance_to_segments(p, run, FeatureKind::silhouette) <= eps;
+        return static_cast<double>(covered) / static_cast<double>(truth.size());
+    };
+    const engine::RunResult with = engine::run(m, f);
+    engine::EngineOptions off;
+    off.primitive_seeds = false;
+    const engine::RunResult without = engine::run(m, f, off);
+    const double cov_with = coverage(with), cov_without = coverage(without);
+    CAPTURE(cov_with, cov_without, eps, with.stats.voxels);
+    CHECK(cov_with >= 0.95);
+    CHECK(cov_without <= 0.5);
+    // The capsules' silhouette points lie on the surface and on n·V = 0.
+    field::Evaluator ev(f, field::Restriction::full);
+    for (const glm::dvec3& p : traced_points(with, FeatureKind::silhouette)) {
+        const field::Sample s = ev.sample(p);
+        REQUIRE(std::abs(s.value - 0.5) <= 1e-6);
+        REQUIRE(std::abs(glm::dot(glm::normalize(s.gradient), m.camera.view_vector(p))) <= 1e-4);
+    }
+}
+
+TEST_CASE("a rounded slab, convex everywhere, has no curvature line") {
+    for (const glm::dvec3 eye : {glm::dvec3(1.0, 2.0, 6.0), glm::dvec3(-3.0, 4.0, 2.0), glm::dvec3(0.5, -5.0, 3.0)}) {
+        CAPTURE(eye.x, eye.y, eye.z);
+        test::TreeBuilder b;
+        b.rect({0, 0, 0}, {1.5, 0, 0}, {0, 0.2, 1.0}, 0.6);
+        field::Model m = b.model();
+        m.camera.eye = eye;
+        m.camera.target = {0, 0, 0};
+        const field::Field f(m);
+        const engine::RunResult r = engine::run(m, f);
+        std::size_t rough = 0;
+        for (const auto& l : r.lines)
+            if (l.line.kind == FeatureKind::curvature && l.line.stage == Stage::rough) rough += l.line.points.size();
+        CHECK(rough == 0);
+        CHECK(traced_points(r, FeatureKind::curvature).empty());
+        CHECK(traced_points(r, FeatureKind::silhouette).size() > 20);  // the slab itself is drawn
+    }
+}
+
+TEST_CASE("a torus whose tube is fatter than half its ring has its two H = 0 circles traced") {
+    // Ring ρ, tube r: H = 0 where cos v = -ρ / (2 r), on two circles of
+    // radius ρ + r cos v at heights ±r sin v.
+    for (const double radius : {1.5, 1.7}) {
+        const double ring = 1.0, r = kIsoFactor * radius;
+        CAPTURE(radius, r);
+        REQUIRE(r > 0.5 * ring);
+        test::TreeBuilder b;
+        b.circle({0, 0, 0}, {0, 0, 1}, ring, radius);
+        field::Model m = b.model();
+        m.camera.eye = {0.5, 4.0, 6.0};
+        m.camera.target = {0, 0, 0};
+        const field::Field f(m);
+        const engine::RunResult run = engine::run(m, f);
+        const double cv = -ring / (2.0 * r), sv = std::sqrt(1.0 - cv * cv);
+        const double rho = ring + r * cv, h = r * sv;
+        const double eps = 0.005 * f.bounds().diagonal();
+        std::vector<glm::dvec3> truth;
+        for (const double z : {h, -h})
+            for (int i = 0; i < 200; ++i) {
+                const double phi = 2.0 * std::numbers::pi * i / 200.0;
+                truth.push_back({rho * std::cos(phi), rho * std::sin(phi), z});
+            }
+        std::size_t covered = 0;
+        for (const glm::dvec3& p : truth) covered += distance_to_segments(p, run, FeatureKind::curvature) <= eps;
+        const std::vector<glm::dvec3> traced = traced_points(run, FeatureKind::curvature);
+        std::size_t precise = 0;
+        for (const glm::dvec3& p : traced)
+            precise += std::abs(std::hypot(p.x, p.y) - rho) <= eps && std::abs(std::abs(p.z) - h) <= eps;
+        const double coverage = static_cast<double>(covered) / truth.size();
+        const double precision = traced.empty() ? 0.0 : static_cast<double>(precise) / traced.size();
+        CAPTURE(coverage, precision, traced.size());
+        CHECK(coverage >= 0.97);
+        CHECK(precision >= 0.97);
+    }
+}
+
+TEST_CASE("the run's cost by stage adds up to the run's, in features.json too") {
+    const field::Model m = test::sphere_cluster(12, 7);
+    const field::Field f(m);
+    const engine::RunResult r = engine::run(m, f);
+    std::uint64_t evals = 0;
+    double seconds = 0.0;
+    for (const engine::StageStats& s : r.stats.stages) {
+        evals += s.field_evals;
+        seconds += s.seconds;
+    }
+    CHECK(evals == r.stats.field_evals);
+    CHECK(seconds <= r.stats.wall_seconds * 1.001 + 1e-6);
+    for (const engine::RunStage s : {engine::RunStage::polygonise, engine::RunStage::tracing, engine::RunStage::visibility})
+        CHECK(r.stats.stage(s).field_evals > 0);
+    engine::EngineOptions no_explore;
+    no_explore.explore = false;
+    CHECK(engine::run(m, f, no_explore).stats.stage(engine::RunStage::exploration).field_evals == 0);
+
+    const nlohmann::json doc = nlohmann::json::parse(engine::features_json(m, r));
+    const nlohmann::json& st = doc.at("stats");
+    CHECK(st.at("points_traced").get<std::uint64_t>() == r.stats.points_traced);
+    CHECK(st.at("points_kept").get<std::uint64_t>() == r.stats.points_kept);
+    std::uint64_t json_evals = 0;
+    for (const char* name : {"polygonise", "polygon_processing", "tracing", "exploration", "visibility"}) {
+        CAPTURE(name);
+        REQUIRE(st.at("stages").contains(name));
+        json_evals += st.at("stages").at(name).at("field_evals").get<std::uint64_t>();
+        CHECK(st.at("stages").at(name).at("seconds").get<double>() >= 0.0);
+    }
+    CHECK(json_evals == st.at("field_evals").get<std::uint64_t>());
+}
