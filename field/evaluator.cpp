@@ -217,7 +217,10 @@ Sample Evaluator::walk(const Tape& tape, const glm::dvec3& p, std::vector<Contri
                         if (!(a[i].v > 0.0)) continue;
                         const double x = a[i].v / f;
                         h += std::pow(x, n - 1.0) * hs[base + i];
-                        outer += std::pow(x, n - 2.0) * glm::outerProduct(a[i].g, a[i].g);
+                        // x^(n−2) ∇f_i ∇f_iᵀ as y yᵀ: for n < 2 and a tiny
+                        // operand, x^(n−2) alone may overflow where y does not.
+                        const glm::dvec3 y = std::pow(x, 0.5 * (n - 2.0)) * a[i].g;
+                        outer += glm::outerProduct(y, y);
                     }
                     hs[base] = h + ((n - 1.0) / f) * (outer - glm::outerProduct(g, g));
                 }

@@ -249,3 +249,28 @@ TEST_CASE("Evaluator::curvatures batch equals single points, restricted equals f
         }
     }
 }
+
+TEST_CASE("Evaluator::curvature is finite for a Ricci operand of tiny weight") {
+    // (f_i/F)^(n−2) overflows for n < 2 when f_i/F is tiny, while ∇f_i ∇f_iᵀ
+    // underflows: their product must not become inf · 0.
+    TreeBuilder b;
+    const auto big = b.point({0, 0, 0}, 1.5);
+    const auto tiny = b.point({0.3, 0.1, 0}, 1.0, 1e-300);
+    b.op(field::NodeKind::ricci, {big, tiny}, 0.8);
+    const field::Field f(b.model());
+    field::Evaluator ev(f);
+    for (const glm::dvec3 p : {glm::dvec3(0.2, 0.1, 0.3), glm::dvec3(0.6, 0.0, 0.0), glm::dvec3(-0.1, 0.4, 0.2)}) {
+        const field::Curvature c = ev.curvature(p);
+        CAPTURE(p.x, p.y, p.z, c.value, c.mean);
+        REQUIRE(c.value > 0.0);
+        for (int i = 0; i < 3; ++i)
+            for (int j = 0; j < 3; ++j) REQUIRE(std::isfinite(c.hessian[i][j]));
+        REQUIRE(std::isfinite(c.mean));
+        // The tiny operand changes nothing measurable: the sphere's own Hessian.
+        TreeBuilder alone;
+        alone.point({0, 0, 0}, 1.5);
+        const field::Field fa(alone.model());
+        field::Evaluator ea(fa);
+        CHECK(frobenius(c.hessian - ea.curvature(p).hessian) <= 1e-12 * frobenius(c.hessian));
+    }
+}
