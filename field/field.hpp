@@ -1,8 +1,18 @@
 #pragma once
 // The compiled, immutable field of a model (the "black box" of SPEC §2.3,
 // seed §2.2.4): the tape, primitive and warp tables, the Embree BVH over the
-// primitives' supports and the evaluation counter. A Field is shared by all
-// threads; each thread evaluates it through its own Evaluator.
+// primitives' supports and the evaluation counter.
+//
+// Thread safety:
+// - Fields may be constructed and destroyed from any threads at once (an
+//   embedding host building one per request on its own threads): the
+//   Embree set-up is serialised inside (field/detail/primitive_bvh.hpp),
+//   the rest of the construction touches only the new Field.
+// - A constructed Field is immutable (but for its evaluation counter, which
+//   is thread-safe) and is shared by any number of threads and runs at
+//   once; each thread evaluates it through its own Evaluator, which is not
+//   thread-safe.
+// - A Field must outlive its Evaluators and the runs that use it.
 
 #include "field/box.hpp"
 #include "field/evaluation_counter.hpp"

@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <limits>
+#include <mutex>
 #include <stdexcept>
 
 namespace smarticles::field::detail {
@@ -55,6 +56,51 @@ bool query_callback(RTCPointQueryFunctionArguments* args) {
     return false;  // the query domain is unchanged
 }
 
+// Every call that creates, commits or releases an Embree object holds this
+// (the header says why).
+std::mutex& embree_mutex() {
+    static std::mutex m;
+    return m;
+}
+
+// The devices in use, one per configuration string, with their users; only
+// touched under embree_mutex().
+struct SharedDevice {
+    std::string config;
+    RTCDevice device = nullptr;
+    std::size_t users = 0;
+};
+std::vector<SharedDevice>& shared_devices() {
+    static std::vector<SharedDevice> devices;
+    return devices;
+}
+
+RTCDevice acquire_device(const std::string& config) {
+    std::vector<SharedDevice>& devices = shared_devices();
+    for (SharedDevice& d : devices)
+        if (d.config == config) {
+            ++d.users;
+            return d.device;
+        }
+    RTCDevice device = rtcNewDevice(config.empty() ? nullptr : config.c_str());
+    if (!device) throw std::runtime_error("embree: cannot create a device (rtcNewDevice)");
+    rtcSetDeviceErrorFunction(device, on_device_error, nullptr);
+    devices.push_back({config, device, 1});
+    return device;
+}
+
+void release_device(RTCDevice device) {
+    std::vector<SharedDevice>& devices = shared_devices();
+    for (auto it = devices.begin(); it != devices.end(); ++it)
+        if (it->device == device) {
+            if (--it->users == 0) {
+                rtcReleaseDevice(device);
+                devices.erase(it);
+            }
+            return;
+        }
+}
+
 }  // namespace
 
 PrimitiveBvh::PrimitiveBvh(std::vector<Box> bounds, const std::string& device_config)
@@ -64,25 +110,31 @@ PrimitiveBvh::PrimitiveBvh(std::vector<Box> bounds, const std::string& device_co
 #else
     const std::string& config = device_config;
 #endif
-    device_ = rtcNewDevice(config.empty() ? nullptr : config.c_str());
-    if (!device_) throw std::runtime_error("embree: cannot create a device (rtcNewDevice)");
-    rtcSetDeviceErrorFunction(device_, on_device_error, nullptr);
-    scene_ = rtcNewScene(device_);
-    check(device_, "rtcNewScene");
-    RTCGeometry geom = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_USER);
-    rtcSetGeometryUserPrimitiveCount(geom, static_cast<unsigned>(bounds_.size()));
-    rtcSetGeometryUserData(geom, &bounds_);
-    rtcSetGeometryBoundsFunction(geom, bounds_callback, &bounds_);
-    rtcCommitGeometry(geom);
-    rtcAttachGeometry(scene_, geom);
-    rtcReleaseGeometry(geom);
-    rtcCommitScene(scene_);
-    check(device_, "building the primitive BVH");
+    const std::lock_guard lock(embree_mutex());
+    device_ = acquire_device(config);
+    try {
+        scene_ = rtcNewScene(device_);
+        check(device_, "rtcNewScene");
+        RTCGeometry geom = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_USER);
+        rtcSetGeometryUserPrimitiveCount(geom, static_cast<unsigned>(bounds_.size()));
+        rtcSetGeometryUserData(geom, &bounds_);
+        rtcSetGeometryBoundsFunction(geom, bounds_callback, &bounds_);
+        rtcCommitGeometry(geom);
+        rtcAttachGeometry(scene_, geom);
+        rtcReleaseGeometry(geom);
+        rtcCommitScene(scene_);
+        check(device_, "building the primitive BVH");
+    } catch (...) {
+        if (scene_) rtcReleaseScene(scene_);
+        release_device(device_);
+        throw;
+    }
 }
 
 PrimitiveBvh::~PrimitiveBvh() {
+    const std::lock_guard lock(embree_mutex());
     if (scene_) rtcReleaseScene(scene_);
-    if (device_) rtcReleaseDevice(device_);
+    if (device_) release_device(device_);
 }
 
 void PrimitiveBvh::overlapping(const Box& box, std::vector<std::uint32_t>& out) const {

@@ -2,6 +2,15 @@
 // An Embree BVH over the support bounds of the primitives (user geometry,
 // one primitive per BlobTree leaf), queried with rtcPointQuery. Built once at
 // set-up; queries are const and may run on many threads at once.
+//
+// Threading: BVHs may be built and destroyed from any threads at once. The
+// Embree device is shared by every BVH of the process with the same device
+// configuration (Embree's advice: one device per application; creating a
+// device reconfigures Embree's process-wide tasking state), reference
+// counted; creating and releasing devices and scenes and committing scenes
+// (the BVH build, which runs on oneTBB) happen under one process-wide mutex.
+// Embree's own locks are invisible to ThreadSanitizer, and its device set-up
+// touches global state; the mutex orders all of it. Queries take no lock.
 
 #include "field/box.hpp"
 
@@ -34,7 +43,7 @@ public:
 
 private:
     std::vector<Box> bounds_;
-    RTCDevice device_ = nullptr;
+    RTCDevice device_ = nullptr;  // shared, see above
     RTCScene scene_ = nullptr;
 };
 

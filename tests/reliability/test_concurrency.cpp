@@ -1,13 +1,16 @@
 // Many renders in one process at once (the embedding case): runs on one
-// shared Field and on Fields of their own, from plain threads, each giving
-// the result it gives alone; and 100 repeated runs of a small model giving
-// identical output. Run under ThreadSanitizer by the TSan build.
+// shared Field and on Fields of their own, built on plain threads, each
+// giving the result it gives alone; Fields built and destroyed on many
+// threads at once; and 100 repeated runs of a small model giving identical
+// output. Run under ThreadSanitizer by the TSan build.
 
 #include "engine/manager.hpp"
 #include "field/loader.hpp"
 
 #include <catch2/catch.hpp>
 
+#include <algorithm>
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <thread>
@@ -74,13 +77,8 @@ TEST_CASE("concurrent runs on one shared Field and on Fields of their own give t
 
     constexpr int kThreads = 8;  // 2 models x (shared Field, own Field) x 2
     const field::Field shared[2] = {field::Field(models[0]), field::Field(models[1])};
-    // The Fields of their own are built before the threads start: Embree
-    // builds its BVHs on oneTBB, and building several at once from plain
-    // threads is reported by ThreadSanitizer inside Embree (which it does not
-    // instrument). The runs on them are what run concurrently here.
-    std::vector<std::unique_ptr<field::Field>> own_fields(kThreads);
-    for (int t = 0; t < kThreads; ++t)
-        if ((t / 2) % 2 == 1) own_fields[t] = std::make_unique<field::Field>(models[t % 2]);
+    // The Fields of their own are built (and destroyed) on the threads, while
+    // the other threads run: an embedding host does that.
     std::vector<engine::RunResult> results(kThreads);
     std::vector<std::thread> threads;
     for (int t = 0; t < kThreads; ++t) {
@@ -88,7 +86,8 @@ TEST_CASE("concurrent runs on one shared Field and on Fields of their own give t
             const int m = t % 2;
             const bool own = (t / 2) % 2 == 1;
             if (own) {
-                results[t] = engine::run(models[m], *own_fields[t], opt);
+                const field::Field f(models[m]);
+                results[t] = engine::run(models[m], f, opt);
             } else {
                 results[t] = engine::run(models[m], shared[m], opt);
             }
@@ -108,6 +107,42 @@ TEST_CASE("concurrent runs on one shared Field and on Fields of their own give t
         // Each run counts its own evaluations, on a Field of its own or on
         // one it shares with the other runs.
         CHECK(results[t].stats.field_evals == alone[m].stats.field_evals);
+    }
+}
+
+TEST_CASE("Fields are built and destroyed on many threads at once, while others query theirs") {
+    // Each thread builds and drops Fields of its own (each an Embree BVH)
+    // over and over, and queries every one it builds: the BVHs built at once
+    // answer as one built alone.
+    const field::Model models[2] = {model(kTwoSpheres), model(kBlendAndBite)};
+    std::vector<std::vector<std::uint32_t>> expected(2);
+    for (int m = 0; m < 2; ++m) {
+        const field::Field f(models[m]);
+        f.primitives_containing({0.1, 0.05, 0.0}, expected[m]);
+        std::sort(expected[m].begin(), expected[m].end());
+        REQUIRE(!expected[m].empty());
+    }
+    const field::Field kept(models[0]);  // queried throughout, by every thread
+    constexpr int kThreads = 6, kRounds = 20;
+    std::vector<int> wrong(kThreads, 0);
+    std::vector<std::thread> threads;
+    for (int t = 0; t < kThreads; ++t)
+        threads.emplace_back([&, t] {
+            for (int i = 0; i < kRounds; ++i) {
+                const int m = (t + i) % 2;
+                const field::Field f(models[m]);
+                for (const field::Field* q : {&f, &kept}) {
+                    std::vector<std::uint32_t> hits;
+                    q->primitives_containing({0.1, 0.05, 0.0}, hits);
+                    std::sort(hits.begin(), hits.end());
+                    if (hits != expected[q == &kept ? 0 : m]) ++wrong[t];
+                }
+            }
+        });
+    for (auto& th : threads) th.join();
+    for (int t = 0; t < kThreads; ++t) {
+        CAPTURE(t);
+        CHECK(wrong[t] == 0);
     }
 }
 
