@@ -2,11 +2,13 @@
 
 #include "blackboard/update_by_voxel.hpp"
 
+#include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_invoke.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <map>
 #include <memory>
@@ -61,20 +63,38 @@ public:
     std::vector<glm::dvec3> points;  ///< distinct crossings of the last scan, in edge order
     [[nodiscard]] FeatureKind kind() const { return kind_; }
 
+    /// The stop predicate ended the last scan early.
+    bool stopped = false;
+
     std::vector<FeatureLine> scan(const std::vector<VoxelKey>& keys) {
         tbb::enumerable_thread_specific<Found> found;
-        tbb::parallel_for(std::size_t{0}, keys.size(), [&](std::size_t i) {
-            Found& out = found.local();
-            // Copy the triangles out: the shard lock is held only for the copy,
-            // not for the evaluations the crossings need.
-            Voxel copy;
-            board_.read(keys[i], [&](const Voxel& v) {
-                copy.vertices = v.vertices;
-                copy.vertex_edges = v.vertex_edges;
-                copy.triangles = v.triangles;
-            });
-            scan_voxel(copy, out);
-        });
+        std::atomic<bool> stop{false};
+        // Blocks of at most kStopBlock voxels, the stop predicate asked
+        // before each: a budget or an interrupt ends the scan within the
+        // blocks under way.
+        tbb::parallel_for(
+            tbb::blocked_range<std::size_t>(0, keys.size(), kStopBlock),
+            [&](const tbb::blocked_range<std::size_t>& r) {
+                if (stop.load(std::memory_order_relaxed)) return;
+                if (opt_.stop && opt_.stop()) {
+                    stop.store(true, std::memory_order_relaxed);
+                    return;
+                }
+                Found& out = found.local();
+                for (std::size_t i = r.begin(); i != r.end(); ++i) {
+                    // Copy the triangles out: the shard lock is held only for
+                    // the copy, not for the evaluations the crossings need.
+                    Voxel copy;
+                    board_.read(keys[i], [&](const Voxel& v) {
+                        copy.vertices = v.vertices;
+                        copy.vertex_edges = v.vertex_edges;
+                        copy.triangles = v.triangles;
+                    });
+                    scan_voxel(copy, out);
+                }
+            },
+            tbb::simple_partitioner());
+        stopped = stop.load(std::memory_order_relaxed);
         Found all;
         for (Found& f : found) {
             all.crossings.insert(all.crossings.end(), f.crossings.begin(), f.crossings.end());
@@ -219,6 +239,7 @@ RoughFeatures process_polygons(const field::Field& field, Blackboard& board, con
                       tbb::simple_partitioner());
     RoughFeatures out;
     for (std::size_t r = 0; r < roles.size(); ++r) {
+        out.stopped = out.stopped || roles[r]->stopped;
         out.lines.insert(out.lines.end(), found[r].begin(), found[r].end());
         const std::size_t n = roles[r]->points.size();
         switch (roles[r]->kind()) {

@@ -19,6 +19,7 @@
 #include "field/model.hpp"
 
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 namespace smarticles::agents {
@@ -34,16 +35,26 @@ struct PolygonProcessingOptions {
     field::EvaluationCounter* counter = nullptr;
     /// Where the roles come from (null: the built-in ones).
     const BehaviourRegistry* behaviours = nullptr;
+    /// Asked between blocks of voxels (kStopBlock), from any thread: once it
+    /// says true the roles scan no further voxels and the rough features
+    /// hold what was found until then (a run's budget or interruption).
+    /// Empty: never stop.
+    std::function<bool()> stop;
 };
+
+/// Voxels a role scans between two questions to PolygonProcessingOptions::stop.
+inline constexpr std::size_t kStopBlock = 8;
 
 struct RoughFeatures {
     std::vector<blackboard::FeatureLine> lines;  ///< stage rough, in a deterministic order
     std::size_t silhouette_points = 0;
     std::size_t curvature_points = 0;
     std::size_t crease_points = 0;
+    bool stopped = false;  ///< the stop predicate ended the scan before every voxel was scanned
 };
 
-/// @brief Runs the three polygon-processing roles over every voxel of the board.
+/// @brief Runs the three polygon-processing roles over every voxel of the
+/// board, or, when options.stop says so, over the voxels scanned until then.
 RoughFeatures process_polygons(const field::Field& field, blackboard::Blackboard& board,
                                const field::Camera& camera, const PolygonProcessingOptions& options = {});
 

@@ -149,6 +149,7 @@ private:
         ppo.crease_angle_deg = opt_.crease_angle_deg;
         ppo.counter = &evaluations_;
         ppo.behaviours = &behaviours_;
+        ppo.stop = [this] { return result_.partial || stop_requested() != nullptr; };
         rough_ = agents::process_polygons(field_, board_, model_.camera, ppo);
         keys_ = board_.keys();
         // ψᵈ: the local level of detail, normalised (every voxel the run's LOD).
