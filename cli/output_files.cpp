@@ -1,14 +1,18 @@
 #include "cli/output_files.hpp"
 
 #include "cli/commands.hpp"
+#include "cli/interrupt.hpp"
 
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
+#include <chrono>
+#include <cstdint>
 #include <cstring>
 #include <filesystem>
+#include <random>
 #include <system_error>
 
 namespace smarticles::cli {
@@ -20,20 +24,44 @@ namespace {
 std::string reason(int err) { return std::strerror(err); }
 
 
-// A temporary file next to a target; removed unless released.
+// Six random characters for a temporary file's name, as mkstemp(3) makes them.
+std::string random_suffix() {
+    static constexpr char kChars[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789";
+    static std::mt19937_64 rng(std::random_device{}() ^ (static_cast<std::uint64_t>(::getpid()) << 32) ^
+                               static_cast<std::uint64_t>(std::chrono::steady_clock::now().time_since_epoch().count()));
+    std::string s(6, ' ');
+    for (char& c : s) c = kChars[rng() % (sizeof kChars - 1)];
+    return s;
+}
+
+// A temporary file next to a target (".NAME.XXXXXX.EXT"); removed unless
+// released. Its path is listed in TemporaryFiles before the file is created
+// and until it is removed or renamed, so that a signal ending the process
+// removes it (cli/interrupt.hpp).
 class TempFile {
 public:
     TempFile() = default;
     TempFile(const std::string& directory, const std::string& target) {
         const fs::path t(target);
         const std::string ext = t.extension().string();
-        std::string name = (fs::path(directory) / ("." + t.filename().string() + ".XXXXXX" + ext)).string();
-        fd_ = ::mkostemps(name.data(), static_cast<int>(ext.size()), O_CLOEXEC);
-        if (fd_ < 0) error_ = errno;
-        else path_ = std::move(name);
+        for (int attempt = 0; attempt < 100; ++attempt) {
+            std::string name =
+                (fs::path(directory) / ("." + t.filename().string() + "." + random_suffix() + ext)).string();
+            entry_ = TemporaryFiles::add(name);
+            fd_ = ::open(name.c_str(), O_RDWR | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
+            if (fd_ >= 0) {
+                path_ = std::move(name);
+                return;
+            }
+            error_ = errno;
+            TemporaryFiles::drop(entry_);
+            entry_ = -1;
+            if (error_ != EEXIST) return;
+        }
     }
-    TempFile(TempFile&& o) noexcept : fd_(o.fd_), error_(o.error_), path_(std::move(o.path_)) {
+    TempFile(TempFile&& o) noexcept : fd_(o.fd_), error_(o.error_), entry_(o.entry_), path_(std::move(o.path_)) {
         o.fd_ = -1;
+        o.entry_ = -1;
         o.path_.clear();
     }
     TempFile& operator=(TempFile&& o) noexcept {
@@ -41,8 +69,10 @@ public:
             this->~TempFile();
             fd_ = o.fd_;
             error_ = o.error_;
+            entry_ = o.entry_;
             path_ = std::move(o.path_);
             o.fd_ = -1;
+            o.entry_ = -1;
             o.path_.clear();
         }
         return *this;
@@ -50,6 +80,7 @@ public:
     ~TempFile() {
         if (fd_ >= 0) ::close(fd_);
         if (!path_.empty()) ::unlink(path_.c_str());
+        TemporaryFiles::drop(entry_);
     }
     [[nodiscard]] int fd() const { return fd_; }
     [[nodiscard]] int error() const { return error_; }
@@ -61,11 +92,16 @@ public:
         return r == 0 ? 0 : errno;
     }
     /// After a successful rename: nothing left to remove.
-    void release() { path_.clear(); }
+    void release() {
+        path_.clear();
+        TemporaryFiles::drop(entry_);
+        entry_ = -1;
+    }
 
 private:
     int fd_ = -1;
     int error_ = 0;
+    int entry_ = -1;
     std::string path_;
 };
 
@@ -168,6 +204,7 @@ std::size_t OutputFiles::add(const std::string& flag, const std::string& path, c
     if (o.kind == Kind::file) {
         // The proof that the directory takes new files (permissions, a
         // read-only file system, no inodes left): make one and remove it.
+        const CleanupScope signals;
         const TempFile probe(o.directory, o.target);
         if (probe.fd() < 0)
             fail("cannot create files in the directory " + o.directory + ": " + reason(probe.error()));
@@ -196,6 +233,9 @@ void OutputFiles::commit() {
     auto fail = [files](const Output& o, const std::string& what) {
         throw OutputError(o.flag + " " + o.path + ": " + what + (files ? "; no file was changed" : ""));
     };
+    // A signal now removes the temporary files before the process ends
+    // (a second one, under a render's InterruptScope).
+    const CleanupScope signals;
     // 1. Every file to a temporary file next to it, synced and closed.
     std::vector<TempFile> temps(outputs_.size());
     for (std::size_t i = 0; i < outputs_.size(); ++i) {

@@ -13,7 +13,10 @@
 // error checked; then stdout and devices (e.g. /dev/null, /dev/full) are
 // written; only when all of that succeeded are the temporary files renamed
 // over their targets (rename(2) is atomic within a directory). Any error
-// removes the temporary files and leaves the targets untouched.
+// removes the temporary files and leaves the targets untouched; so does a
+// signal that ends the process meanwhile (each temporary file is listed in
+// TemporaryFiles, cli/interrupt.hpp, from before it is created until it is
+// removed or renamed, and the probes and writes run under a CleanupScope).
 
 #include <sys/types.h>
 

@@ -485,6 +485,38 @@ TEST_CASE("render: SIGINT and SIGTERM stop the run, write the partial result and
     }
 }
 
+TEST_CASE("render: a second signal while the outputs are written removes their temporary files") {
+    // The outputs are written in order: the files to temporary files next to
+    // them, then devices, then the renames. A named pipe that nobody reads
+    // as --features holds the run in the second step, with the temporary
+    // files of -o and --png made: the second signal comes then.
+    const fs::path dir = scratch("second-signal-writing");
+    const fs::path svg = dir / "f.svg", png = dir / "f.png", fifo = dir / "pipe.json";
+    write_file(svg, "OLD SVG");
+    write_file(png, "OLD PNG");
+    REQUIRE(::mkfifo(fifo.c_str(), 0600) == 0);
+    const std::set<std::string> before = listing(dir);
+    // The second signal may be of the other kind.
+    for (const auto& [first, second] : {std::pair{SIGINT, SIGINT}, std::pair{SIGTERM, SIGTERM}, std::pair{SIGINT, SIGTERM}}) {
+        CAPTURE(first, second);
+        CliRun run{{"-v", "render", kTwo, "--res", "12", "-o", svg.string(), "--png", png.string(), "--features",
+                    fifo.string()}};
+        // The engine's last line; the writes begin a few milliseconds later.
+        run.signal_when = "manager: visibility of";
+        run.signals = {first, second};
+        run.signal_gap_s = kSanitized ? 2.0 : 0.5;
+        run.timeout_s = 60.0;
+        const CliResult r = run_cli(run);
+        INFO(r.err);
+        CHECK(r.signalled);
+        CHECK(r.status == 128 + second);
+        CHECK(r.err.find("[test: killed after the timeout]") == std::string::npos);
+        CHECK(listing(dir) == before);
+        CHECK(read_file(svg) == "OLD SVG");
+        CHECK(read_file(png) == "OLD PNG");
+    }
+}
+
 TEST_CASE("smarticles: warnings and errors are coloured on a terminal only, and never with NO_COLOR") {
     const fs::path dir = scratch("colour");
     const fs::path model = dir / "m.json";
