@@ -57,14 +57,15 @@ std::optional<DualTracker::Sides> DualTracker::first_straddle(field::Evaluator& 
         if (best > s_.confirm_angle)
             if (auto d = find_discontinuity(ev, probe[bi], probe[bj], s_.confirm_angle, s_.precision, s_.surface_steps))
                 return Sides{probe[bi], probe[bj], d->point};
-        // In a groove the probes that cross the crease come back onto it,
-        // not onto the other part; where they started, inside the other
-        // part, its gradient shows.
+        // The probes that cross the crease come back onto it, not onto the
+        // other part (in a groove from inside the other part, at an edge
+        // from outside it); where they started, the other part's gradient
+        // shows.
         int other = -1;
         double widest = s_.confirm_angle;
         for (int k = 0; k < kProbes; ++k) {
             const double a = gradient_angle(raw[k].gradient, c.gradient);
-            if (raw[k].value > ev.field().iso() && a > widest) { widest = a; other = k; }
+            if (a > widest) { widest = a; other = k; }
         }
         if (other < 0) continue;
         const Sides t = place(ev, c.position, c.gradient, raw[other].gradient, radius);

@@ -12,10 +12,16 @@
 
 #include <catch2/catch.hpp>
 
+#include <glm/gtc/matrix_transform.hpp>
+
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <cmath>
+#include <limits>
 #include <string>
+#include <utility>
+#include <vector>
 
 using namespace smarticles;
 using blackboard::FeatureKind;
@@ -159,27 +165,143 @@ TEST_CASE("creases meeting at corners: the intersection of three cylinders") {
     CHECK(o.crease_points > 0);
 }
 
-field::Model slab_cube() {
-    test::TreeBuilder b;
-    const double r = 0.4;
-    b.op(NodeKind::intersection, {b.rect({0, 0, 0}, {1, 0, 0}, {0, 1, 0}, r),
-                                  b.rect({0, 0, 0}, {0, 1, 0}, {0, 0, 1}, r),
-                                  b.rect({0, 0, 0}, {1, 0, 0}, {0, 0, 1}, r)});
-    field::Model m = b.model();
-    look(m, {2.0, 1.6, 3.0});
-    return m;
+// A box made of three intersected rect slabs (radii r.x, r.y, r.z, each
+// slab's rect larger than the box), moved by a transform: its twelve edges
+// are creases, meeting three at a time at its eight corners.
+struct SlabBox {
+    glm::dvec3 radii{0.4};
+    glm::dvec3 rotate_deg{0.0};
+    double scale = 1.0;
+    glm::dvec3 translate{0.0};
+
+    // Half the box's edge along each local axis: the slab of radius r has
+    // f = (1 - z²/r²)³, iso 0.5 at |z| = r·kIsoRadius.
+    glm::dvec3 half() const { return radii * kIsoRadius; }
+    glm::dmat3 rotation() const {
+        const glm::dvec3 r = glm::radians(rotate_deg);
+        return glm::dmat3(glm::rotate(glm::dmat4(1.0), r.z, glm::dvec3(0, 0, 1)) *
+                          glm::rotate(glm::dmat4(1.0), r.y, glm::dvec3(0, 1, 0)) *
+                          glm::rotate(glm::dmat4(1.0), r.x, glm::dvec3(1, 0, 0)));
+    }
+    glm::dvec3 world(const glm::dvec3& local) const { return translate + scale * (rotation() * local); }
+    // The bounding box's diagonal, rotation apart.
+    double diagonal() const { return 2.0 * scale * glm::length(half()); }
+
+    field::Model model() const {
+        auto v = [](glm::dvec3 p) { return "[" + std::to_string(p.x) + ", " + std::to_string(p.y) + ", " + std::to_string(p.z) + "]"; };
+        auto slab = [&](glm::dvec3 u, glm::dvec3 w, double r) {
+            return R"({"prim": "rect", "center": [0, 0, 0], "u": )" + v(u) + R"(, "v": )" + v(w) +
+                   R"(, "radius": )" + std::to_string(r) + "}";
+        };
+        const double big = 2.5 * std::max({radii.x, radii.y, radii.z});
+        const std::string text = R"({"root": {"op": "transform", "rotate_deg": )" + v(rotate_deg) +
+                                 R"(, "scale": )" + std::to_string(scale) + R"(, "translate": )" + v(translate) +
+                                 R"(, "child": {"op": "intersection", "children": [)" +
+                                 slab({0, big, 0}, {0, 0, big}, radii.x) + ", " + slab({big, 0, 0}, {0, 0, big}, radii.y) +
+                                 ", " + slab({big, 0, 0}, {0, big, 0}, radii.z) + "]}}}";
+        field::Model m = from_json(text);
+        look(m, world(glm::dvec3(5.0, 4.0, 7.5) * half()), world(glm::dvec3(0.0)));
+        return m;
+    }
+    struct Edge {
+        glm::dvec3 a, b;
+    };
+    std::vector<Edge> edges() const {
+        std::vector<Edge> out;
+        const glm::dvec3 h = half();
+        for (int axis = 0; axis < 3; ++axis)
+            for (int s = 0; s < 4; ++s) {
+                glm::dvec3 a = h, b = h;
+                a[axis] = -h[axis];
+                const int i = (axis + 1) % 3, j = (axis + 2) % 3;
+                a[i] = b[i] = (s & 1) ? h[i] : -h[i];
+                a[j] = b[j] = (s & 2) ? h[j] : -h[j];
+                out.push_back({world(a), world(b)});
+            }
+        return out;
+    }
+};
+
+// Where p projects onto the segment (0 to 1, clamped) and how far it is.
+std::pair<double, double> along(const SlabBox::Edge& e, const glm::dvec3& p) {
+    const glm::dvec3 d = e.b - e.a;
+    const double t = std::clamp(glm::dot(p - e.a, d) / glm::dot(d, d), 0.0, 1.0);
+    return {t, glm::length(p - (e.a + t * d))};
 }
 
-TEST_CASE("creases meeting at corners: the intersection of three slabs (a cube)") {
-    run_checked(slab_cube());
+// The traced creases against the box's edges: every crease point within ε
+// of an edge (0.5 % of the box's diagonal), and each edge followed by traced
+// crease segments, both ends within ε of it, over 90 % of its length.
+void check_edges_traced(const SlabBox& box, int resolution = 16) {
+    const field::Model m = box.model();
+    {
+        // The test's geometry is the field's: the face centres are on the surface.
+        const field::Field f(m);
+        field::Evaluator ev(f);
+        for (int axis = 0; axis < 3; ++axis)
+            for (double sign : {-1.0, 1.0}) {
+                glm::dvec3 c(0.0);
+                c[axis] = sign * box.half()[axis];
+                REQUIRE(ev.value(box.world(c)) == Approx(0.5).margin(1e-9));
+            }
+    }
+    const Outcome o = run_checked(m, resolution);
+    const double eps = 0.005 * box.diagonal();
+    const std::vector<SlabBox::Edge> edges = box.edges();
+    std::vector<std::vector<std::pair<double, double>>> covered(edges.size());
+    std::size_t crease_points = 0, off_edge = 0;
+    double worst = 0.0;
+    for (const auto& l : o.result.lines) {
+        if (l.line.stage != Stage::traced || l.line.kind != FeatureKind::crease) continue;
+        const auto& pts = l.line.points;
+        for (std::size_t k = 0; k < pts.size(); ++k) {
+            double nearest = std::numeric_limits<double>::infinity();
+            for (const auto& e : edges) nearest = std::min(nearest, along(e, pts[k]).second);
+            ++crease_points;
+            worst = std::max(worst, nearest);
+            if (nearest > eps) ++off_edge;
+            const std::size_t next = k + 1 < pts.size() ? k + 1 : (l.line.closed ? 0 : pts.size());
+            if (next == pts.size() || next == k) continue;
+            for (std::size_t e = 0; e < edges.size(); ++e) {
+                const auto [t0, d0] = along(edges[e], pts[k]);
+                const auto [t1, d1] = along(edges[e], pts[next]);
+                if (d0 <= eps && d1 <= eps) covered[e].push_back(std::minmax(t0, t1));
+            }
+        }
+    }
+    CAPTURE(eps, crease_points, off_edge, worst, o.result.lines.size());
+    CHECK(crease_points > 0);
+    CHECK(off_edge == 0);
+    std::size_t traced_edges = 0;
+    for (std::size_t e = 0; e < edges.size(); ++e) {
+        auto& iv = covered[e];
+        std::sort(iv.begin(), iv.end());
+        double length = 0.0, end = 0.0;
+        for (const auto& [a, b] : iv) {
+            if (b <= end) continue;
+            length += b - std::max(a, end);
+            end = b;
+        }
+        CAPTURE(e, length);
+        CHECK(length >= 0.9);
+        traced_edges += length >= 0.9;
+    }
+    if (std::getenv("SMARTICLES_TEST_VERBOSE"))
+        WARN("edges traced " << traced_edges << " / 12, crease points " << crease_points << ", worst distance " << worst
+                             << " (eps " << eps << ")");
 }
 
-// Hidden (run it by name): the polygon processing finds the cube's twelve
-// edges as rough creases, but the smarticles trace none of them (0 traced
-// lines after some 300 000 steps at --res 16).
-TEST_CASE("creases meeting at corners: the cube's edges are traced", "[.][tracing]") {
-    const Outcome o = run_checked(slab_cube());
-    CHECK(o.crease_points > 0);
+TEST_CASE("creases meeting at corners: the edges of boxes made of three slabs are traced") {
+    SECTION("a cube, axis-aligned") { check_edges_traced({}); }
+    SECTION("a larger cube, rotated and moved") {
+        check_edges_traced({glm::dvec3(1.0), {30.0, 45.0, 10.0}, 1.0, {0.3, -0.2, 0.5}});
+    }
+    SECTION("a small cube, scaled up by the transform and turned about one axis") {
+        check_edges_traced({glm::dvec3(0.15), {0.0, 0.0, 20.0}, 2.5, {0.0, 0.0, 0.0}});
+    }
+    SECTION("a box of three different edges, turned") {
+        check_edges_traced({{0.3, 0.5, 0.8}, {-20.0, 15.0, 65.0}, 1.0, {0.0, 0.1, 0.0}});
+    }
 }
 
 TEST_CASE("very thin primitives") {
