@@ -273,6 +273,7 @@ void check_edges_traced(const SlabBox& box, int resolution = 16) {
     CHECK(crease_points > 0);
     CHECK(off_edge == 0);
     std::size_t traced_edges = 0;
+    double least = 1.0;
     for (std::size_t e = 0; e < edges.size(); ++e) {
         auto& iv = covered[e];
         std::sort(iv.begin(), iv.end());
@@ -285,10 +286,11 @@ void check_edges_traced(const SlabBox& box, int resolution = 16) {
         CAPTURE(e, length);
         CHECK(length >= 0.9);
         traced_edges += length >= 0.9;
+        least = std::min(least, length);
     }
     if (std::getenv("SMARTICLES_TEST_VERBOSE"))
-        WARN("edges traced " << traced_edges << " / 12, crease points " << crease_points << ", worst distance " << worst
-                             << " (eps " << eps << ")");
+        WARN("edges traced " << traced_edges << " / 12 (the least covered over " << least << " of its length), crease points "
+                             << crease_points << ", worst distance " << worst << " (eps " << eps << ")");
 }
 
 TEST_CASE("creases meeting at corners: the edges of boxes made of three slabs are traced") {
