@@ -111,38 +111,46 @@ TEST_CASE("concurrent runs on one shared Field and on Fields of their own give t
 }
 
 TEST_CASE("Fields are built and destroyed on many threads at once, while others query theirs") {
-    // Each thread builds and drops Fields of its own (each an Embree BVH)
-    // over and over, and queries every one it builds: the BVHs built at once
-    // answer as one built alone.
+    // Each thread builds and drops Fields of its own (each an Embree BVH on
+    // the shared device) over and over, and queries every one it builds: the
+    // BVHs built at once answer as one built alone.
     const field::Model models[2] = {model(kTwoSpheres), model(kBlendAndBite)};
+    const glm::dvec3 probe{0.1, 0.05, 0.0};
     std::vector<std::vector<std::uint32_t>> expected(2);
     for (int m = 0; m < 2; ++m) {
         const field::Field f(models[m]);
-        f.primitives_containing({0.1, 0.05, 0.0}, expected[m]);
+        f.primitives_containing(probe, expected[m]);
         std::sort(expected[m].begin(), expected[m].end());
         REQUIRE(!expected[m].empty());
     }
-    const field::Field kept(models[0]);  // queried throughout, by every thread
-    constexpr int kThreads = 6, kRounds = 20;
-    std::vector<int> wrong(kThreads, 0);
-    std::vector<std::thread> threads;
-    for (int t = 0; t < kThreads; ++t)
-        threads.emplace_back([&, t] {
-            for (int i = 0; i < kRounds; ++i) {
-                const int m = (t + i) % 2;
-                const field::Field f(models[m]);
-                for (const field::Field* q : {&f, &kept}) {
-                    std::vector<std::uint32_t> hits;
-                    q->primitives_containing({0.1, 0.05, 0.0}, hits);
-                    std::sort(hits.begin(), hits.end());
-                    if (hits != expected[q == &kept ? 0 : m]) ++wrong[t];
+    auto hammer = [&](const field::Field* kept) {
+        constexpr int kThreads = 6, kRounds = 20;
+        std::vector<int> wrong(kThreads, 0);
+        std::vector<std::thread> threads;
+        for (int t = 0; t < kThreads; ++t)
+            threads.emplace_back([&, t] {
+                for (int i = 0; i < kRounds; ++i) {
+                    const int m = (t + i) % 2;
+                    const field::Field f(models[m]);
+                    for (const field::Field* q : {&f, kept}) {
+                        if (!q) continue;
+                        std::vector<std::uint32_t> hits;
+                        q->primitives_containing(probe, hits);
+                        std::sort(hits.begin(), hits.end());
+                        if (hits != expected[q == kept ? 0 : m]) ++wrong[t];
+                    }
                 }
-            }
-        });
-    for (auto& th : threads) th.join();
-    for (int t = 0; t < kThreads; ++t) {
-        CAPTURE(t);
-        CHECK(wrong[t] == 0);
+            });
+        for (auto& th : threads) th.join();
+        for (int t = 0; t < kThreads; ++t) {
+            CAPTURE(t);
+            CHECK(wrong[t] == 0);
+        }
+    };
+    SECTION("no other Field alive: the device itself is made and released as the threads need it") { hammer(nullptr); }
+    SECTION("a Field kept and queried by every thread throughout") {
+        const field::Field kept(models[0]);
+        hammer(&kept);
     }
 }
 
