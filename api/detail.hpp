@@ -46,8 +46,8 @@ struct Model::Impl {
 
 namespace api {
 
-/// An Error from a loader's message "path: what" (or "what").
-Error model_error(const std::string& message, const std::string& file = {});
+/// The Error of a loader's error, with its JSON path, expectation and file.
+Error model_error(const field::ModelError& e, const std::string& file = {});
 
 glm::dvec3 to_glm(const Vec3& v);
 Vec3 to_vec3(const glm::dvec3& v);
@@ -67,6 +67,9 @@ engine::RunResult to_engine(const Result& result);
 field::Model writer_model(const Result& result);
 
 render::Drawing to_render(const Drawing& d);
+
+/// The agents' registry behind a public one.
+const agents::BehaviourRegistry& registry(const Behaviours& behaviours);
 
 }  // namespace api
 }  // namespace smarticles

@@ -61,4 +61,20 @@ void write_png(const Drawing& drawing, const std::string& path) {
     }
 }
 
+std::string to_pdf(const Drawing& drawing) {
+    try {
+        return render::pdf(api::to_render(drawing));
+    } catch (const std::runtime_error& e) {
+        throw Error(Error::Kind::io, e.what());
+    }
+}
+
+void write_pdf(const Drawing& drawing, const std::string& path) {
+    try {
+        render::write_pdf(api::to_render(drawing), path);
+    } catch (const std::runtime_error& e) {
+        throw Error(Error::Kind::io, e.what());
+    }
+}
+
 }  // namespace smarticles

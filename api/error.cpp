@@ -3,7 +3,6 @@
 
 #include "api/detail.hpp"
 
-#include <regex>
 
 namespace smarticles {
 
@@ -19,25 +18,26 @@ std::string join(const std::string& file, const std::string& path, const std::st
 }
 }  // namespace
 
-Error::Error(Kind kind, std::string message, std::string json_path, std::string file)
+Error::Error(Kind kind, std::string message, std::string json_path, std::string file, std::string expected,
+             std::string got)
     : std::runtime_error(join(file, json_path, message)),
       kind_(kind),
       message_(std::move(message)),
       json_path_(std::move(json_path)),
-      file_(std::move(file)) {}
+      file_(std::move(file)),
+      expected_(std::move(expected)),
+      got_(std::move(got)) {}
 
 const char* version() { return SMARTICLES_VERSION_STRING; }
 
 namespace api {
 
-Error model_error(const std::string& message, const std::string& file) {
-    // The loader's messages start with the JSON path when there is one:
-    // names, indices and dots (a long path is cut with "..."), no spaces.
-    static const std::regex kWithPath(R"(^([A-Za-z_][A-Za-z0-9_.\[\]]*): ([\s\S]*)$)");
-    std::smatch m;
-    if (std::regex_match(message, m, kWithPath)) return Error(Error::Kind::model, m[2].str(), m[1].str(), file);
-    const bool unreadable = message.rfind("cannot read file", 0) == 0;
-    return Error(unreadable ? Error::Kind::io : Error::Kind::model, message, {}, file);
+Error model_error(const field::ModelError& e, const std::string& file) {
+    // The loader keeps the parts of its one-line message apart; a file that
+    // cannot be read is the only error that is not the model's.
+    const bool unreadable = e.json_path().empty() && e.message().rfind("cannot read file", 0) == 0;
+    return Error(unreadable ? Error::Kind::io : Error::Kind::model, e.message(), e.json_path(), file, e.expected(),
+                 e.got());
 }
 
 }  // namespace api

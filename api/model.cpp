@@ -18,7 +18,8 @@ namespace {
 double finite(double v, const std::string& path) {
     if (!std::isfinite(v)) {
         const char* got = std::isnan(v) ? "nan" : v > 0 ? "inf" : "-inf";
-        throw Error(Error::Kind::model, std::string("expected a finite number, got ") + got, path);
+        throw Error(Error::Kind::model, std::string("expected a finite number, got ") + got, path, {}, "a finite number",
+                    got);
     }
     return v;
 }
@@ -151,7 +152,7 @@ Model Model::parse(std::string_view json_text, const LoadLimits& limits, std::st
     try {
         loaded = field::parse_model(json_text, field_limits(limits), std::move(default_name));
     } catch (const field::ModelError& e) {
-        throw api::model_error(e.what());
+        throw api::model_error(e);
     }
     return make(std::move(loaded), {});
 }
@@ -161,7 +162,7 @@ Model Model::load(const std::string& path, const LoadLimits& limits) {
     try {
         loaded = field::load_model_file(path, field_limits(limits));
     } catch (const field::ModelError& e) {
-        throw api::model_error(e.what(), path);
+        throw api::model_error(e, path);
     }
     return make(std::move(loaded), path);
 }

@@ -23,6 +23,27 @@ void check(const RunOptions& o) {
         bad_option("time_limit: expected 0 (none) or a positive number of seconds, got " + std::to_string(o.time_limit));
 }
 
+// The host's tasks against the registry: a name it holds, of a path
+// behaviour (not a polygon-processing role), at a finite seed.
+std::vector<engine::UserTask> checked_tasks(const RunOptions& o, const agents::BehaviourRegistry& registry) {
+    std::vector<engine::UserTask> out;
+    for (std::size_t i = 0; i < o.tasks.size(); ++i) {
+        const BehaviourTask& t = o.tasks[i];
+        const std::string at = "tasks[" + std::to_string(i) + "]";
+        const agents::BehaviourInfo* b = registry.find(t.behaviour);
+        if (b == nullptr || !b->make)
+            throw Error(Error::Kind::options,
+                        "expected the name of a registered path behaviour, got \"" + t.behaviour + "\"" +
+                            (b ? " (a polygon-processing role)" : ""),
+                        at + ".behaviour", {}, "the name of a registered path behaviour", "\"" + t.behaviour + "\"");
+        if (!std::isfinite(t.seed.x) || !std::isfinite(t.seed.y) || !std::isfinite(t.seed.z))
+            throw Error(Error::Kind::options, "expected a point of finite coordinates", at + ".seed", {},
+                        "a point of finite coordinates");
+        out.push_back({t.behaviour, api::to_glm(t.seed)});
+    }
+    return out;
+}
+
 // A camera checked by the loader's own rules: a model document with a unit
 // sphere and the camera, so that messages name "camera.fov_deg" and so on.
 field::Camera checked_camera(const Camera& c) {
@@ -31,7 +52,7 @@ field::Camera checked_camera(const Camera& c) {
     try {
         return Model::build(probe).impl().model.camera;
     } catch (const Error& e) {
-        throw Error(Error::Kind::options, e.message(), e.json_path());
+        throw Error(Error::Kind::options, e.message(), e.json_path(), {}, e.expected(), e.got());
     }
 }
 
@@ -55,6 +76,11 @@ Result Model::run(const RunOptions& o) const {
     eo.max_evals = o.max_evals;
     eo.time_limit = o.time_limit;
     eo.stop = o.stop;
+    const agents::BehaviourRegistry& registry =
+        o.behaviours != nullptr ? api::registry(*o.behaviours) : agents::builtin_behaviours();
+    eo.behaviours = &registry;
+    eo.tasks = checked_tasks(o, registry);
+    eo.automatic = o.automatic;
     // Once a callback has asked to stop, neither is called again: the run
     // only finishes the batch it is committing and removes hidden lines.
     bool stopped = false;

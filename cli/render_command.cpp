@@ -1,5 +1,5 @@
-// `smarticles render MODEL.json [-o out.svg] [--png out.png] [--features
-// out.json] [--threads N] [--seed S] [--res R] [--lod L] [--hidden] [--rough]
+// `smarticles render MODEL.json [-o out.svg] [--png out.png] [--pdf out.pdf]
+// [--features out.json] [--threads N] [--seed S] [--res R] [--lod L] [--hidden] [--rough]
 // [--max-evals N] [--time-limit S] [--max-memory MiB]`: the whole system,
 // automatic mode (§3.3). These flags are the contract other tools call
 // (docs/cli.md).
@@ -34,7 +34,7 @@ namespace {
 
 struct RenderOptions {
     ModelInput input;
-    std::string svg, features, png;
+    std::string svg, features, png, pdf;
     int threads = 0;
     std::uint64_t seed = 1;
     int resolution = 20;
@@ -105,15 +105,16 @@ std::string explain_empty(const render::Drawing& drawing, const engine::RunResul
 }
 
 int run_render(const RenderOptions& o) {
-    if (o.svg.empty() && o.png.empty() && o.features.empty())
-        throw InputError("render: nothing to write: give -o FILE.svg, --png FILE.png or --features FILE.json "
-                         "(- for stdout)");
+    if (o.svg.empty() && o.png.empty() && o.pdf.empty() && o.features.empty())
+        throw InputError("render: nothing to write: give -o FILE.svg, --png FILE.png, --pdf FILE.pdf or --features "
+                         "FILE.json (- for stdout)");
     // Before the work: every output path, the model, the resources.
     OutputFiles outputs;
     const std::string& model_path = o.input.path;
     const std::size_t no_output = static_cast<std::size_t>(-1);
     const std::size_t svg_out = o.svg.empty() ? no_output : outputs.add("-o", o.svg, model_path, {".svg"});
     const std::size_t png_out = o.png.empty() ? no_output : outputs.add("--png", o.png, model_path, {".png"});
+    const std::size_t pdf_out = o.pdf.empty() ? no_output : outputs.add("--pdf", o.pdf, model_path, {".pdf"});
     const std::size_t json_out = o.features.empty() ? no_output : outputs.add("--features", o.features, model_path, {".json"});
 
     const field::LoadResult loaded = load_model(o.input);
@@ -165,6 +166,7 @@ int run_render(const RenderOptions& o) {
     const render::Drawing drawing = render::make_drawing(model.camera, lines, dopt);
     if (svg_out != no_output) outputs.set(svg_out, render::svg(drawing));
     if (png_out != no_output) outputs.set(png_out, render::png(drawing));
+    if (pdf_out != no_output) outputs.set(pdf_out, render::pdf(drawing));
     if (json_out != no_output) outputs.set(json_out, engine::features_json(model, r));
 
     std::size_t traced = 0;
@@ -191,10 +193,12 @@ int run_render(const RenderOptions& o) {
 
 Action add_render_command(CLI::App& app) {
     auto o = std::make_shared<RenderOptions>();
-    CLI::App* cmd = app.add_subcommand("render", "Trace the model's feature outlines and draw them (SVG, PNG, features.json)");
+    CLI::App* cmd = app.add_subcommand("render", "Trace the model's feature outlines and draw them (SVG, PNG, PDF, features.json)");
     add_model_options(*cmd, o->input);
     cmd->add_option("-o,--output", o->svg, "Output drawing (.svg), - for stdout")->type_name("FILE");
     cmd->add_option("--png", o->png, "Write the drawing as PNG, - for stdout")->type_name("FILE");
+    cmd->add_option("--pdf", o->pdf, "Write the drawing as PDF (one page of the SVG's size), - for stdout")
+        ->type_name("FILE");
     cmd->add_option("--features", o->features, "Write the lines as data (features.json), - for stdout")->type_name("FILE");
     add_threads_option(*cmd, o->threads);
     add_whole_option(*cmd, "--seed", o->seed, 0, UINT64_MAX, "Random seed; the output depends on it, not on --threads");

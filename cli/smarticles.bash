@@ -18,7 +18,7 @@ _smarticles() {
     local global_flags="-q --quiet -v --verbose --help -h --version"
     local commands="render info mesh help"
     local model_flags="--max-depth --max-nodes"
-    local render_flags="-o --output --png --features --threads --seed --res --lod --hidden --rough --max-evals --time-limit --max-memory $model_flags"
+    local render_flags="-o --output --png --pdf --features --threads --seed --res --lod --hidden --rough --max-evals --time-limit --max-memory $model_flags"
     local mesh_flags="-o --output --format --res --threads --linear $model_flags"
     local info_flags="$model_flags"
 
@@ -34,6 +34,7 @@ _smarticles() {
     # Values of flags.
     case $prev in
         --png) _smarticles_files png; return ;;
+        --pdf) _smarticles_files pdf; return ;;
         --features) _smarticles_files json; return ;;
         -o|--output)
             if [[ $command == mesh ]]; then _smarticles_files 'obj|ply'; else _smarticles_files svg; fi

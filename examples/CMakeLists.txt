@@ -63,17 +63,14 @@ if(examples_run_tests)
     PROPERTY ENVIRONMENT "${SMARTICLES_TEST_ENV}")
 endif()
 
-# A behaviour registered from outside the library: path following on a plane
-# through a sphere, which must close into the circle the plane cuts out. The
-# behaviour interface (agents/behaviour.hpp) is not part of the installed
-# public headers yet, so this example is built in the source tree only.
-if(NOT CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
-  add_executable(example_custom_behaviour custom_behaviour.cpp)
-  target_link_libraries(example_custom_behaviour PRIVATE smarticles::engine)
-  target_compile_options(example_custom_behaviour PRIVATE ${SMARTICLES_WARNINGS})
-  if(examples_run_tests)
-    add_test(NAME example_custom_behaviour COMMAND example_custom_behaviour)
-    set_tests_properties(example_custom_behaviour PROPERTIES ENVIRONMENT "${SMARTICLES_TEST_ENV}"
-      PASS_REGULAR_EXPRESSION "plane_path: [0-9]+ points, closed,")
-  endif()
+# A behaviour registered from outside the library through the public
+# behaviour interface (smarticles/behaviour.hpp): path following on a plane
+# through a sphere, which must close into the circle the plane cuts out.
+add_executable(example_custom_behaviour custom_behaviour.cpp)
+target_link_libraries(example_custom_behaviour PRIVATE smarticles::smarticles)
+target_compile_options(example_custom_behaviour PRIVATE ${SMARTICLES_WARNINGS})
+if(examples_run_tests)
+  add_test(NAME example_custom_behaviour COMMAND example_custom_behaviour)
+  set_tests_properties(example_custom_behaviour PROPERTIES ENVIRONMENT "${SMARTICLES_TEST_ENV}"
+    PASS_REGULAR_EXPRESSION "plane_path: [0-9]+ points, closed, [^\n]*\nplane_path: 1 path\\(s\\), [0-9]+ field evaluations\n")
 endif()

@@ -456,13 +456,18 @@ std::string describe(const Value& j) {
     return s;
 }
 
-[[noreturn]] void fail(const JsonPath& path, const std::string& what) {
-    throw ModelError(printable(path.str() + ": " + what));
+[[noreturn]] void fail(const JsonPath& path, const std::string& what) { throw ModelError(path.str(), what, {}); }
+[[noreturn]] void fail_model(const std::string& what) { throw ModelError(what); }
+
+/// "path: expected E, got G[ (why)]", with E and G kept apart (G empty: no
+/// "got" part).
+[[noreturn]] void fail_expected(const JsonPath& path, const std::string& what, const std::string& got,
+                                const std::string& why = {}) {
+    throw ModelError(path.str(), "expected " + what + (got.empty() ? "" : ", got " + got) + why, what, got);
 }
-[[noreturn]] void fail_model(const std::string& what) { throw ModelError(printable(what)); }
 
 [[noreturn]] void expected(const JsonPath& path, const std::string& what, const Value& got) {
-    fail(path, "expected " + what + ", got " + describe(got));
+    fail_expected(path, what, describe(got));
 }
 
 std::string join(std::initializer_list<const char*> names) {
@@ -509,7 +514,7 @@ bool bounded_box(const Box& b) {
 
 Value require(const Value& obj, const JsonPath& path, const char* key, const char* what) {
     auto it = obj.find(key);
-    if (!it) fail(path, std::string("missing key \"") + key + "\" (expected " + what + ")");
+    if (!it) throw ModelError(path.str(), std::string("missing key \"") + key + "\" (expected " + what + ")", what);
     return *it;
 }
 
@@ -621,8 +626,8 @@ private:
                            " (the depth limit)");
         if (!j.is_object()) expected(path, "a node object with \"prim\" or \"op\"", j);
         const bool has_prim = j.contains("prim"), has_op = j.contains("op");
-        if (has_prim && has_op) fail(path, "expected either \"prim\" or \"op\", not both");
-        if (!has_prim && !has_op) fail(path, "expected a node with \"prim\" or \"op\"");
+        if (has_prim && has_op) fail_expected(path, "either \"prim\" or \"op\", not both", {});
+        if (!has_prim && !has_op) fail_expected(path, "a node with \"prim\" or \"op\"", {});
 
         Node& node = f.node;
         node.path = path.str();
@@ -772,16 +777,17 @@ private:
                                               std::abs(child.hi[static_cast<int>(node.warp.axis)]));
                 const double turn = std::abs(node.warp.rate) * reach;
                 if (turn > kMaxTwistRadians)
-                    fail(f.path.key("rate"), "expected a rate that turns the child's bounds by at most 1000 "
-                                             "radians, got a turn of " + fmt_number(turn) + " radians");
+                    fail_expected(f.path.key("rate"), "a rate that turns the child's bounds by at most 1000 radians",
+                                  "a turn of " + fmt_number(turn) + " radians");
             }
             support = detail::warp_bounds(w, child);
             if (!bounded_box(support)) {
                 const glm::dvec3 m = glm::max(glm::abs(support.lo), glm::abs(support.hi));
-                fail(f.path, "expected a " + std::string(to_string(node.kind)) +
-                                 " whose image of the child's bounds stays within +-1e+07, got " +
-                                 (finite_box(support) ? "bounds out to " + fmt_number(std::max({m.x, m.y, m.z}))
-                                                      : std::string("bounds that overflow")));
+                fail_expected(f.path,
+                              "a " + std::string(to_string(node.kind)) +
+                                  " whose image of the child's bounds stays within +-1e+07",
+                              finite_box(support) ? "bounds out to " + fmt_number(std::max({m.x, m.y, m.z}))
+                                                  : std::string("bounds that overflow"));
             }
         }
         if (tree.nodes.size() >= max_nodes_)
@@ -928,12 +934,13 @@ void check_tree(const Model& m, std::vector<std::string>& warnings) {
     }
     const double top = hi[tree.root];
     if (m.iso >= top)
-        fail_model("iso: expected a number below " + fmt_number(top) +
-                   ", the most the field can reach, got " + fmt_number(m.iso) + " (there would be no surface)");
+        fail_expected(JsonPath("iso"), "a number below " + fmt_number(top) + ", the most the field can reach",
+                      fmt_number(m.iso), " (there would be no surface)");
     if (m.iso < kMinIsoFraction * max_weight)
-        fail_model("iso: expected a number of at least " + fmt_number(kMinIsoFraction * max_weight) +
-                   " (1e-07 times the largest primitive weight), got " + fmt_number(m.iso) +
-                   " (the field is too flat there to find the surface)");
+        fail_expected(JsonPath("iso"),
+                      "a number of at least " + fmt_number(kMinIsoFraction * max_weight) +
+                          " (1e-07 times the largest primitive weight)",
+                      fmt_number(m.iso), " (the field is too flat there to find the surface)");
     if (m.iso >= max_weight)
         warnings.push_back("iso: " + fmt_number(m.iso) + " is not below the largest primitive weight (" +
                            fmt_number(max_weight) +
@@ -952,8 +959,8 @@ void check_tree(const Model& m, std::vector<std::string>& warnings) {
         for (std::size_t k = 1; k < node.children.size(); ++k) {
             const std::uint32_t a = node.children[0], b = node.children[k];
             if (h[a] == h[b] && same_structure(tree, a, b))
-                fail(paths(b), "expected a shape other than " + paths(a).str() +
-                                   " (subtracting a copy of the base leaves nothing)");
+                fail_expected(paths(b), "a shape other than " + paths(a).str(), {},
+                              " (subtracting a copy of the base leaves nothing)");
         }
     }
 
@@ -961,7 +968,7 @@ void check_tree(const Model& m, std::vector<std::string>& warnings) {
     const std::vector<Box> bounds = node_bounds(tree);
     const Box& world = bounds[tree.root];
     if (!bounded_box(world))
-        fail(paths(tree.root), "expected a model whose bounds stay within +-1e+07");
+        fail_expected(paths(tree.root), "a model whose bounds stay within +-1e+07", {});
     // Scale of each node's frame relative to the model's (transforms only;
     // parents follow their children, so a reverse pass goes top-down).
     std::vector<double> scale(n, 1.0);
@@ -978,8 +985,8 @@ void check_tree(const Model& m, std::vector<std::string>& warnings) {
         if (!is_primitive(node.kind) || node.prim.weight <= 0.0) continue;
         const double size = 2.0 * node.prim.radius * scale[i];
         if (size < kMinLength)
-            fail(paths(i).key("radius"), "expected a radius of at least 1e-06 in the model's frame, got " +
-                                             fmt_number(0.5 * size) + " after the transforms' scales");
+            fail_expected(paths(i).key("radius"), "a radius of at least 1e-06 in the model's frame",
+                          fmt_number(0.5 * size) + " after the transforms' scales");
         if (size < kSmallPrimitiveFraction * extent) {
             ++small_count;
             if (size < smallest_size) smallest_size = size, smallest = i;
@@ -1021,13 +1028,23 @@ Camera read_camera(const Value& j, const Box& bounds, std::vector<std::string>& 
     }
     if (auto it = j.find("ortho_height")) cam.ortho_height = length(*it, path.key("ortho_height"));
     const glm::dvec3 view = cam.target - cam.eye;
-    if (glm::dot(view, view) <= 1e-24) fail(path, "expected \"eye\" and \"target\" to differ");
+    if (glm::dot(view, view) <= 1e-24) fail_expected(path, "\"eye\" and \"target\" to differ", {});
     if (glm::length(glm::cross(glm::normalize(view), glm::normalize(cam.up))) < 1e-6)
-        fail(path.key("up"), "expected a vector not parallel to the view direction");
+        fail_expected(path.key("up"), "a vector not parallel to the view direction", {});
     return cam;
 }
 
 }  // namespace
+
+ModelError::ModelError(const std::string& message) : ModelError({}, message, {}) {}
+
+ModelError::ModelError(const std::string& json_path, const std::string& message, const std::string& expected,
+                       const std::string& got)
+    : std::runtime_error(printable(json_path.empty() ? message : json_path + ": " + message)),
+      json_path_(printable(json_path)),
+      message_(printable(message)),
+      expected_(printable(expected)),
+      got_(printable(got)) {}
 
 std::string printable(std::string_view s) {
     static const char* kHex = "0123456789abcdef";
@@ -1116,7 +1133,7 @@ LoadResult parse_model(std::string_view text, const LoadLimits& limits, std::str
     }
     const Value doc(document, document.root);
 
-    if (!doc.is_object()) fail_model("expected a JSON object at the top level, got " + describe(doc));
+    if (!doc.is_object()) fail_expected(JsonPath(), "a JSON object at the top level", describe(doc));
     for (std::size_t e = 0; e < doc.size(); ++e) {
         const std::string k(doc.key(e).str());
         if (k != "name" && k != "iso" && k != "root" && k != "camera" && k != "lights")
@@ -1128,7 +1145,7 @@ LoadResult parse_model(std::string_view text, const LoadLimits& limits, std::str
     if (auto it = doc.find("name")) m.name = label(*it, JsonPath("name"));
     if (auto it = doc.find("iso")) m.iso = positive(*it, JsonPath("iso"));
     auto root = doc.find("root");
-    if (!root) fail_model("missing key \"root\" (expected the BlobTree's root node)");
+    if (!root) throw ModelError({}, "missing key \"root\" (expected the BlobTree's root node)", "the BlobTree's root node");
     TreeReader reader(max_depth, max_nodes, result.warnings);
     std::size_t objects = 0;  // an upper bound of the node count, to reserve for
     for (const Document::Item& it : document.items) objects += it.type == Document::Type::object;

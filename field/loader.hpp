@@ -29,10 +29,30 @@ struct LoadLimits {
 };
 
 /// @brief A model that cannot be read; what() is one line, starting with the
-/// JSON path when there is one, with the file's bytes escaped.
+/// JSON path when there is one, with the file's bytes escaped. The parts of
+/// that line are kept on their own too, escaped the same way, for hosts that
+/// show them apart (the public smarticles::Error).
 class ModelError : public std::runtime_error {
 public:
-    using std::runtime_error::runtime_error;
+    /// An error with no place in the document (a syntax error, an unreadable file).
+    explicit ModelError(const std::string& message);
+    /// An error at `json_path` (empty: none), what() being "json_path: message";
+    /// `expected` and `got` repeat the message's "expected E, got G" parts
+    /// (empty when the message has none).
+    ModelError(const std::string& json_path, const std::string& message, const std::string& expected,
+               const std::string& got = {});
+
+    /// The JSON path of the offending value (shortened with "..." when long), or empty.
+    [[nodiscard]] const std::string& json_path() const noexcept { return json_path_; }
+    /// what() without the JSON path.
+    [[nodiscard]] const std::string& message() const noexcept { return message_; }
+    /// What was expected there ("a positive number"), or empty.
+    [[nodiscard]] const std::string& expected() const noexcept { return expected_; }
+    /// What was found instead ("-1"), or empty.
+    [[nodiscard]] const std::string& got() const noexcept { return got_; }
+
+private:
+    std::string json_path_, message_, expected_, got_;
 };
 
 struct LoadResult {

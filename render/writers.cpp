@@ -1,5 +1,6 @@
 #include "render/writers.hpp"
 
+#include <cairo-pdf.h>
 #include <cairo.h>
 
 #include <cstdio>
@@ -47,8 +48,8 @@ std::string svg(const Drawing& d) {
 
 namespace {
 
-// Cairo's PNG stream callback: appends to a std::string.
-cairo_status_t append_png(void* closure, const unsigned char* data, unsigned int length) {
+// Cairo's stream callback (PNG, PDF): appends to a std::string.
+cairo_status_t append_bytes(void* closure, const unsigned char* data, unsigned int length) {
     static_cast<std::string*>(closure)->append(reinterpret_cast<const char*>(data), length);
     return CAIRO_STATUS_SUCCESS;
 }
@@ -67,11 +68,9 @@ void write_file(const std::string& path, const std::string& bytes) {
     if (!out) throw std::runtime_error(path + ": write failed");
 }
 
-}  // namespace
-
-std::string png(const Drawing& d) {
-    cairo_surface_t* surface = cairo_image_surface_create(CAIRO_FORMAT_ARGB32, d.width, d.height);
-    cairo_t* cr = cairo_create(surface);
+// The drawing onto a Cairo surface of its size: a white background, then
+// the layers bottom to top. PNG and PDF share it, so they draw the same.
+void paint(cairo_t* cr, const Drawing& d) {
     cairo_set_source_rgb(cr, 1, 1, 1);
     cairo_paint(cr);
     cairo_set_line_cap(cr, CAIRO_LINE_CAP_ROUND);
@@ -89,11 +88,36 @@ std::string png(const Drawing& d) {
             cairo_stroke(cr);
         }
     }
+}
+
+}  // namespace
+
+std::string png(const Drawing& d) {
+    cairo_surface_t* surface = cairo_image_surface_create(CAIRO_FORMAT_ARGB32, d.width, d.height);
+    cairo_t* cr = cairo_create(surface);
+    paint(cr, d);
     cairo_destroy(cr);
     std::string bytes;
-    const cairo_status_t st = cairo_surface_write_to_png_stream(surface, append_png, &bytes);
+    const cairo_status_t st = cairo_surface_write_to_png_stream(surface, append_bytes, &bytes);
     cairo_surface_destroy(surface);
     if (st != CAIRO_STATUS_SUCCESS) throw std::runtime_error(std::string("PNG: ") + cairo_status_to_string(st));
+    return bytes;
+}
+
+std::string pdf(const Drawing& d) {
+    // One page of width × height points: a pixel of the SVG is a point here,
+    // so the page has the SVG's size in the same numbers.
+    std::string bytes;
+    cairo_surface_t* surface = cairo_pdf_surface_create_for_stream(append_bytes, &bytes, d.width, d.height);
+    cairo_pdf_surface_set_metadata(surface, CAIRO_PDF_METADATA_CREATOR, "smarticles");
+    cairo_t* cr = cairo_create(surface);
+    paint(cr, d);
+    cairo_show_page(cr);
+    cairo_destroy(cr);
+    cairo_surface_finish(surface);  // the document is written to the stream here
+    const cairo_status_t st = cairo_surface_status(surface);
+    cairo_surface_destroy(surface);
+    if (st != CAIRO_STATUS_SUCCESS) throw std::runtime_error(std::string("PDF: ") + cairo_status_to_string(st));
     return bytes;
 }
 
@@ -101,12 +125,24 @@ void write_svg(const Drawing& d, std::ostream& out) { write_bytes(out, svg(d), "
 
 void write_png(const Drawing& d, std::ostream& out) { write_bytes(out, png(d), "PNG"); }
 
+void write_pdf(const Drawing& d, std::ostream& out) { write_bytes(out, pdf(d), "PDF"); }
+
 void write_svg(const Drawing& d, const std::string& path) { write_file(path, svg(d)); }
 
 void write_png(const Drawing& d, const std::string& path) {
     std::string bytes;
     try {
         bytes = png(d);
+    } catch (const std::runtime_error& e) {
+        throw std::runtime_error(path + ": " + e.what());
+    }
+    write_file(path, bytes);
+}
+
+void write_pdf(const Drawing& d, const std::string& path) {
+    std::string bytes;
+    try {
+        bytes = pdf(d);
     } catch (const std::runtime_error& e) {
         throw std::runtime_error(path + ": " + e.what());
     }

@@ -1,6 +1,6 @@
 #pragma once
-// Drawings to bytes: layered SVG for Inkscape (SPEC §5.2) and PNG through
-// Cairo. Both render the same Drawing. The stream and string forms let a
+// Drawings to bytes: layered SVG for Inkscape (SPEC §5.2), PNG and PDF
+// through Cairo. All render the same Drawing. The stream and string forms let a
 // caller choose where the bytes go (a temporary file renamed when a run
 // succeeded, stdout, memory); the path forms write a file directly.
 
@@ -19,14 +19,21 @@ std::string svg(const Drawing& drawing);
 /// @throw std::runtime_error when Cairo fails (e.g. out of memory)
 std::string png(const Drawing& drawing);
 
-/// Writes svg() / png() to a stream.
+/// PDF bytes of the drawing (Cairo): one page of width × height points, a
+/// pixel of the drawing being a point, white background, vector strokes.
+/// @throw std::runtime_error when Cairo fails
+std::string pdf(const Drawing& drawing);
+
+/// Writes svg() / png() / pdf() to a stream.
 /// @throw std::runtime_error when the stream fails
 void write_svg(const Drawing& drawing, std::ostream& out);
 void write_png(const Drawing& drawing, std::ostream& out);
+void write_pdf(const Drawing& drawing, std::ostream& out);
 
 /// Writes a file, flushed and closed before it returns.
 /// @throw std::runtime_error naming the path when it cannot be written
 void write_svg(const Drawing& drawing, const std::string& path);
 void write_png(const Drawing& drawing, const std::string& path);
+void write_pdf(const Drawing& drawing, const std::string& path);
 
 }  // namespace smarticles::render

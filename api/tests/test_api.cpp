@@ -5,12 +5,15 @@
 
 #include <smarticles/smarticles.hpp>
 
+#include "pdf_check.hpp"  // tests/cli: reads a PDF back
+
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
 #include <tbb/global_control.h>
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -79,6 +82,11 @@ TEST_CASE("Error") {
         CHECK(e.json_path() == "root.radius");
         CHECK(e.file() == "bad.json");
         CHECK(e.message() == "expected a positive number, got -1");
+        CHECK(e.expected().empty());
+        const Error parts(Error::Kind::model, "expected a positive number, got -1", "root.radius", {}, "a positive number", "-1");
+        CHECK(parts.expected() == "a positive number");
+        CHECK(parts.got() == "-1");
+        CHECK(std::string(parts.what()) == "root.radius: expected a positive number, got -1");
     }
     SECTION("without file and path") {
         const Error e(Error::Kind::options, "lod: expected an integer in [1, 10], got 0");
@@ -113,12 +121,55 @@ TEST_CASE("Model::parse") {
         CHECK(e.kind() == Error::Kind::model);
         CHECK(e.json_path() == "root.children[0].radius");
         CHECK(e.message() == "expected a positive number, got -1");
+        CHECK(e.expected() == "a positive number");
+        CHECK(e.got() == "-1");
         CHECK(e.file().empty());
+    }
+    SECTION("the parts come from the loader, not from reading its line") {
+        // A got value holding ": " and a path-like text, a key that is missing
+        // (an expectation and nothing found), a note after the expectation.
+        Error e = error_of([] { (void)Model::parse(R"({"root": {"prim": "point", "center": [0,0,0], "radius": "a: b"}})"); });
+        CHECK(e.json_path() == "root.radius");
+        CHECK(e.expected() == "a positive number");
+        CHECK(e.got() == "\"a: b\"");
+        CHECK(std::string(e.what()) == "root.radius: expected a positive number, got \"a: b\"");
+        e = error_of([] { (void)Model::parse(R"({"root": {"prim": "point", "center": [0,0,0]}})"); });
+        CHECK(e.json_path() == "root");
+        CHECK(e.message().rfind("missing key \"radius\" (expected ", 0) == 0);
+        CHECK(e.message() == "missing key \"radius\" (expected " + e.expected() + ")");
+        CHECK_FALSE(e.expected().empty());
+        CHECK(e.got().empty());
+        e = error_of([] {
+            (void)Model::parse(R"({"root": {"op": "difference", "children": [
+                {"prim": "point", "center": [0,0,0], "radius": 1}, {"prim": "point", "center": [0,0,0], "radius": 1}]}})");
+        });
+        CHECK(e.json_path() == "root.children[1]");
+        CHECK(e.expected() == "a shape other than root.children[0]");
+        CHECK(e.got().empty());
+        CHECK(e.message() == "expected a shape other than root.children[0] (subtracting a copy of the base leaves nothing)");
+        // A path too long to print whole keeps its "..." in json_path().
+        std::string deep = R"({"prim": "point", "center": [0,0,0], "radius": -2})";
+        for (int i = 0; i < 40; ++i) deep = R"({"op": "transform", "child": )" + deep + "}";
+        e = error_of([&] { (void)Model::parse(R"({"root": )" + deep + "}"); });
+        CHECK(e.json_path().find("...") != std::string::npos);
+        CHECK(e.json_path().ends_with(".child.child.radius"));
+        CHECK(e.expected() == "a positive number");
+        CHECK(e.got() == "-2");
+        CHECK(std::string(e.what()) == e.json_path() + ": " + e.message());
+    }
+    SECTION("a top-level value that is not an object: an expectation without a path") {
+        const Error e = error_of([] { (void)Model::parse("[1, 2]"); });
+        CHECK(e.json_path().empty());
+        CHECK(e.expected() == "a JSON object at the top level");
+        CHECK(e.got() == "[1,2]");
+        CHECK(std::string(e.what()) == "expected a JSON object at the top level, got [1,2]");
     }
     SECTION("a syntax error has no path") {
         const Error e = error_of([] { (void)Model::parse("{\"root\": "); });
         CHECK(e.kind() == Error::Kind::model);
         CHECK(e.json_path().empty());
+        CHECK(e.expected().empty());
+        CHECK(e.got().empty());
         CHECK(e.message().rfind("invalid JSON: parse error", 0) == 0);
     }
     SECTION("unknown keys are warnings") {
@@ -133,6 +184,8 @@ TEST_CASE("Model::parse") {
         // The loader refuses an iso the field can never reach, at "iso".
         CHECK(e.json_path() == "iso");
         CHECK_THAT(e.message(), Catch::Matchers::Contains("there would be no surface"));
+        CHECK(e.expected().rfind("a number below ", 0) == 0);
+        CHECK(e.got() == "0.5");
     }
     SECTION("limits") {
         LoadLimits limits;
@@ -211,6 +264,8 @@ TEST_CASE("Model::build") {
         const Error e = error_of([&] { (void)Model::build(spec); });
         CHECK(e.json_path() == "root.center[1]");
         CHECK(e.message() == "expected a finite number, got nan");
+        CHECK(e.expected() == "a finite number");
+        CHECK(e.got() == "nan");
     }
     SECTION("a weight on an operator") {
         ModelSpec spec;
@@ -236,6 +291,8 @@ TEST_CASE("Model::build") {
         spec.camera->fov_deg = 180;
         const Error e = error_of([&] { (void)Model::build(spec); });
         CHECK(e.json_path() == "camera.fov_deg");
+        CHECK_FALSE(e.expected().empty());
+        CHECK(e.got() == "180.0");  // as the model document built from the spec writes it
     }
     SECTION("copies share the compiled field") {
         const Model a = Model::build(two_spheres_spec());
@@ -388,6 +445,43 @@ TEST_CASE("drawings") {
         const Error e = error_of([&] { write_svg(d, "/nonexistent-dir/x.svg"); });
         CHECK(e.kind() == Error::Kind::io);
         CHECK(std::string(e.what()).find("/nonexistent-dir/x.svg") != std::string::npos);
+    }
+    SECTION("PDF bytes and file: one page of the drawing's size, a stroke per polyline") {
+        const test::PdfSummary pdf = test::read_pdf(to_pdf(d));
+        CHECK(pdf.header);
+        CHECK(pdf.trailer);
+        REQUIRE(pdf.media_boxes.size() == 1);
+        CHECK(pdf.media_boxes[0] == std::array<double, 4>{0, 0, 800, 800});
+        // The page's size is the drawing's, not a square (Cairo leaves out
+        // strokes entirely off the page, so the count is of the full page).
+        Drawing wide = d;
+        wide.width = 640;
+        wide.height = 360;
+        CHECK(test::read_pdf(to_pdf(wide)).media_boxes == std::vector<std::array<double, 4>>{{0, 0, 640, 360}});
+        std::size_t polylines = 0, points = 0;
+        for (const auto& l : d.layers)
+            for (const auto& pl : l.polylines) ++polylines, points += pl.size();
+        REQUIRE(polylines > 0);
+        test::PathOps ops;
+        for (const std::string& c : pdf.contents) {
+            const auto counted = test::path_ops(c);
+            ops.moves += counted.moves, ops.lines += counted.lines, ops.strokes += counted.strokes;
+        }
+        CHECK(ops.strokes == polylines);
+        CHECK(ops.moves == polylines);
+        CHECK(ops.lines == points - polylines);
+        // The hidden layer is dashed: a dash array is set in the content.
+        CHECK(std::any_of(pdf.contents.begin(), pdf.contents.end(), [](const std::string& c) { return c.find("] 0 d") != std::string::npos; }));
+
+        const auto dir = std::filesystem::temp_directory_path() / "smarticles_test_api";
+        std::filesystem::create_directories(dir);
+        write_pdf(d, (dir / "two.pdf").string());
+        const test::PdfSummary file = test::read_pdf(read(dir / "two.pdf"));
+        CHECK(file.media_boxes == pdf.media_boxes);
+        CHECK(file.contents == pdf.contents);
+        const Error e = error_of([&] { write_pdf(d, "/nonexistent-dir/x.pdf"); });
+        CHECK(e.kind() == Error::Kind::io);
+        CHECK(std::string(e.what()).find("/nonexistent-dir/x.pdf") != std::string::npos);
     }
     SECTION("features.json") {
         const auto doc = nlohmann::json::parse(features_json(r));

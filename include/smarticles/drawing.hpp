@@ -1,6 +1,6 @@
 #pragma once
 /// @file
-/// @brief Drawings of a result: layered SVG, PNG, or the caller's own sink.
+/// @brief Drawings of a result: layered SVG, PNG, PDF, or the caller's own sink.
 ///
 /// A drawing is in image space (the camera's pixels) and has one layer per
 /// element type, bottom to top: `hidden` (when asked), `rough` (when
@@ -81,5 +81,15 @@ void write_svg(const Drawing& drawing, const std::string& path);
 /// @brief Writes the drawing as PNG (Cairo, white background).
 /// @throw Error (Kind::io) naming the path when it cannot be written
 void write_png(const Drawing& drawing, const std::string& path);
+
+/// @brief The drawing as PDF bytes (Cairo): one page of width × height
+/// points (a pixel of the drawing is a point, so the page has the SVG's size
+/// in the same numbers), white background, the layers as vector strokes.
+/// @throw Error (Kind::io) when Cairo cannot make the document
+std::string to_pdf(const Drawing& drawing);
+
+/// @brief Writes the drawing as PDF, as to_pdf().
+/// @throw Error (Kind::io) naming the path when it cannot be written
+void write_pdf(const Drawing& drawing, const std::string& path);
 
 }  // namespace smarticles

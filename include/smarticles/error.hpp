@@ -14,7 +14,8 @@ namespace smarticles {
 /// the JSON path (when there is one) and the message, joined by ": ", e.g.
 /// `bad.json: root.children[3].radius: expected a positive number, got -1`.
 /// The parts are also available on their own, for a host that shows them in
-/// its own way. Exceptions thrown by the caller's own callbacks are not
+/// its own way: json_path(), message(), and for a value of the wrong kind or
+/// out of range expected() and got() (`a positive number`, `-1`). Exceptions thrown by the caller's own callbacks are not
 /// wrapped: they leave Model::run() as they were thrown.
 class Error : public std::runtime_error {
 public:
@@ -30,7 +31,10 @@ public:
     /// @param message what was expected and what was found
     /// @param json_path where in the model document, or empty
     /// @param file the file concerned, or empty
-    Error(Kind kind, std::string message, std::string json_path = {}, std::string file = {});
+    /// @param expected what was expected at `json_path`, or empty
+    /// @param got what was found there instead, or empty
+    Error(Kind kind, std::string message, std::string json_path = {}, std::string file = {},
+          std::string expected = {}, std::string got = {});
 
     /// @brief What failed.
     [[nodiscard]] Kind kind() const noexcept { return kind_; }
@@ -42,12 +46,21 @@ public:
     [[nodiscard]] const std::string& json_path() const noexcept { return json_path_; }
     /// @brief The file concerned, empty when none (a model parsed from text).
     [[nodiscard]] const std::string& file() const noexcept { return file_; }
+    /// @brief What the value at json_path() should have been, as the message
+    /// words it (`a positive number`), empty when the message states no
+    /// expectation (a syntax error, a limit, an unreadable file).
+    [[nodiscard]] const std::string& expected() const noexcept { return expected_; }
+    /// @brief What was found there instead, as the message shows it (`-1`,
+    /// `"abc"`; long values cut with "..."), empty when the message names none.
+    [[nodiscard]] const std::string& got() const noexcept { return got_; }
 
 private:
     Kind kind_;
     std::string message_;
     std::string json_path_;
     std::string file_;
+    std::string expected_;
+    std::string got_;
 };
 
 }  // namespace smarticles

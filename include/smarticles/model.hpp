@@ -2,6 +2,7 @@
 /// @file
 /// @brief Models: loaded from JSON or built in code, compiled once, run many times.
 
+#include <smarticles/behaviour.hpp>
 #include <smarticles/camera.hpp>
 #include <smarticles/node.hpp>
 #include <smarticles/result.hpp>
@@ -100,6 +101,11 @@ public:
     /// @return the lines, statistics and the camera they were traced for
     /// @throw Error (Kind::options) for options out of range
     [[nodiscard]] Result run(const RunOptions& options = {}) const;
+
+    /// @brief The field's value, gradient and outward normal at a point, for
+    /// checking a result against the surface (f = iso on it). One field
+    /// evaluation, counted in no run; safe to call from any thread.
+    [[nodiscard]] SurfaceSample sample(const Vec3& p) const;
 
     struct Impl;
     /// @brief The library's own state behind the model.

@@ -2,6 +2,7 @@
 /// @file
 /// @brief How a run is done: threads, seed, detail, budgets and callbacks.
 
+#include <smarticles/behaviour.hpp>
 #include <smarticles/camera.hpp>
 
 #include <tbb/task_arena.h>
@@ -11,6 +12,7 @@
 #include <functional>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace smarticles {
 
@@ -57,6 +59,17 @@ struct RunOptions {
     /// point is marked visible); returning false stops the run as `stop`
     /// does. The line's id counts the events from 0.
     std::function<bool(const Line&)> on_line{};
+
+    /// The behaviours the run may schedule, by name (behaviour.hpp); null:
+    /// the built-in ones. The registry must outlive the run.
+    const Behaviours* behaviours = nullptr;
+    /// The host's own tasks: behaviours of the registry started at seeds,
+    /// scheduled with the run's others by their behaviour's rank.
+    std::vector<BehaviourTask> tasks{};
+    /// Find the rough features and trace them, then explore the surface,
+    /// following every feature point the smarticles identify (the automatic
+    /// run); false: run only `tasks`.
+    bool automatic = true;
 };
 
 }  // namespace smarticles

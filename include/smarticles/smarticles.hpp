@@ -22,10 +22,14 @@
 /// - A Result is drawn by make_drawing() and written by write_svg(),
 ///   write_png(), handed to a DrawingSink by draw(), or written as data by
 ///   write_features_json().
+/// - Behaviours of the host's own (Behaviour, Behaviours) run on the surface
+///   by name like the built-in ones, from seeds the host gives
+///   (RunOptions::tasks).
 /// - Every failure is an Error, with the JSON path when the model is at fault.
 ///
 /// Only the headers under `smarticles/` are the public API.
 
+#include <smarticles/behaviour.hpp>
 #include <smarticles/camera.hpp>
 #include <smarticles/drawing.hpp>
 #include <smarticles/error.hpp>

@@ -6,6 +6,7 @@
 // bash completion.
 
 #include "tests/cli/cli_process.hpp"
+#include "tests/cli/pdf_check.hpp"
 
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
@@ -173,8 +174,86 @@ TEST_CASE("render: -o is optional when --png or --features is given") {
     SECTION("no output at all is an error") {
         const CliResult r = cli({"render", kTwo});
         CHECK(r.status == 2);
-        CHECK(r.err == "smarticles: error: render: nothing to write: give -o FILE.svg, --png FILE.png or --features "
-                       "FILE.json (- for stdout)\n");
+        CHECK(r.err == "smarticles: error: render: nothing to write: give -o FILE.svg, --png FILE.png, --pdf FILE.pdf "
+                       "or --features FILE.json (- for stdout)\n");
+    }
+}
+
+TEST_CASE("render: --pdf writes the drawing as a one-page PDF of the SVG's size") {
+    const fs::path dir = scratch("pdf");
+    // A camera that is not square, so that width and height cannot be swapped.
+    auto model = nlohmann::json::parse(read_file(kTwo));
+    model["camera"]["width"] = 640;
+    model["camera"]["height"] = 360;
+    const fs::path wide = dir / "wide.json";
+    write_file(wide, model.dump());
+
+    SECTION("the same drawing as the SVG: a page of its size, one stroke per polyline") {
+        const CliResult r = cli({"render", wide.string(), "-o", (dir / "a.svg").string(), "--pdf", (dir / "a.pdf").string()});
+        REQUIRE(r.status == 0);
+        const std::string svg = read_file(dir / "a.svg");
+        CHECK(svg.find("width=\"640\" height=\"360\"") != std::string::npos);
+        const std::string bytes = read_file(dir / "a.pdf");
+        const smarticles::test::PdfSummary pdf = smarticles::test::read_pdf(bytes);
+        CHECK(pdf.header);
+        CHECK(pdf.trailer);
+        REQUIRE(pdf.media_boxes.size() == 1);
+        CHECK(pdf.media_boxes[0] == std::array<double, 4>{0, 0, 640, 360});
+        // The SVG's polylines and their points, against the PDF's path operators.
+        std::size_t polylines = 0, points = 0;
+        for (std::size_t at = svg.find("<polyline points=\""); at != std::string::npos;
+             at = svg.find("<polyline points=\"", at + 1)) {
+            ++polylines;
+            const std::size_t begin = at + 18, end = svg.find('"', begin);
+            points += 1 + static_cast<std::size_t>(std::count(svg.begin() + begin, svg.begin() + end, ' '));
+        }
+        REQUIRE(polylines > 0);
+        smarticles::test::PathOps ops;
+        for (const std::string& c : pdf.contents) {
+            const auto o = smarticles::test::path_ops(c);
+            ops.moves += o.moves, ops.lines += o.lines, ops.strokes += o.strokes;
+        }
+        CAPTURE(polylines, points);
+        CHECK(ops.strokes == polylines);
+        CHECK(ops.moves == polylines);
+        CHECK(ops.lines == points - polylines);
+        CHECK(listing(dir) == std::set<std::string>{"a.pdf", "a.svg", "wide.json"});
+    }
+    SECTION("-o is optional, and - writes the PDF to stdout") {
+        const CliResult f = cli({"render", wide.string(), "--pdf", (dir / "only.pdf").string()});
+        CHECK(f.status == 0);
+        CHECK(listing(dir) == std::set<std::string>{"only.pdf", "wide.json"});
+        const CliResult out = cli({"render", wide.string(), "--pdf", "-"});
+        CHECK(out.status == 0);
+        CHECK(out.out.rfind("%PDF-", 0) == 0);
+        CHECK(smarticles::test::read_pdf(out.out).media_boxes.size() == 1);
+    }
+    SECTION("a directory that takes no files fails before the work, exit 2, nothing written") {
+        // /proc takes no new files, whoever runs the test; a directory that
+        // does not exist is refused as well.
+        for (const std::string& path : {std::string("/proc/smarticles-test.pdf"), (dir / "nodir" / "a.pdf").string()}) {
+            CAPTURE(path);
+            const CliResult r = cli({"-v", "render", wide.string(), "-o", (dir / "b.svg").string(), "--pdf", path});
+            CHECK(r.status == 2);
+            CHECK(r.err.rfind("smarticles: error: --pdf " + path + ": ", 0) == 0);
+            CHECK(lines_of(r.err).size() == 1);  // nothing logged: no model read, no run
+            CHECK(listing(dir) == std::set<std::string>{"wide.json"});
+        }
+        if (::geteuid() != 0) {
+            const fs::path ro = dir / "ro";
+            fs::create_directory(ro);
+            ::chmod(ro.c_str(), 0500);
+            const CliResult r = cli({"render", wide.string(), "--pdf", (ro / "a.pdf").string()});
+            ::chmod(ro.c_str(), 0700);
+            CHECK(r.status == 2);
+            CHECK(r.err.find("cannot create files in the directory") != std::string::npos);
+        }
+    }
+    SECTION("a file name that is not .pdf is refused") {
+        const CliResult r = cli({"render", wide.string(), "--pdf", (dir / "a.png").string()});
+        CHECK(r.status == 2);
+        CHECK(r.err.rfind("smarticles: error: --pdf " + (dir / "a.png").string() + ": ", 0) == 0);
+        CHECK(listing(dir) == std::set<std::string>{"wide.json"});
     }
 }
 
