@@ -247,11 +247,16 @@ class Behaviours {
 public:
     /// @brief The built-in behaviours.
     Behaviours();
+    /// @brief Ends the registry (after the runs that use it).
     ~Behaviours();
+    /// @brief A copy of every registration; later changes to either are its own.
     Behaviours(const Behaviours& other);
+    /// @brief Replaces the registrations by a copy of other's.
     Behaviours& operator=(const Behaviours& other);
-    Behaviours(Behaviours&&) noexcept;
-    Behaviours& operator=(Behaviours&&) noexcept;
+    /// @brief Takes other's registrations; other may only be destroyed or assigned.
+    Behaviours(Behaviours&& other) noexcept;
+    /// @brief Takes other's registrations; other may only be destroyed or assigned.
+    Behaviours& operator=(Behaviours&& other) noexcept;
 
     /// @brief Adds a behaviour.
     /// @throw Error (Kind::options) for an empty name, a name taken, a team
