@@ -3,7 +3,10 @@
 #include <cairo-pdf.h>
 #include <cairo.h>
 
+#include <cerrno>
 #include <cstdio>
+#include <cstdlib>
+#include <ctime>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -68,6 +71,25 @@ void write_file(const std::string& path, const std::string& bytes) {
     if (!out) throw std::runtime_error(path + ": write failed");
 }
 
+// The reproducible-builds convention: SOURCE_DATE_EPOCH (seconds since
+// 1970, UTC) is the creation date of what is written, so that the same run
+// writes the same bytes; "" when it is unset or not a number (Cairo then
+// writes the current time).
+std::string source_date() {
+    const char* epoch = std::getenv("SOURCE_DATE_EPOCH");
+    if (epoch == nullptr || *epoch == '\0') return "";
+    char* end = nullptr;
+    errno = 0;
+    const long long seconds = std::strtoll(epoch, &end, 10);
+    if (errno != 0 || *end != '\0' || seconds < 0) return "";
+    const std::time_t t = static_cast<std::time_t>(seconds);
+    std::tm tm{};
+    if (gmtime_r(&t, &tm) == nullptr) return "";
+    char buf[32];
+    if (std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm) == 0) return "";
+    return buf;
+}
+
 // The drawing onto a Cairo surface of its size: a white background, then
 // the layers bottom to top. PNG and PDF share it, so they draw the same.
 void paint(cairo_t* cr, const Drawing& d) {
@@ -110,6 +132,8 @@ std::string pdf(const Drawing& d) {
     std::string bytes;
     cairo_surface_t* surface = cairo_pdf_surface_create_for_stream(append_bytes, &bytes, d.width, d.height);
     cairo_pdf_surface_set_metadata(surface, CAIRO_PDF_METADATA_CREATOR, "smarticles");
+    if (const std::string date = source_date(); !date.empty())
+        cairo_pdf_surface_set_metadata(surface, CAIRO_PDF_METADATA_CREATE_DATE, date.c_str());
     cairo_t* cr = cairo_create(surface);
     paint(cr, d);
     cairo_show_page(cr);

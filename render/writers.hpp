@@ -21,6 +21,8 @@ std::string png(const Drawing& drawing);
 
 /// PDF bytes of the drawing (Cairo): one page of width × height points, a
 /// pixel of the drawing being a point, white background, vector strokes.
+/// Its creation date is SOURCE_DATE_EPOCH when that is set (the same
+/// drawing then gives the same bytes), else the time of writing.
 /// @throw std::runtime_error when Cairo fails
 std::string pdf(const Drawing& drawing);
 

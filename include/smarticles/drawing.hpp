@@ -85,6 +85,8 @@ void write_png(const Drawing& drawing, const std::string& path);
 /// @brief The drawing as PDF bytes (Cairo): one page of width × height
 /// points (a pixel of the drawing is a point, so the page has the SVG's size
 /// in the same numbers), white background, the layers as vector strokes.
+/// The document's creation date is the environment's SOURCE_DATE_EPOCH
+/// when set (the same drawing then gives the same bytes), else now.
 /// @throw Error (Kind::io) when Cairo cannot make the document
 std::string to_pdf(const Drawing& drawing);
 

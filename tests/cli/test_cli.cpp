@@ -249,6 +249,19 @@ TEST_CASE("render: --pdf writes the drawing as a one-page PDF of the SVG's size"
             CHECK(r.err.find("cannot create files in the directory") != std::string::npos);
         }
     }
+    SECTION("with SOURCE_DATE_EPOCH the same run writes the same bytes, dated then") {
+        std::vector<std::string> pdfs;
+        for (const char* name : {"r1.pdf", "r2.pdf"}) {
+            CliRun run{{"-q", "render", wide.string(), "--pdf", (dir / name).string()}};
+            run.env = {{"SOURCE_DATE_EPOCH", "86400"}};
+            REQUIRE(run_cli(run).status == 0);
+            pdfs.push_back(read_file(dir / name));
+        }
+        CHECK(pdfs[0] == pdfs[1]);
+        // Cairo 1.16 writes the date without its "D:" prefix; later versions with it.
+        CHECK(pdfs[0].find("/CreationDate (") != std::string::npos);
+        CHECK(pdfs[0].find("19700102000000") != std::string::npos);
+    }
     SECTION("a file name that is not .pdf is refused") {
         const CliResult r = cli({"render", wide.string(), "--pdf", (dir / "a.png").string()});
         CHECK(r.status == 2);
