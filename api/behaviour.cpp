@@ -185,23 +185,30 @@ std::size_t Team::size() const { return impl_->team->size(); }
 
 FieldProbe& Team::field() { return impl_->probe; }
 
+namespace {
+agents::Smarticle& member_of(const Team::Impl& impl, std::size_t member, const char* call) {
+    if (member >= impl.team->size())
+        bad(std::string(call) + ": no member " + std::to_string(member) + " in a team of " + std::to_string(impl.team->size()));
+    return (*impl.team)[member];
+}
+}  // namespace
+
 void Team::start(std::size_t member, const SurfaceSample& p) {
     if (!impl_->in_begin) bad("Team::start: members start in Behaviour::begin() only");
-    if (member >= size()) bad("Team::start: no member " + std::to_string(member) + " in a team of " + std::to_string(size()));
     const agents::SurfacePoint s = to_internal(p);
-    (*impl_->team)[member].start(s);
+    member_of(*impl_, member, "Team::start").start(s);
     (*impl_->starts)[member] = s;
 }
 
 Vec3 Team::position(std::size_t member) const {
-    const auto& history = (*impl_->team)[member].history();
+    const auto& history = member_of(*impl_, member, "Team::position").history();
     return history.empty() ? Vec3{} : api::to_vec3(history.back().position);
 }
 
-std::uint64_t Team::steps(std::size_t member) const { return (*impl_->team)[member].steps(); }
+std::uint64_t Team::steps(std::size_t member) const { return member_of(*impl_, member, "Team::steps").steps(); }
 
 void Team::notice(std::size_t member, LineKind kind, const Vec3& position) {
-    (*impl_->team)[member].notice({api::to_glm(position), api::to_internal(kind)});
+    member_of(*impl_, member, "Team::notice").notice({api::to_glm(position), api::to_internal(kind)});
 }
 
 // --- Behaviours ---------------------------------------------------------------

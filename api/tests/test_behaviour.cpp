@@ -284,6 +284,15 @@ TEST_CASE("Behaviour: errors leave the run") {
     };
     behaviours.add({.name = "starter", .make = [](const BehaviourContext&) { return std::make_unique<Starter>(); }});
     behaviours.add({.name = "none", .make = [](const BehaviourContext&) { return std::unique_ptr<Behaviour>(); }});
+    struct Stranger final : Behaviour {
+        std::optional<SurfaceSample> begin(Team& team, const Vec3& seed) override {
+            (void)team.position(1);  // a team of one
+            return team.field().project(seed);
+        }
+        Proposal propose(Team&, std::size_t) override { return {}; }
+        void moved(Team&, std::span<const Proposal>) override {}
+    };
+    behaviours.add({.name = "stranger", .make = [](const BehaviourContext&) { return std::make_unique<Stranger>(); }});
     RunOptions o;
     o.behaviours = &behaviours;
     o.automatic = false;
@@ -291,6 +300,11 @@ TEST_CASE("Behaviour: errors leave the run") {
     CHECK(std::string(error_of([&] { (void)m.run(o); }).what()) == "Team::start: members start in Behaviour::begin() only");
     o.tasks = {{"none", {kRadius, 0, 0}}};
     CHECK(std::string(error_of([&] { (void)m.run(o); }).what()) == "behaviours: 'none': the factory returned no behaviour");
+    o.tasks = {{"stranger", {kRadius, 0, 0}}};
+    CHECK(std::string(error_of([&] { (void)m.run(o); }).what()) == "Team::position: no member 1 in a team of 1");
+    // The model runs on after a run ended by an error.
+    o.tasks = {{"silhouette", {kRadius, 0, 0}}};
+    CHECK(m.run(o).count(LineKind::silhouette) == 1);
 }
 
 TEST_CASE("Team::notice: a feature point noticed is followed in the automatic run") {

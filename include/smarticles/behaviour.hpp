@@ -108,7 +108,9 @@ private:
 /// @brief A team of smarticles that step together; member 0 leads (its
 /// proposals make the line).
 ///
-/// Valid only during the Behaviour call that received it.
+/// Valid only during the Behaviour call that received it. A member number
+/// outside the team is refused with an Error (Kind::options), which ends
+/// the run.
 class Team {
 public:
     /// @brief Members of the team (BehaviourInfo::team_size).
@@ -118,7 +120,8 @@ public:
     /// @brief Starts member m's path at p (begin() only). A member begin()
     /// does not start starts where the line does.
     void start(std::size_t member, const SurfaceSample& p);
-    /// @brief Where member m is: the last point of its path.
+    /// @brief Where member m is: the last point of its path (the origin
+    /// before it started).
     [[nodiscard]] Vec3 position(std::size_t member) const;
     /// @brief Steps member m took so far, both ways.
     [[nodiscard]] std::uint64_t steps(std::size_t member) const;
