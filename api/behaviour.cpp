@@ -49,6 +49,7 @@ agents::SurfacePoint to_internal(const SurfaceSample& s) {
 static_assert(static_cast<int>(Termination::done) == static_cast<int>(agents::Termination::done));
 static_assert(static_cast<int>(Termination::looped) == static_cast<int>(agents::Termination::looped));
 static_assert(static_cast<int>(Termination::reached_sampled) == static_cast<int>(agents::Termination::reached_sampled));
+static_assert(static_cast<int>(Termination::met_task) == static_cast<int>(agents::Termination::met_task));
 Termination to_public(agents::Termination t) { return static_cast<Termination>(t); }
 agents::Termination to_internal(Termination t) { return static_cast<agents::Termination>(t); }
 

@@ -150,6 +150,7 @@ enum class Termination : std::uint8_t {
     max_steps,        ///< too many steps
     left_model,       ///< left the model's bounds
     reached_sampled,  ///< entered a part of the surface paths sampled before
+    met_task,         ///< reached the stretch of another task of its iteration (tasks of a kind share their lines)
     done,             ///< the behaviour's own goal reached (a length walked, a target)
 };
 
