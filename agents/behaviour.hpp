@@ -120,8 +120,9 @@ struct BehaviourInfo {
     bool keeps_line = true;
     /// The order of the prioritised task list (§3.5.3): lower ranks first.
     int rank = 10;
-    /// Its smarticles sample curvature on their paths (§4.3.6: six more
-    /// evaluations a step), for its own use and the voxels' statistics.
+    /// Its smarticles sample curvature on their paths (§4.3.6: one more
+    /// evaluation a step, the closed-form Hessian), for its own use and the
+    /// voxels' statistics.
     bool samples_curvature = true;
     /// A path behaviour's factory (tasks on the task list) ...
     std::function<std::unique_ptr<Behaviour>(const BehaviourContext&)> make;

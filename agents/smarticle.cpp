@@ -115,7 +115,7 @@ void Smarticle::index_own(std::size_t i) {
 
 SamplePoint Smarticle::record(const SurfacePoint& p) {
     if (!sample_curvature) return {p.position, p.value, p.gradient, 0.0, 0.0};
-    const field::Curvature k = ev_->curvature(p.position, {p.value, p.gradient});
+    const field::Curvature k = ev_->curvature(p.position);
     return {p.position, p.value, p.gradient, k.mean, k.gaussian};
 }
 

@@ -96,6 +96,9 @@ engine::RunResult to_engine(const Result& r) {
     out.stats.voxels = s.voxels;
     out.stats.tasks = s.tasks;
     out.stats.iterations = s.iterations;
+    out.stats.points_traced = s.points_traced;
+    out.stats.points_kept = s.points_kept;
+    for (std::size_t i = 0; i < s.stages.size(); ++i) out.stats.stages[i] = {s.stages[i].field_evals, s.stages[i].seconds};
     out.partial = r.partial;
     out.stop_reason = r.stop_reason;
     return out;

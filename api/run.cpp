@@ -119,8 +119,10 @@ Result Model::run(const RunOptions& o) const {
     out.lines.reserve(r.lines.size());
     for (std::size_t i = 0; i < r.lines.size(); ++i) out.lines.push_back(api::to_public(r.lines[i].line, &r.lines[i].visible, i));
     const engine::RunStats& s = r.stats;
-    out.stats = Stats{s.field_evals, s.wall_seconds, s.threads,  s.seed,      s.smarticles,
-                      s.steps,       s.voxels,       s.tasks,    s.iterations};
+    out.stats = Stats{s.field_evals, s.wall_seconds, s.threads,  s.seed,          s.smarticles, s.steps,
+                      s.voxels,      s.tasks,        s.iterations, s.points_traced, s.points_kept, {}};
+    static_assert(engine::kRunStages == kStageNames.size());
+    for (std::size_t i = 0; i < engine::kRunStages; ++i) out.stats.stages[i] = {s.stages[i].field_evals, s.stages[i].seconds};
     out.partial = r.partial;
     out.stop_reason = r.stop_reason;
     return out;

@@ -31,7 +31,7 @@ struct PolygoniserOptions {
     bool refine = true;
     int refine_steps = 30;          ///< cap on refinement iterations per edge
     double refine_tolerance = 1e-12; ///< stop when |f − iso| falls below this
-    bool curvature = true;          ///< mean and Gaussian curvature at vertices (7 evaluations each)
+    bool curvature = true;          ///< mean and Gaussian curvature at vertices (one evaluation each)
     std::size_t max_voxels = 4'000'000;  ///< explicit limit; exceeding it throws
     /// A run's own evaluation counter (null: only the Field's).
     field::EvaluationCounter* counter = nullptr;

@@ -186,6 +186,11 @@ int run_render(const RenderOptions& o) {
     spdlog::info("{}: {} traced lines ({} rough), {} smarticles, {} steps, {} field evaluations, {:.3f} s, threads: {}{}",
                  names, traced, r.lines.size() - traced, r.stats.smarticles, r.stats.steps, r.stats.field_evals,
                  r.stats.wall_seconds, r.stats.threads, r.partial ? " (partial)" : "");
+    std::string stages;
+    for (std::size_t i = 0; i < engine::kRunStages; ++i)
+        stages += fmt::format("{}{} {} evaluations, {:.3f} s", i ? "; " : "", engine::to_string(static_cast<engine::RunStage>(i)),
+                              r.stats.stages[i].field_evals, r.stats.stages[i].seconds);
+    spdlog::debug("stages: {}; points traced {}, kept {}", stages, r.stats.points_traced, r.stats.points_kept);
     return sig != 0 ? 128 + sig : 0;
 }
 

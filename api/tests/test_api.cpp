@@ -494,6 +494,16 @@ TEST_CASE("drawings") {
             CHECK(doc["lines"][i]["visible"][0] == r.lines[i].points[0].visible);
         }
         CHECK(doc["stats"]["field_evals"] == r.stats.field_evals);
+        // The cost by stage, through the public Stats into features.json.
+        std::uint64_t by_stage = 0;
+        for (std::size_t k = 0; k < kStageNames.size(); ++k) {
+            CAPTURE(kStageNames[k]);
+            by_stage += r.stats.stages[k].field_evals;
+            CHECK(doc["stats"]["stages"][kStageNames[k]]["field_evals"] == r.stats.stages[k].field_evals);
+        }
+        CHECK(by_stage == r.stats.field_evals);
+        CHECK(r.stats.points_kept > 0);
+        CHECK(doc["stats"]["points_kept"] == r.stats.points_kept);
         CHECK(doc["camera"]["eye"][2] == 5.0);
     }
 }

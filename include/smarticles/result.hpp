@@ -6,6 +6,7 @@
 #include <smarticles/camera.hpp>
 #include <smarticles/vec.hpp>
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -48,6 +49,17 @@ struct Line {
     std::vector<LinePoint> points{};     ///< in order along the line
 };
 
+/// What one stage of a run cost.
+struct StageCost {
+    std::uint64_t field_evals = 0;  ///< field evaluations in the stage
+    double seconds = 0.0;           ///< wall-clock time of the stage
+};
+
+/// The stages of a run, in the order of Stats::stages (and their names in
+/// features.json's `stats.stages`).
+inline constexpr std::array<const char*, 5> kStageNames{"polygonise", "polygon_processing", "tracing", "exploration",
+                                                       "visibility"};
+
 /// @brief The cost and size of a run.
 struct Stats {
     std::uint64_t field_evals = 0;  ///< field evaluations of this run (the thesis's cost measure)
@@ -59,6 +71,13 @@ struct Stats {
     std::size_t voxels = 0;         ///< blackboard voxels
     std::size_t tasks = 0;          ///< smarticle tasks run
     std::size_t iterations = 0;     ///< system iterations
+    /// Points on the paths of every line-tracing task (before what lines
+    /// traced earlier cover is cut away), and points of the traced lines
+    /// returned: their ratio is what tracing wasted.
+    std::uint64_t points_traced = 0;
+    std::uint64_t points_kept = 0;    ///< points of the traced lines returned
+    /// Cost by stage (kStageNames); the stages' field_evals add up to field_evals.
+    std::array<StageCost, 5> stages{};
 };
 
 /// @brief The result of Model::run(): self-contained, so that it can be
