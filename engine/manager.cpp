@@ -136,6 +136,11 @@ private:
         if (const char* why = stop_requested()) stop_for(why);
         return result_.partial;
     }
+    bool within_exploration_budget() {
+        const std::uint64_t explored = stats().stage(RunStage::exploration).field_evals;
+        return static_cast<double>(explored) <
+               opt_.explore_budget * static_cast<double>(evaluations_.total() - explored);
+    }
     /// Charges the evaluations and time since the last charge to a stage.
     void charge(RunStage stage) {
         const std::uint64_t evals = evaluations_.total();
@@ -214,7 +219,7 @@ private:
                                [this](FeatureKind k) { return covered_radius(k); }};
         const std::size_t left = opt_.max_tasks - stats().tasks;
         std::vector<Task> batch = choose_batch(tasks_, traced_, rules, left);
-        exploring_ = batch.empty() && explorer_;
+        exploring_ = batch.empty() && explorer_ && within_exploration_budget();
         if (exploring_)
             for (const VoxelKey& k : under_sampled(board_, keys_, explored_, std::min(opt_.batch, left))) {
                 explored_[key_index_.at(k)] = 1;

@@ -230,6 +230,15 @@ TEST_CASE("the run's cost by stage adds up to the run's, in features.json too") 
     engine::EngineOptions no_explore;
     no_explore.explore = false;
     CHECK(engine::run(m, f, no_explore).stats.stage(engine::RunStage::exploration).field_evals == 0);
+    // Exploration has a budget: a fraction of what the rest of the run spent.
+    engine::EngineOptions tight, loose;
+    tight.explore_budget = 0.05;
+    loose.explore_budget = 100.0;
+    const engine::RunStats t = engine::run(m, f, tight).stats, l = engine::run(m, f, loose).stats;
+    const auto explored = [](const engine::RunStats& s) { return s.stage(engine::RunStage::exploration).field_evals; };
+    CAPTURE(explored(t), explored(l), t.field_evals, l.field_evals);
+    CHECK(explored(t) < explored(l));
+    CHECK(explored(t) > 0);  // the first batch of explorers is always sent
 
     const nlohmann::json doc = nlohmann::json::parse(engine::features_json(m, r));
     const nlohmann::json& st = doc.at("stats");
