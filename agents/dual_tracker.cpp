@@ -16,14 +16,16 @@ constexpr double kMaxSideTurn = std::numbers::pi / 6.0;  // 30°
 
 // A straddle point of each part, κ from a point on the feature, in the part's
 // own tangent plane and perpendicular to the feature (D = ∇f_l × ∇f_r), on
-// the side away from the other part: the groove between two parts pulls a
-// point moved any other way onto the crease itself.
+// the side where the part is the surface (away from the other part in a
+// groove, towards it at an edge): a point moved any other way is pulled onto
+// the crease itself.
 DualTracker::Sides DualTracker::place(field::Evaluator& ev, const glm::dvec3& at, const glm::dvec3& g_left,
-                                     const glm::dvec3& g_right, double kappa) const {
+                                     const glm::dvec3& g_right, double kappa, Junction junction) const {
     Sides team;
-    team.left = step_off(ev, at, g_left, g_right, kappa, s_.surface_steps);
-    team.right = step_off(ev, at, g_right, g_left, kappa, s_.surface_steps);
+    team.left = step_off(ev, at, g_left, g_right, kappa, s_.surface_steps, junction);
+    team.right = step_off(ev, at, g_right, g_left, kappa, s_.surface_steps, junction);
     team.feature = correct_to_surface(ev, at, s_.surface_steps);
+    team.junction = junction;
     return team;
 }
 
@@ -56,21 +58,32 @@ std::optional<DualTracker::Sides> DualTracker::first_straddle(field::Evaluator& 
             }
         if (best > s_.confirm_angle)
             if (auto d = find_discontinuity(ev, probe[bi], probe[bj], s_.confirm_angle, s_.precision, s_.surface_steps))
-                return Sides{probe[bi], probe[bj], d->point};
+                return Sides{probe[bi], probe[bj], d->point,
+                             junction_at(ev, d->point.position, d->left.gradient, d->right.gradient,
+                                         0.1 * straddle_distance())};
         // The probes that cross the crease come back onto it, not onto the
         // other part (in a groove from inside the other part, at an edge
         // from outside it); where they started, the other part's gradient
         // shows.
+        // Inside the other part first (a groove), then outside it (an edge).
         int other = -1;
-        double widest = s_.confirm_angle;
-        for (int k = 0; k < kProbes; ++k) {
-            const double a = gradient_angle(raw[k].gradient, c.gradient);
-            if (a > widest) { widest = a; other = k; }
+        Junction j = Junction::groove;
+        for (const Junction kind : {Junction::groove, Junction::edge}) {
+            double widest = s_.confirm_angle;
+            for (int k = 0; k < kProbes; ++k) {
+                const double a = gradient_angle(raw[k].gradient, c.gradient);
+                if ((raw[k].value > ev.field().iso()) == (kind == Junction::groove) && a > widest) {
+                    widest = a;
+                    other = k;
+                }
+            }
+            j = kind;
+            if (other >= 0) break;
         }
         if (other < 0) continue;
-        const Sides t = place(ev, c.position, c.gradient, raw[other].gradient, radius);
+        const Sides t = place(ev, c.position, c.gradient, raw[other].gradient, radius, j);
         if (auto d = find_discontinuity(ev, t.left, t.right, s_.confirm_angle, s_.precision, s_.surface_steps))
-            return Sides{t.left, t.right, d->point};
+            return Sides{t.left, t.right, d->point, j};
         spdlog::debug("dual tracker: no discontinuity between probes at radius {} (angle {})", radius, best);
     }
     spdlog::debug("dual tracker: no straddle around ({}, {}, {}), |f - iso| = {}", seed.x, seed.y, seed.z,
@@ -144,7 +157,8 @@ public:
             if (!f) {
                 // The sides fell onto one part (a groove): place them again
                 // around the predicted feature point.
-                next = t_.place(ev, sides_.feature.position + step * d_, sides_.left.gradient, sides_.right.gradient, kappa);
+                next = t_.place(ev, sides_.feature.position + step * d_, sides_.left.gradient, sides_.right.gradient, kappa,
+                                sides_.junction);
                 f = find_discontinuity(ev, next.left, next.right, s_.confirm_angle, s_.precision, s_.surface_steps);
             }
             if (f) {
@@ -157,7 +171,8 @@ public:
                     if (l > 0.0) *side = surface(team, side->position + (to_f / l) * (l - kappa));
                 }
                 if (!straddles(next.left.gradient, next.right.gradient, s_.confirm_angle)) {
-                    next = t_.place(ev, next.feature.position, before.left.gradient, before.right.gradient, kappa);
+                    next = t_.place(ev, next.feature.position, before.left.gradient, before.right.gradient, kappa,
+                                    sides_.junction);
                     next.feature = f->point;
                 }
                 // The same two parts still meet there: where a third part

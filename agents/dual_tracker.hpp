@@ -46,12 +46,15 @@ public:
     /// κ_dist: how far each straddle point keeps from the feature.
     [[nodiscard]] double straddle_distance() const { return 0.25 * s_.step; }
 
-    /// The straddle points either side of the feature, and the feature point between.
+    /// The straddle points either side of the feature, the feature point
+    /// between, and how the two parts meet there (found at the first
+    /// straddle, kept along the crease).
     struct Sides {
         SurfacePoint left, right, feature;
+        Junction junction = Junction::groove;
     };
     Sides place(field::Evaluator& ev, const glm::dvec3& at, const glm::dvec3& g_left, const glm::dvec3& g_right,
-               double kappa) const;
+               double kappa, Junction junction) const;
     std::optional<Sides> first_straddle(field::Evaluator& ev, const glm::dvec3& seed, std::mt19937_64& rng) const;
     /// The crossing correction: a side that crossed the feature since the
     /// step's start (its gradient now resembles the other side's more than

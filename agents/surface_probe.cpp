@@ -81,10 +81,22 @@ double gradient_angle(const glm::dvec3& a, const glm::dvec3& b) {
     return std::acos(std::clamp(glm::dot(a, b) / (la * lb), -1.0, 1.0));
 }
 
+Junction junction_at(field::Evaluator& ev, const glm::dvec3& p, const glm::dvec3& ga, const glm::dvec3& gb,
+                     double distance) {
+    // In a's tangent plane, away from b's interior: a groove's part a goes
+    // on there (the field's gradient is a's), an edge's part b takes over.
+    glm::dvec3 t = unit_or_zero(glm::cross(glm::cross(ga, gb), ga));
+    if (glm::dot(t, gb) > 0.0) t = -t;
+    return resembles(ev.sample(p + distance * t).gradient, gb, ga) ? Junction::edge : Junction::groove;
+}
+
 SurfacePoint step_off(field::Evaluator& ev, const glm::dvec3& at, const glm::dvec3& own, const glm::dvec3& other,
-                      double distance, int steps) {
+                      double distance, int steps, Junction junction) {
     glm::dvec3 t = unit_or_zero(glm::cross(glm::cross(own, other), own));
-    if (glm::dot(t, other) > 0.0) t = -t;  // the other part's gradient points into it
+    // The other part's gradient points into it: a groove's part is the
+    // surface away from it, an edge's towards it. On the wrong side the
+    // corrected point lands back on the crease.
+    if ((glm::dot(t, other) > 0.0) == (junction == Junction::groove)) t = -t;
     return correct_to_surface(ev, at + distance * t, steps);
 }
 

@@ -7,6 +7,7 @@
 #include <glm/glm.hpp>
 
 #include <algorithm>
+#include <cstdint>
 #include <optional>
 
 namespace smarticles::agents {
@@ -34,12 +35,25 @@ inline glm::dvec3 unit_or_zero(const glm::dvec3& v) {
 /// An orthonormal basis (t1, t2) of the plane perpendicular to g.
 void tangent_basis(const glm::dvec3& g, glm::dvec3& t1, glm::dvec3& t2);
 
+/// How two parts meet at a crease, which says on which side of it each part
+/// is the surface.
+enum class Junction : std::uint8_t {
+    groove,  ///< a union (max, concave): each part is the surface away from the other
+    edge,    ///< an intersection or a difference (min, convex): towards the other
+};
+
+/// How the parts of gradients ga and gb meet at the crease point p: one
+/// sample `distance` from p in a's tangent plane, away from b.
+Junction junction_at(field::Evaluator& ev, const glm::dvec3& p, const glm::dvec3& ga, const glm::dvec3& gb,
+                     double distance);
+
 /// A point of the part with gradient `own`, `distance` from `at` on the
 /// crease it shares with the part of gradient `other`: in own's tangent
-/// plane, perpendicular to the crease, away from the other part; corrected
-/// to the surface.
+/// plane, perpendicular to the crease, on the side where own's part is the
+/// surface (away from the other part in a groove, towards it at an edge);
+/// corrected to the surface.
 SurfacePoint step_off(field::Evaluator& ev, const glm::dvec3& at, const glm::dvec3& own, const glm::dvec3& other,
-                      double distance, int steps);
+                      double distance, int steps, Junction junction = Junction::groove);
 
 /// Angle between two gradients (0 when either vanishes).
 double gradient_angle(const glm::dvec3& a, const glm::dvec3& b);

@@ -153,3 +153,72 @@ TEST_CASE("the dual tracker closes the small crease circle of a deep groove") {
         CHECK(gap < 0.1 * kRho);
     }
 }
+
+TEST_CASE("the dual tracker follows an edge of a box from three slabs to its corners") {
+    // The intersection of three rect slabs: a cube of half-edge h, whose
+    // edges are convex creases. The probes around a seed that cross an edge
+    // start outside the surface, on the other face's side.
+    const double r = 0.4, h = r * kIsoRadius;
+    test::TreeBuilder b;
+    b.op(field::NodeKind::intersection, {b.rect({0, 0, 0}, {0, 1, 0}, {0, 0, 1}, r),
+                                         b.rect({0, 0, 0}, {1, 0, 0}, {0, 0, 1}, r),
+                                         b.rect({0, 0, 0}, {1, 0, 0}, {0, 1, 0}, r)});
+    field::Model m = b.model();
+    m.camera.eye = {2.0, 1.6, 3.0};
+    m.camera.target = {0, 0, 0};
+    const field::Field f(m);
+    field::Evaluator ev(f, field::Restriction::full);
+    blackboard::Blackboard board(f.bounds(), {64, 16});
+    agents::TracedIndex traced(1.0);
+    agents::TraceSettings ts;
+    ts.step = 0.5 * board.voxel_size();
+    ts.precision = 1e-7;
+    ts.criteria.loop_radius = 1.5 * ts.step;
+    ts.criteria.min_loop_length = 4.0 * ts.step;
+    ts.criteria.traced_radius = 0.5 * ts.step;
+    ts.criteria.bounds = f.support();
+    const agents::DualTracker tracker(m.camera, ts);
+    // Edges along x, y and z, each seeded a little off the edge.
+    struct Edge {
+        int axis;
+        glm::dvec3 at;  // a point of the edge
+    };
+    for (const Edge& e : {Edge{0, {0.05, h, h}}, Edge{1, {-h, -0.1, h}}, Edge{2, {h, -h, 0.07}}}) {
+        CAPTURE(e.axis, e.at.x, e.at.y, e.at.z);
+        auto off_edge = [&](const glm::dvec3& p) {
+            glm::dvec3 d = p - e.at;
+            d[e.axis] = 0.0;
+            return glm::length(d);
+        };
+        glm::dvec3 seed = e.at;
+        seed[(e.axis + 1) % 3] *= 0.99;
+        std::mt19937_64 rng(3);
+        const auto sides = tracker.first_straddle(ev, seed, rng);
+        REQUIRE(sides);
+        CHECK(off_edge(sides->feature.position) < 1e-6);
+        CHECK(agents::gradient_angle(sides->left.gradient, sides->right.gradient) ==
+              Approx(std::numbers::pi / 2).margin(1e-6));
+
+        agents::Smarticle left(1, board, traced, ev), right(2, board, traced, ev);
+        left.criteria = right.criteria = ts.criteria;
+        left.kind = right.kind = blackboard::FeatureKind::crease;
+        const agents::TraceOutcome o = tracker.trace(left, right, seed, rng);
+        REQUIRE(o.points.size() >= 2);
+        CHECK(o.forward == agents::Termination::feature_ended);
+        CHECK(o.backward == agents::Termination::feature_ended);
+        double worst = 0.0, lo = h, hi = -h;
+        for (const SurfacePoint& p : o.points) {
+            worst = std::max(worst, off_edge(p.position));
+            CHECK(std::abs(p.value - 0.5) < 1e-9);
+            lo = std::min(lo, p.position[e.axis]);
+            hi = std::max(hi, p.position[e.axis]);
+        }
+        CAPTURE(o.points.size(), worst, lo, hi);
+        CHECK(worst < 1e-6);
+        // From corner to corner, less a step at each end.
+        CHECK(lo < -h + ts.step);
+        CHECK(hi > h - ts.step);
+        CHECK(lo >= -h - 1e-6);
+        CHECK(hi <= h + 1e-6);
+    }
+}
