@@ -4,6 +4,7 @@
 // follows an H = 0 circle all the way round.
 
 #include "agents/contour_tracer.hpp"
+#include "tests/util/trace_settings.hpp"
 #include "tests/util/tree_builder.hpp"
 
 #include <catch2/catch.hpp>
@@ -15,14 +16,11 @@ using namespace smarticles;
 namespace {
 
 agents::TraceSettings settings(const field::Field& f, const blackboard::Blackboard& board, double flat) {
-    agents::TraceSettings ts;
-    ts.step = 0.5 * board.voxel_size();
+    agents::TraceSettings ts = test::trace_settings(f, board);
     ts.precision = 1e-7 * f.bounds().diagonal();
     ts.zero_tolerance = 1e-7;
     ts.flat_curvature = flat / f.bounds().diagonal();
-    ts.criteria.loop_radius = 1.5 * ts.step;
-    ts.criteria.min_loop_length = 4.0 * ts.step;
-    ts.criteria.bounds = f.support();
+    ts.criteria.traced_radius = 0.0;
     return ts;
 }
 

@@ -5,6 +5,7 @@
 
 #include "agents/dual_tracker.hpp"
 #include "agents/surface_probe.hpp"
+#include "tests/util/trace_settings.hpp"
 #include "tests/util/tree_builder.hpp"
 
 #include <catch2/catch.hpp>
@@ -122,13 +123,7 @@ TEST_CASE("the dual tracker closes the small crease circle of a deep groove") {
     field::Evaluator ev(f, field::Restriction::full);
     blackboard::Blackboard board(f.bounds(), {64, 20});
     agents::TracedIndex traced(1.0);
-    agents::TraceSettings ts;
-    ts.step = 0.5 * board.voxel_size();
-    ts.precision = 1e-7;
-    ts.criteria.loop_radius = 1.5 * ts.step;
-    ts.criteria.min_loop_length = 4.0 * ts.step;
-    ts.criteria.traced_radius = 0.5 * ts.step;
-    ts.criteria.bounds = f.support();
+    const agents::TraceSettings ts = test::trace_settings(f, board);
     REQUIRE(2.0 * std::numbers::pi * kRho < 12.0 * ts.step);  // a circle of a dozen steps
     const agents::DualTracker tracker(m.camera, ts);
     for (const double angle : {0.0, 1.0, 2.5, 4.0}) {
@@ -170,13 +165,7 @@ TEST_CASE("the dual tracker follows an edge of a box from three slabs to its cor
     field::Evaluator ev(f, field::Restriction::full);
     blackboard::Blackboard board(f.bounds(), {64, 16});
     agents::TracedIndex traced(1.0);
-    agents::TraceSettings ts;
-    ts.step = 0.5 * board.voxel_size();
-    ts.precision = 1e-7;
-    ts.criteria.loop_radius = 1.5 * ts.step;
-    ts.criteria.min_loop_length = 4.0 * ts.step;
-    ts.criteria.traced_radius = 0.5 * ts.step;
-    ts.criteria.bounds = f.support();
+    const agents::TraceSettings ts = test::trace_settings(f, board);
     const agents::DualTracker tracker(m.camera, ts);
     // Edges along x, y and z, each seeded a little off the edge.
     struct Edge {
