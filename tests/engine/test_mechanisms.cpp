@@ -278,6 +278,10 @@ TEST_CASE("exploration finds creases the rough polygonisation missed") {
         auto bumps_traced = [&](bool explore) {
             engine::EngineOptions opt;
             opt.explore = explore;
+            // Exploration alone: no seeds from the bumps' skeletons, and no
+            // budget that would cut the explorers short.
+            opt.primitive_seeds = false;
+            opt.explore_budget = 1e9;
             const engine::RunResult r = engine::run(m, f, opt);
             std::vector<char> found(bumps.size(), 0);
             for (const auto& l : r.lines) {
