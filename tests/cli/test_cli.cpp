@@ -42,6 +42,22 @@ constexpr bool kSanitized = false;
 constexpr bool kSanitized = false;
 #endif
 
+// ThreadSanitizer's runtime defers a signal that arrives while a thread
+// blocks in a call it does not treat as blocking (open() of a named pipe
+// nobody reads), so a test that signals a CLI held there cannot run in
+// that build; it runs in the others.
+#if defined(__SANITIZE_THREAD__)
+constexpr bool kThreadSanitizer = true;
+#elif defined(__has_feature)
+#if __has_feature(thread_sanitizer)
+constexpr bool kThreadSanitizer = true;
+#else
+constexpr bool kThreadSanitizer = false;
+#endif
+#else
+constexpr bool kThreadSanitizer = false;
+#endif
+
 const fs::path kModels = fs::path(SMARTICLES_SOURCE_DIR) / "models";
 const std::string kPear = (kModels / "pear.json").string();
 const std::string kTwo = (kModels / "two_spheres.json").string();
@@ -582,6 +598,10 @@ TEST_CASE("render: a second signal while the outputs are written removes their t
     // them, then devices, then the renames. A named pipe that nobody reads
     // as --features holds the run in the second step, with the temporary
     // files of -o and --png made: the second signal comes then.
+    if (kThreadSanitizer) {
+        WARN("skipped under ThreadSanitizer: its runtime holds the signals while the CLI blocks opening the pipe");
+        return;
+    }
     const fs::path dir = scratch("second-signal-writing");
     const fs::path svg = dir / "f.svg", png = dir / "f.png", fifo = dir / "pipe.json";
     write_file(svg, "OLD SVG");
