@@ -1,5 +1,7 @@
 #include "engine/primitive_seeds.hpp"
 
+#include "agents/surface_probe.hpp"
+
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -62,9 +64,8 @@ PrimitiveSeeds primitive_seeds(const field::Field& field, const field::Camera& c
                 a = glm::normalize(a);
                 dirs = {a, -a};
             } else {
-                const glm::dvec3 helper = std::abs(v.x) < 0.9 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0);
-                a = glm::normalize(glm::cross(v, helper));
-                const glm::dvec3 b = glm::cross(v, a);
+                glm::dvec3 b;
+                agents::tangent_basis(v, a, b);
                 dirs = {a, -a, b, -b};
             }
             const double at_s = ev.value(s.position);

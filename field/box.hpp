@@ -48,4 +48,12 @@ inline Box intersect(const Box& a, const Box& b) {
     return r.empty() ? Box{} : r;
 }
 
+/// Two unit vectors spanning the plane perpendicular to the unit vector n,
+/// so that (a, b, n) is right-handed.
+inline void perpendicular_basis(const glm::dvec3& n, glm::dvec3& a, glm::dvec3& b) {
+    const glm::dvec3 helper = n.x < 0.9 && n.x > -0.9 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0);
+    a = glm::normalize(glm::cross(n, helper));
+    b = glm::cross(n, a);
+}
+
 }  // namespace smarticles::field

@@ -354,9 +354,8 @@ Curvature curvature_from(double value, const glm::dvec3& gradient, const glm::dm
     if (!(gl > 1e-12)) return c;
     const glm::dvec3 n = gradient / gl;
     // Tangent basis of the level set.
-    const glm::dvec3 helper = std::abs(n.x) < 0.9 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0);
-    const glm::dvec3 t1 = glm::normalize(glm::cross(n, helper));
-    const glm::dvec3 t2 = glm::cross(n, t1);
+    glm::dvec3 t1, t2;
+    perpendicular_basis(n, t1, t2);
     // Shape operator in (t1, t2); with the outward normal −∇f/|∇f| the
     // curvatures are the negated eigenvalues of tᵀ H t / |∇f|.
     const double a = -glm::dot(t1, hessian * t1) / gl;

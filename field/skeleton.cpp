@@ -14,13 +14,6 @@ namespace smarticles::field {
 
 namespace {
 
-// Two unit vectors spanning the plane perpendicular to the unit vector n.
-void plane_basis(const glm::dvec3& n, glm::dvec3& a, glm::dvec3& b) {
-    const glm::dvec3 helper = std::abs(n.x) < 0.9 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0);
-    a = glm::normalize(glm::cross(n, helper));
-    b = glm::cross(n, a);
-}
-
 // `count` points evenly along [p, p + d], ends included, tangent d.
 void along_segment(const glm::dvec3& p, const glm::dvec3& d, std::size_t count, std::vector<Field::SkeletonSample>& out) {
     const glm::dvec3 t = glm::dot(d, d) > 0.0 ? glm::normalize(d) : glm::dvec3(0.0);
@@ -56,7 +49,7 @@ std::vector<Field::SkeletonSample> Field::skeleton_samples(std::uint32_t i, doub
     case NodeKind::circle:
     case NodeKind::disc: {
         glm::dvec3 a, b;
-        plane_basis(c.p1, a, b);
+        perpendicular_basis(c.p1, a, b);
         if (c.kind == NodeKind::disc) local.push_back({c.p0, glm::dvec3(0.0)});
         const std::size_t room = c.kind == NodeKind::disc ? max_samples - 1 : max_samples;
         if (room > 0)
