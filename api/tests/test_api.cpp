@@ -5,6 +5,8 @@
 
 #include <smarticles/smarticles.hpp>
 
+#include "error_of.hpp"
+
 #include "pdf_check.hpp"  // tests/cli: reads a PDF back
 
 #include <catch2/catch.hpp>
@@ -42,16 +44,7 @@ ModelSpec two_spheres_spec() {
     return spec;
 }
 
-template <class F>
-Error error_of(F&& f) {
-    try {
-        f();
-    } catch (const Error& e) {
-        return e;
-    }
-    FAIL("no smarticles::Error thrown");
-    throw;
-}
+using test::error_of;
 
 std::string read(const std::filesystem::path& p) {
     std::ifstream in(p, std::ios::binary);

@@ -6,6 +6,8 @@
 
 #include <smarticles/smarticles.hpp>
 
+#include "error_of.hpp"
+
 #include <catch2/catch.hpp>
 
 #include <atomic>
@@ -22,16 +24,7 @@ namespace {
 constexpr const char* kSphere = R"({"name": "sphere", "root": {"prim": "point", "center": [0, 0, 0], "radius": 2.0}})";
 const double kRadius = 2.0 * std::sqrt(1.0 - std::cbrt(0.5));
 
-template <class F>
-Error error_of(F&& f) {
-    try {
-        f();
-    } catch (const Error& e) {
-        return e;
-    }
-    FAIL("no smarticles::Error thrown");
-    return Error(Error::Kind::options, "");
-}
+using test::error_of;
 
 /// What a Walker saw, shared with the test (one task at a time here).
 struct Log {
