@@ -96,10 +96,44 @@ Field::Field(const Model& model, FieldOptions options) : iso_(model.iso) {
         const std::uint32_t parent = flat_[i].parent;  // precedes i in preorder
         warp_above_[i] = is_warp(flat_[parent].kind) ? parent : warp_above_[parent];
     }
+    // A run of transforms composes into one affine map: for each transform
+    // node, the map of it and the transforms straight above it, and the first
+    // warp above that run that is not a transform. Boxes then cross a chain
+    // of nested transforms in one step, so bounds cost the bends, twists and
+    // tapers above a node rather than its depth, and are no looser for it
+    // (one box of the composed map, not a box per level).
+    struct Affine {
+        glm::dmat3 linear{1.0};
+        glm::dvec3 translate{0.0};
+    };
+    std::vector<Affine> chain(flat_.size());
+    std::vector<std::uint32_t> above_chain(flat_.size(), kNoWarp);
+    for (std::uint32_t i = 0; i < flat_.size(); ++i) {  // parents first (preorder)
+        if (flat_[i].kind != NodeKind::transform) continue;
+        const detail::CompiledWarp& w = warps_[flat_[i].arg];
+        const std::uint32_t up = warp_above_[i];
+        if (up != kNoWarp && flat_[up].kind == NodeKind::transform) {
+            chain[i] = {chain[up].linear * w.forward_linear, chain[up].linear * w.translate + chain[up].translate};
+            above_chain[i] = above_chain[up];
+        } else {
+            chain[i] = {w.forward_linear, w.translate};
+            above_chain[i] = up;
+        }
+    }
     // Maps a box from node i's frame to world space through its ancestors' warps.
     auto to_world = [&](std::uint32_t i, Box b) {
-        for (std::uint32_t w = warp_above_[i]; w != kNoWarp; w = warp_above_[w])
-            b = detail::warp_bounds(warps_[flat_[w].arg], b);
+        for (std::uint32_t w = warp_above_[i]; w != kNoWarp;) {
+            if (b.empty()) return b;
+            if (flat_[w].kind == NodeKind::transform) {
+                Box out;
+                for (int c = 0; c < 8; ++c) out.extend(chain[w].linear * b.corner(c) + chain[w].translate);
+                b = out;
+                w = above_chain[w];
+            } else {
+                b = detail::warp_bounds(warps_[flat_[w].arg], b);
+                w = warp_above_[w];
+            }
+        }
         return b;
     };
 
@@ -119,6 +153,13 @@ Field::Field(const Model& model, FieldOptions options) : iso_(model.iso) {
         const std::uint32_t t = flat_[i].tree_node;
         node_bounds_[t] = i == 0 ? local[t] : to_world(i, local[t]);
     }
+    // A warp's surface is its child's, in world space: its bounds are its
+    // child's world bounds, which cross the warp once, as one map with the
+    // warps above. (Its own box in its parent's frame, crossed again, would be
+    // looser.) Children follow their parent in preorder: the child is i + 1.
+    for (std::uint32_t i = static_cast<std::uint32_t>(flat_.size()); i-- > 0;)
+        if (is_warp(flat_[i].kind) && i + 1 < flat_.size())
+            node_bounds_[flat_[i].tree_node] = node_bounds_[flat_[i + 1].tree_node];
     bounds_ = local[tree.root];
     for (const Box* b : {&bounds_, &support_})
         if (!b->empty() && !(std::isfinite(b->diagonal()) && std::isfinite(b->lo.x + b->lo.y + b->lo.z) &&

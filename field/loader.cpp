@@ -15,6 +15,7 @@
 #include <limits>
 #include <memory>
 #include <optional>
+#include <unordered_map>
 #include <unordered_set>
 #include <sstream>
 
@@ -782,7 +783,17 @@ private:
                     fail_expected(f.path.key("rate"), "a rate that turns the child's bounds by at most 1000 radians",
                                   "a turn of " + fmt_number(turn) + " radians");
             }
-            support = detail::warp_bounds(w, child);
+            if (node.kind == NodeKind::transform) {
+                const std::uint32_t c = node.children[0];
+                const auto below = runs_.find(c);
+                const detail::TransformRun run =
+                    detail::TransformRun::over(w, child, below == runs_.end() ? nullptr : &below->second);
+                support = run.bounds();
+                runs_.emplace(static_cast<std::uint32_t>(tree.nodes.size()), run);  // this node's index
+                if (below != runs_.end()) runs_.erase(below);  // a node has one parent
+            } else {
+                support = detail::warp_bounds(w, child);
+            }
             if (!bounded_box(support)) {
                 const glm::dvec3 m = glm::max(glm::abs(support.lo), glm::abs(support.hi));
                 fail_expected(f.path,
@@ -802,6 +813,9 @@ private:
     std::size_t max_depth_, max_nodes_;
     std::vector<std::string>& warnings_;
     std::vector<Box> support_;
+    /// The transform runs of the stored transform nodes whose parent is not
+    /// yet finished, by node index.
+    std::unordered_map<std::uint32_t, detail::TransformRun> runs_;
 };
 
 // --- Checks on the whole tree ---------------------------------------------------------
@@ -1077,6 +1091,7 @@ std::string printable(std::string_view s) {
 std::vector<Box> node_bounds(const BlobTree& tree) {
     // Where the field may be positive (so where its surface can be, iso > 0).
     std::vector<Box> b(tree.nodes.size());
+    std::vector<detail::TransformRun> runs(tree.nodes.size());
     for (std::size_t i = 0; i < tree.nodes.size(); ++i) {
         const Node& n = tree.nodes[i];
         switch (n.kind) {
@@ -1096,7 +1111,16 @@ std::vector<Box> node_bounds(const BlobTree& tree) {
             if (is_primitive(n.kind)) {
                 if (n.prim.weight > 0.0) b[i] = detail::primitive_support(n.kind, n.prim);
             } else {
-                b[i] = detail::warp_bounds(detail::compile_warp(n.kind, n.warp), b[n.children[0]]);
+                const detail::CompiledWarp w = detail::compile_warp(n.kind, n.warp);
+                const std::uint32_t c = n.children[0];
+                if (n.kind == NodeKind::transform) {
+                    runs[i] = detail::TransformRun::over(w, b[c], tree.nodes[c].kind == NodeKind::transform
+                                                                      ? &runs[c]
+                                                                      : nullptr);
+                    b[i] = runs[i].bounds();
+                } else {
+                    b[i] = detail::warp_bounds(w, b[c]);
+                }
             }
         }
     }

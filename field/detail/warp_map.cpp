@@ -186,6 +186,19 @@ glm::dvec3 forward_warp(const CompiledWarp& w, const glm::dvec3& q) {
     }
 }
 
+TransformRun TransformRun::over(const CompiledWarp& w, const Box& child, const TransformRun* child_run) {
+    if (child_run == nullptr) return {w.forward_linear, w.translate, child};
+    return {w.forward_linear * child_run->linear, w.forward_linear * child_run->translate + w.translate,
+            child_run->base};
+}
+
+Box TransformRun::bounds() const {
+    if (base.empty()) return base;
+    Box out;
+    for (int i = 0; i < 8; ++i) out.extend(linear * base.corner(i) + translate);
+    return out;
+}
+
 Box warp_bounds(const CompiledWarp& w, const Box& child) {
     if (child.empty()) return child;
     Box out;

@@ -53,6 +53,22 @@ glm::dvec3 forward_warp(const CompiledWarp& w, const glm::dvec3& q);
 /// Bounds of W(child) for a child box; exact or slightly conservative.
 Box warp_bounds(const CompiledWarp& w, const Box& child);
 
+/// @brief A run of nested transforms as one affine map over the bounds of
+/// the node below the run. Boxing once through the composed map keeps the
+/// bounds of a deep chain tight (a box per level grows with every rotation)
+/// and costs one step per node when built bottom-up.
+struct TransformRun {
+    glm::dmat3 linear{1.0};
+    glm::dvec3 translate{0.0};
+    Box base;  ///< bounds of the first node below the run, in its frame
+
+    /// The run of transform `w` over a child with bounds `child`: `w` alone,
+    /// or `w` composed with the child's own run when the child is a transform.
+    static TransformRun over(const CompiledWarp& w, const Box& child, const TransformRun* child_run);
+    /// Bounds of the run's image of its base.
+    [[nodiscard]] Box bounds() const;
+};
+
 /// Empty string when W is well defined over the child's bounds, otherwise
 /// what is wrong (for the loader's message).
 std::string warp_domain_problem(const CompiledWarp& w, const Box& child);

@@ -163,3 +163,30 @@ TEST_CASE("Field::node_bounds contain the surface") {
     CHECK(f.bounds().lo.x == Approx(expect.lo.x));
     CHECK(f.bounds().hi.z == Approx(expect.hi.z));
 }
+
+TEST_CASE("nested transforms map bounds as one composed transform") {
+    // 40 rotations by 9° about z make a full turn: the composed map is the
+    // identity, so the point's support stays the cube [-1, 1]³. Boxing after
+    // every rotation would grow it by up to cos 9° + sin 9° per level.
+    const int levels = 40;
+    std::string text = R"({"root": )";
+    for (int i = 0; i < levels; ++i) text += R"({"op": "transform", "rotate_deg": [0, 0, 9], "child": )";
+    text += R"({"prim": "point", "center": [0.5, 0, 0], "radius": 1})" + std::string(levels, '}') + "}";
+    const field::Field f(field::parse_model(text).model);
+    REQUIRE(f.primitive_count() == 1);
+    const field::Box& s = f.primitive_support(0);
+    CHECK(s.lo.x == Approx(-0.5).margin(1e-9));
+    CHECK(s.hi.x == Approx(1.5).margin(1e-9));
+    CHECK(s.lo.y == Approx(-1.0).margin(1e-9));
+    CHECK(s.hi.y == Approx(1.0).margin(1e-9));
+    // Every node's bounds, in world space, are the same cube.
+    for (const field::Box& b : f.node_bounds()) {
+        CHECK(b.lo.y == Approx(-1.0).margin(1e-9));
+        CHECK(b.hi.y == Approx(1.0).margin(1e-9));
+    }
+    // A bend above the chain checks its domain against the tight bounds (a
+    // box per level made this chain's bounds 218 wide, beyond any bend).
+    const std::string bent = R"({"root": {"op": "bend", "axis": "x", "rate": 0.2, "child": )" + text.substr(9) + "}";
+    const field::Field g(field::parse_model(bent).model);
+    CHECK(g.primitive_support(0).extent().x < 2.5);
+}
