@@ -61,6 +61,7 @@ add_subdirectory(blackboard)
 add_subdirectory(agents)
 add_subdirectory(engine)
 add_subdirectory(render)
+add_subdirectory(style)
 add_subdirectory(cli)
 
 # <smarticles/version.hpp>, generated from the project's version.
@@ -74,7 +75,7 @@ add_subdirectory(api)
 # config finds every dependency they link (cmake/smarticlesConfig.cmake.in).
 # The modules, each after those it links: a new module library goes here,
 # or the export fails for the targets that link it.
-set(SMARTICLES_MODULES field blackboard agents engine render)
+set(SMARTICLES_MODULES field blackboard agents engine render style)
 foreach(m IN LISTS SMARTICLES_MODULES)
   set_target_properties(smarticles_${m} PROPERTIES EXPORT_NAME ${m})
 endforeach()

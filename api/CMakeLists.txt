@@ -12,7 +12,7 @@ target_include_directories(smarticles_api
 target_compile_features(smarticles_api PUBLIC cxx_std_20)
 target_link_libraries(smarticles_api
   PUBLIC TBB::tbb
-  PRIVATE smarticles::engine smarticles::render nlohmann_json::nlohmann_json)
+  PRIVATE smarticles::engine smarticles::render smarticles::style nlohmann_json::nlohmann_json)
 target_compile_options(smarticles_api PRIVATE ${SMARTICLES_WARNINGS})
 
 if(SMARTICLES_BUILD_TESTS)

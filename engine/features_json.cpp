@@ -48,7 +48,21 @@ std::string features_json(const field::Model& model, const RunResult& result) {
         lines.push_back(std::move(j));
     }
     doc["lines"] = std::move(lines);
-    doc["strokes"] = ordered_json::array();
+    ordered_json strokes = ordered_json::array();
+    for (const blackboard::Stroke& k : result.strokes) {
+        ordered_json j;
+        j["id"] = k.id;
+        j["style"] = std::string(blackboard::to_string(k.style));
+        j["direction"] = std::string(blackboard::to_string(k.direction));
+        ordered_json pts = ordered_json::array();
+        for (const auto& p : k.points) pts.push_back(vec(p));
+        j["points"] = std::move(pts);
+        ordered_json vis = ordered_json::array();
+        for (bool v : k.visible) vis.push_back(v);
+        j["visible"] = std::move(vis);
+        strokes.push_back(std::move(j));
+    }
+    doc["strokes"] = std::move(strokes);
     const RunStats& s = result.stats;
     ordered_json st;
     st["field_evals"] = s.field_evals;

@@ -96,6 +96,7 @@ public:
         link_end_points(lines_, 3.0 * ts_.step);
         charge(RunStage::tracing);
         remove_hidden_lines();                    // §6.2.7
+        illustrate();                             // chapter 6
         return finish();
     }
 
@@ -415,9 +416,33 @@ private:
         spdlog::debug("manager: visibility of {} lines in {:.3f} s", lines.size(), stage_time());
     }
 
+    // Strokes, stipples and colour accents (§5.4–5.5, chapter 6), once the
+    // outlines are traced and their visibility known.
+    void illustrate() {
+        charge(RunStage::visibility);
+        if (opt_.illustration.empty() || result_.partial) return;
+        progress(0.9, "illustration");
+        std::vector<FeatureLine> traced;
+        for (const OutputLine& l : result_.lines)
+            if (l.line.stage == blackboard::Stage::traced) traced.push_back(l.line);
+        const Visibility visibility(field_, model_.camera, 0.2 * voxel_);
+        const IllustrationContext context{model_, field_, board_, traced_, behaviours_, pool_, visibility, ts_.step,
+                                          voxel_, opt_.seed, stats().tasks, traced,
+                                          [this]() -> field::Evaluator& { return evaluator(); },
+                                          [this] { return should_stop(); }};
+        Illustration ill = engine::illustrate(context, opt_.illustration);
+        stats().tasks += ill.tasks;
+        stats().steps += ill.steps;
+        stats().iterations += ill.iterations;
+        result_.strokes = std::move(ill.strokes);
+        result_.shading = std::move(ill.shading);
+        spdlog::debug("manager: {} strokes and {} shaded triangles from {} tasks in {:.3f} s", result_.strokes.size(),
+                      result_.shading.size(), ill.tasks, stage_time());
+    }
+
     RunResult finish() {
         evaluators_.clear();  // their counts are in evaluations_ once they are gone
-        charge(RunStage::visibility);
+        charge(RunStage::illustration);
         RunStats& s = stats();
         s.field_evals = evaluations_.total();
         s.wall_seconds = since(t0_);
@@ -483,6 +508,7 @@ std::string_view to_string(RunStage s) {
         case RunStage::tracing: return "tracing";
         case RunStage::exploration: return "exploration";
         case RunStage::visibility: return "visibility";
+        case RunStage::illustration: return "illustration";
     }
     return "?";
 }

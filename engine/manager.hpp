@@ -19,6 +19,7 @@
 
 #include "agents/behaviour.hpp"
 #include "agents/smarticle.hpp"
+#include "engine/illustration.hpp"
 #include "blackboard/blackboard.hpp"
 #include "blackboard/feature.hpp"
 #include "field/field.hpp"
@@ -89,6 +90,9 @@ struct EngineOptions {
     /// committed (before line ends are linked); returning false stops the
     /// run as `stop` does.
     std::function<bool(const blackboard::FeatureLine&)> on_line;
+    /// Strokes, stipples and colour accents to lay once the outlines are
+    /// traced (empty: outlines only).
+    IllustrationOptions illustration;
 };
 
 /// A line of the result with its per-point visibility (SPEC §5.1).
@@ -99,8 +103,8 @@ struct OutputLine {
 
 /// The stages of a run, in the order they run; tracing and exploration
 /// alternate in the system iterations.
-enum class RunStage : std::uint8_t { polygonise, polygon_processing, tracing, exploration, visibility };
-inline constexpr std::size_t kRunStages = 5;
+enum class RunStage : std::uint8_t { polygonise, polygon_processing, tracing, exploration, visibility, illustration };
+inline constexpr std::size_t kRunStages = 6;
 /// The stage's name in features.json's `stats.stages`.
 std::string_view to_string(RunStage s);
 
@@ -147,6 +151,8 @@ struct TaskRecord {
 
 struct RunResult {
     std::vector<OutputLine> lines;  ///< rough lines first, then traced ones
+    std::vector<blackboard::Stroke> strokes;  ///< the illustration's strokes, with visibility
+    std::vector<blackboard::ShadedTriangle> shading;  ///< colour accents, in painter's order
     RunStats stats;
     /// The run stopped before it was done (budget, `stop`, or the progress
     /// callback); `lines` hold what was traced until then, with visibility.

@@ -24,6 +24,7 @@ add_subdirectory(agents)
 add_subdirectory(engine)
 add_subdirectory(cli)
 add_subdirectory(reliability)
+add_subdirectory(style)
 add_subdirectory(tools)
 # libFuzzer harnesses (scripts/fuzz builds them with clang in build-fuzz).
 option(SMARTICLES_FUZZ "Build the libFuzzer harnesses (clang)" OFF)

@@ -1,0 +1,3 @@
+smarticles_add_test(style
+  SOURCES test_style.cpp
+  LIBS smarticles::style)
