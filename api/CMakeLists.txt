@@ -1,6 +1,6 @@
 # smarticles::smarticles: the public API (include/smarticles/), compiled
 # here so that the modules' headers stay internal.
-add_library(smarticles_api model.cpp node.cpp run.cpp convert.cpp drawing.cpp features.cpp error.cpp behaviour.cpp)
+add_library(smarticles_api model.cpp node.cpp run.cpp convert.cpp drawing.cpp features.cpp error.cpp behaviour.cpp style.cpp)
 add_library(smarticles::smarticles ALIAS smarticles_api)
 set_target_properties(smarticles_api PROPERTIES OUTPUT_NAME smarticles EXPORT_NAME smarticles)
 target_include_directories(smarticles_api

@@ -6,6 +6,10 @@ namespace smarticles {
 
 std::string_view to_string(LineKind kind) { return blackboard::to_string(api::to_internal(kind)); }
 std::string_view to_string(Stage stage) { return blackboard::to_string(api::to_internal(stage)); }
+std::string_view to_string(StrokeStyle style) { return blackboard::to_string(static_cast<blackboard::StrokeStyle>(style)); }
+std::string_view to_string(StrokeDirection direction) {
+    return blackboard::to_string(static_cast<blackboard::StrokeDirection>(direction));
+}
 
 std::size_t Result::count(LineKind kind, Stage stage) const {
     std::size_t n = 0;
@@ -58,6 +62,60 @@ blackboard::FeatureKind to_internal(LineKind k) {
 }
 blackboard::Stage to_internal(Stage s) { return s == Stage::rough ? blackboard::Stage::rough : blackboard::Stage::traced; }
 
+// The public stroke enums list the same values in the same order.
+static_assert(static_cast<int>(StrokeStyle::curved) == static_cast<int>(blackboard::StrokeStyle::curved));
+static_assert(static_cast<int>(StrokeDirection::centroid) == static_cast<int>(blackboard::StrokeDirection::centroid));
+
+Stroke to_public(const blackboard::Stroke& s) {
+    Stroke out;
+    out.id = s.id;
+    out.style = static_cast<StrokeStyle>(s.style);
+    out.direction = static_cast<StrokeDirection>(s.direction);
+    out.points.reserve(s.points.size());
+    for (std::size_t i = 0; i < s.points.size(); ++i)
+        out.points.push_back({to_vec3(s.points[i]), i < s.visible.size() ? static_cast<bool>(s.visible[i]) : true});
+    for (const glm::dvec3& n : s.normals) out.normals.push_back(to_vec3(n));
+    out.curvature = s.curvature;
+    out.light = s.light;
+    return out;
+}
+
+blackboard::Stroke to_internal(const Stroke& s) {
+    blackboard::Stroke out;
+    out.id = static_cast<std::uint32_t>(s.id);
+    out.style = static_cast<blackboard::StrokeStyle>(s.style);
+    out.direction = static_cast<blackboard::StrokeDirection>(s.direction);
+    for (const LinePoint& p : s.points) {
+        out.points.push_back(to_glm(p.position));
+        out.visible.push_back(p.visible);
+    }
+    for (const Vec3& n : s.normals) out.normals.push_back(to_glm(n));
+    out.normals.resize(out.points.size(), glm::dvec3(0.0));
+    out.curvature = s.curvature;
+    out.light = s.light;
+    return out;
+}
+
+ShadedTriangle to_public(const blackboard::ShadedTriangle& t) {
+    ShadedTriangle out;
+    for (int i = 0; i < 3; ++i) {
+        out.corners[i] = to_vec3(t.corners[i]);
+        out.colours[i] = to_vec3(t.colours[i]);
+        out.weights[i] = t.weights[i];
+    }
+    return out;
+}
+
+blackboard::ShadedTriangle to_internal(const ShadedTriangle& t) {
+    blackboard::ShadedTriangle out;
+    for (int i = 0; i < 3; ++i) {
+        out.corners[i] = to_glm(t.corners[i]);
+        out.colours[i] = to_glm(t.colours[i]);
+        out.weights[i] = t.weights[i];
+    }
+    return out;
+}
+
 Line to_public(const blackboard::FeatureLine& line, const std::vector<bool>* visible, std::size_t id) {
     Line out;
     out.id = id;
@@ -86,6 +144,8 @@ engine::RunResult to_engine(const Result& r) {
         }
         out.lines.push_back(std::move(o));
     }
+    for (const Stroke& k : r.strokes) out.strokes.push_back(to_internal(k));
+    for (const ShadedTriangle& t : r.shading) out.shading.push_back(to_internal(t));
     const Stats& s = r.stats;
     out.stats.field_evals = s.field_evals;
     out.stats.wall_seconds = s.wall_seconds;

@@ -8,12 +8,14 @@
 #include <smarticles/model.hpp>
 #include <smarticles/node.hpp>
 #include <smarticles/result.hpp>
+#include <smarticles/style.hpp>
 
 #include "engine/manager.hpp"
 #include "field/field.hpp"
 #include "field/loader.hpp"
 #include "field/model.hpp"
 #include "render/drawing.hpp"
+#include "style/style.hpp"
 
 #include <memory>
 #include <optional>
@@ -44,6 +46,10 @@ struct Model::Impl {
     static Model wrap(std::shared_ptr<const Impl> impl);
 };
 
+struct Style::Impl {
+    style::Style style;
+};
+
 namespace api {
 
 /// The Error of a loader's error, with its JSON path, expectation and file.
@@ -57,6 +63,10 @@ field::Camera to_field(const Camera& c);
 LineKind to_public(blackboard::FeatureKind k);
 Stage to_public(blackboard::Stage s);
 blackboard::FeatureKind to_internal(LineKind k);
+Stroke to_public(const blackboard::Stroke& s);
+ShadedTriangle to_public(const blackboard::ShadedTriangle& t);
+blackboard::Stroke to_internal(const Stroke& s);
+blackboard::ShadedTriangle to_internal(const ShadedTriangle& t);
 blackboard::Stage to_internal(Stage s);
 
 /// A public line from an engine line; `visible` may be null (all visible).

@@ -81,6 +81,7 @@ Result Model::run(const RunOptions& o) const {
     eo.behaviours = &registry;
     eo.tasks = checked_tasks(o, registry);
     eo.automatic = o.automatic;
+    if (o.style != nullptr) eo.illustration = o.style->impl().style.illustration;
     // Once a callback has asked to stop, neither is called again: the run
     // only finishes the batch it is committing and removes hidden lines.
     bool stopped = false;
@@ -118,6 +119,10 @@ Result Model::run(const RunOptions& o) const {
     out.camera = api::to_public(model->camera);
     out.lines.reserve(r.lines.size());
     for (std::size_t i = 0; i < r.lines.size(); ++i) out.lines.push_back(api::to_public(r.lines[i].line, &r.lines[i].visible, i));
+    out.strokes.reserve(r.strokes.size());
+    for (const blackboard::Stroke& k : r.strokes) out.strokes.push_back(api::to_public(k));
+    out.shading.reserve(r.shading.size());
+    for (const blackboard::ShadedTriangle& t : r.shading) out.shading.push_back(api::to_public(t));
     const engine::RunStats& s = r.stats;
     out.stats = Stats{s.field_evals, s.wall_seconds, s.threads,  s.seed,          s.smarticles, s.steps,
                       s.voxels,      s.tasks,        s.iterations, s.points_traced, s.points_kept, {}};

@@ -57,8 +57,8 @@ struct StageCost {
 
 /// The stages of a run, in the order of Stats::stages (and their names in
 /// features.json's `stats.stages`).
-inline constexpr std::array<const char*, 5> kStageNames{"polygonise", "polygon_processing", "tracing", "exploration",
-                                                       "visibility"};
+inline constexpr std::array<const char*, 6> kStageNames{"polygonise", "polygon_processing", "tracing", "exploration",
+                                                       "visibility", "illustration"};
 
 /// @brief The cost and size of a run.
 struct Stats {
@@ -77,7 +77,45 @@ struct Stats {
     std::uint64_t points_traced = 0;
     std::uint64_t points_kept = 0;    ///< points of the traced lines returned
     /// Cost by stage (kStageNames); the stages' field_evals add up to field_evals.
-    std::array<StageCost, 5> stages{};
+    std::array<StageCost, 6> stages{};
+};
+
+/// @brief How a stroke is drawn.
+enum class StrokeStyle : std::uint8_t {
+    long_,    ///< a polyline through every point
+    dotted,   ///< a dot at every point
+    stipple,  ///< a stipple at every point
+    short_,   ///< a short polyline
+    curved,   ///< a cubic Bézier from the first to the last point, bent by the surface's curvature
+};
+
+/// @brief What steered the path a stroke comes from.
+enum class StrokeDirection : std::uint8_t {
+    principal1, principal2, contour, horizontal, vertical, diagonal, wander, seek, between, centroid,
+};
+
+/// @brief "long", "dotted", "stipple", "short" or "curved", as in features.json.
+std::string_view to_string(StrokeStyle style);
+/// @brief "principal1", …, "centroid", as in features.json.
+std::string_view to_string(StrokeDirection direction);
+
+/// @brief A stroke or a run of stipples the illustration laid on the surface.
+struct Stroke {
+    std::size_t id = 0;                 ///< index in Result::strokes
+    StrokeStyle style = StrokeStyle::long_;
+    StrokeDirection direction = StrokeDirection::principal1;
+    std::vector<LinePoint> points{};    ///< on the surface, in order, with visibility
+    std::vector<Vec3> normals{};        ///< the outward unit normal at each point
+    double curvature = 0.0;             ///< normal curvature along the stroke at its middle (curved strokes)
+    double light = 0.0;                 ///< n·l at its middle point (1 without lights)
+};
+
+/// @brief A triangle of the rough mesh with a colour accent: an RGB colour
+/// (0–1) at each corner.
+struct ShadedTriangle {
+    std::array<Vec3, 3> corners{};
+    std::array<Vec3, 3> colours{};
+    std::array<double, 3> weights{};    ///< how much of the accent each corner keeps (1: all, 0: background)
 };
 
 /// @brief The result of Model::run(): self-contained, so that it can be
@@ -86,6 +124,10 @@ struct Result {
     std::string model{};        ///< the model's name
     Camera camera{};            ///< the camera the lines were traced and tested for
     std::vector<Line> lines{};  ///< rough lines first, then traced ones
+    /// The illustration's strokes and stipples (RunOptions::style), with visibility.
+    std::vector<Stroke> strokes{};
+    /// The illustration's colour accents, in painter's order (farthest first).
+    std::vector<ShadedTriangle> shading{};
     Stats stats{};              ///< what the run cost
     /// The run stopped before it was done (a budget, the stop flag or a
     /// callback); `lines` hold what was traced until then, with visibility.

@@ -4,6 +4,7 @@
 
 #include <smarticles/behaviour.hpp>
 #include <smarticles/camera.hpp>
+#include <smarticles/style.hpp>
 
 #include <tbb/task_arena.h>
 
@@ -70,6 +71,10 @@ struct RunOptions {
     /// following every feature point the smarticles identify (the automatic
     /// run); false: run only `tasks`.
     bool automatic = true;
+    /// What the run lays on the surface once the outlines are traced:
+    /// strokes, stipples and colour accents (Result::strokes,
+    /// Result::shading); null: the outlines only. Must outlive the run.
+    const Style* style = nullptr;
 };
 
 }  // namespace smarticles

@@ -38,5 +38,6 @@
 #include <smarticles/node.hpp>
 #include <smarticles/result.hpp>
 #include <smarticles/run_options.hpp>
+#include <smarticles/style.hpp>
 #include <smarticles/vec.hpp>
 #include <smarticles/version.hpp>
