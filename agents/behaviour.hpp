@@ -102,11 +102,15 @@ public:
                                             const blackboard::SamplePoint& q) const = 0;
 };
 
+struct SteeringSettings;  // agents/steering.hpp
+
 /// What a factory gets to make a behaviour for one task.
 struct BehaviourContext {
     const field::Camera& camera;
     const TraceSettings& settings;
     std::uint64_t seed = 1;  ///< the task's own random seed (the run's seed and the task number)
+    /// A stroke or flock task's steering (null: the defaults, with the trace settings' step).
+    const SteeringSettings* steering = nullptr;
 };
 
 /// A behaviour by name: how many smarticles its team has, what its paths
@@ -153,7 +157,8 @@ private:
 
 /// The built-in behaviours: "silhouette" (contour tracing of n·V = 0),
 /// "curvature" (H = 0), "crease" (dual tracking, a team of two), "explore"
-/// (under-sampled voxels), and the polygon-processing roles
+/// (under-sampled voxels), "stroke" (a steered path, §5.4), "flock" (six
+/// flocking smarticles, §5.5), and the polygon-processing roles
 /// "polygon_silhouette", "polygon_crease" and "polygon_curvature".
 const BehaviourRegistry& builtin_behaviours();
 /// The built-in behaviours registered into a registry (to extend them).

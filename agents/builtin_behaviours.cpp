@@ -4,6 +4,8 @@
 #include "agents/contour_tracer.hpp"
 #include "agents/dual_tracker.hpp"
 #include "agents/explorer.hpp"
+#include "agents/flocking.hpp"
+#include "agents/steering.hpp"
 
 namespace smarticles::agents {
 
@@ -23,6 +25,14 @@ void register_builtin_behaviours(BehaviourRegistry& registry) {
                   }});
     registry.add({"explore", 1, FeatureKind::user, false, 3, true, [](const BehaviourContext& c) {
                       return Explorer(c.camera, c.settings).behaviour(c.settings.explore_length);
+                  }});
+    // Strokes (§5.4, §5.5): paths for the illustration, after the outlines;
+    // the stroke is the team's line, a flock's strokes its members' histories.
+    registry.add({"stroke", 1, FeatureKind::user, false, 20, false, [](const BehaviourContext& c) {
+                      return Steering(c.camera, c.settings, steering_settings(c)).behaviour(c.seed);
+                  }});
+    registry.add({"flock", 6, FeatureKind::user, false, 20, false, [](const BehaviourContext& c) {
+                      return Flocking(c.camera, c.settings, steering_settings(c)).behaviour(c.seed);
                   }});
 }
 
