@@ -89,6 +89,7 @@ public:
             const double a = 2.0 * std::numbers::pi * static_cast<double>(i) / static_cast<double>(n);
             const glm::dvec3 at = s0.position + spread * (std::cos(a) * t1 + std::sin(a) * t2);
             members_.emplace_back(camera_, trace_, s_, member_seed(seed_, i));
+            members_.back().hold_plane(false);
             if (!members_.back().begin(team[i].evaluator(), at)) return std::nullopt;
         }
         for (std::size_t i = 0; i < n; ++i) {

@@ -13,7 +13,9 @@
 //            constrained step (§5.4.4) applies to it.
 // The members start on a ring round the seed in its tangent plane, each
 // corrected to the surface, with the steering direction there as their
-// first velocity. A flock goes one way; each member's path is its
+// first velocity. A path-following flock's planes give its members their
+// steering direction but do not hold them (Fig 5.11: holding them would end
+// the strokes where flocking takes them off the plane). A flock goes one way; each member's path is its
 // Smarticle::history(), in order. The team stops as a whole when one
 // member's path ends (the loop's rule), that member's last step landed at
 // its region's boundary.

@@ -157,9 +157,14 @@ std::vector<SurfacePoint> centroid_stroke(field::Evaluator& ev, const glm::dvec3
         glm::dvec3 heading = heading0;
         double at = 0.0;
         for (int i = first; i != last; i += by) {
-            const double offset = -0.5 * l + i * h;
-            const glm::dvec3 d = principal_direction(k, principal, heading, h);
-            const SurfacePoint q = correct_to_surface(ev, p.position + std::abs(offset - at) * d, surface_steps);
+            const double offset = -0.5 * l + i * h, want = std::abs(offset - at);
+            const glm::dvec3 n = unit_or_zero(p.gradient);
+            const glm::dvec3 d = principal_direction(k, principal, unit_or_zero(heading - glm::dot(heading, n) * n), h);
+            SurfacePoint q = correct_to_surface(ev, p.position + want * d, surface_steps);
+            // The correction shortens a curved step: once more, lengthened
+            // so that the polyline's points are `want` apart.
+            if (const double got = glm::length(q.position - p.position); got > 0.0 && std::abs(got - want) > 1e-4 * want)
+                q = correct_to_surface(ev, p.position + (want * want / got) * d, surface_steps);
             if (!(std::abs(q.value - iso) <= kOnSurface)) return false;
             heading = unit_or_zero(q.position - p.position);
             out[static_cast<std::size_t>(i)] = p = q;
@@ -360,7 +365,7 @@ std::optional<SurfacePoint> Steerer::land(field::Evaluator& ev, const glm::dvec3
     const double iso = ev.field().iso();
     glm::dvec3 x = from + v;  // eq 5.6
     SurfacePoint q;
-    if (glm::dot(plane_n_, plane_n_) > 0.0) {
+    if (hold_plane_ && glm::dot(plane_n_, plane_n_) > 0.0) {
         // Eq 5.9: c = ((n·u) − τ)n, u = x − p0, brings a point further than
         // τ from the plane (on either side) back to τ; the surface
         // correction may move it off again, so then both at once.

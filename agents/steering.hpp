@@ -99,7 +99,8 @@ double normal_curvature(const field::Curvature& c, const glm::dvec3& direction);
 /// point projected onto the surface, then walked ± length/2 along the
 /// principal direction field (oriented step to step, the heading kept at
 /// umbilics), each point corrected to the surface; `points` points in
-/// order, equally spaced. Its length shrinks where the surface is curved:
+/// order, equally spaced (the polyline's segments within 1e-4 of
+/// length / (points − 1)). Its length shrinks where the surface is curved:
 /// length / (1 + length·|k|), k the normal curvature along the direction
 /// at the centre. Empty when the centre or a point does not come onto the
 /// surface (|f − iso| > 1e-6).
@@ -157,6 +158,11 @@ public:
     /// zero for other directions).
     [[nodiscard]] const glm::dvec3& plane_normal() const { return plane_n_; }
     [[nodiscard]] double tolerance() const { return tau_; }
+    /// Whether a path-following smarticle is held within τ of its plane
+    /// (eq 5.9; the default). Flock members are not: their plane gives the
+    /// steering direction only, since holding them would undo the flocking
+    /// (§5.5, Fig 5.11).
+    void hold_plane(bool hold) { hold_plane_ = hold; }
 
 private:
     struct State {
@@ -182,6 +188,7 @@ private:
     std::mt19937_64 rng_;
     double tau_ = 0.0;
     glm::dvec3 plane_s_{0.0}, plane_n_{0.0};
+    bool hold_plane_ = true;
     SurfacePoint p0_, target_;
     std::optional<field::Curvature> k0_;
     glm::dvec3 h0_{0.0};  ///< the first step's heading (forward)
