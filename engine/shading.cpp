@@ -493,9 +493,10 @@ std::vector<std::string> labels(const field::Model& model) {
 }
 
 glm::dvec3 palette_colour(std::size_t i) {
-    // ColorBrewer Set3 (Cynthia Brewer, Pennsylvania State University): light, qualitative.
+    // ColorBrewer Set3 (Cynthia Brewer, Pennsylvania State University): light and
+    // qualitative; its purple (0xbc80bd) lightened to reach a contrast of 7 with black.
     static constexpr std::array<std::uint32_t, 12> kSet3 = {0x8dd3c7, 0xffffb3, 0xbebada, 0xfb8072, 0x80b1d3, 0xfdb462,
-                                                           0xb3de69, 0xfccde5, 0xd9d9d9, 0xbc80bd, 0xccebc5, 0xffed6f};
+                                                           0xb3de69, 0xfccde5, 0xd9d9d9, 0xc490c5, 0xccebc5, 0xffed6f};
     if (i < kSet3.size()) {
         const std::uint32_t c = kSet3[i];
         return glm::dvec3((c >> 16) & 0xff, (c >> 8) & 0xff, c & 0xff) / 255.0;

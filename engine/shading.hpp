@@ -112,7 +112,7 @@ std::vector<blackboard::ShadedTriangle> shade(const field::Field& field, const f
 std::vector<std::string> labels(const field::Model& model);
 
 /// A distinct, readable colour for the i-th of n labels: a fixed palette of
-/// twelve light colours (ColorBrewer's Set3), then light hues spread by the
+/// twelve light colours (ColorBrewer's Set3, its purple lightened), then light hues spread by the
 /// golden angle; black lines read over every one of them (contrast ratio
 /// with black at least 7).
 glm::dvec3 palette_colour(std::size_t i);
