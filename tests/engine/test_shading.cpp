@@ -100,6 +100,40 @@ double distance2_to_polyline(const glm::dvec3& p, const std::vector<glm::dvec3>&
     return best;
 }
 
+/// Checks that every mesh triangle with a corner well within dist_max of the
+/// skeleton and its three corners visible is in the output (its corners are
+/// moved onto the surface by no more than the polygoniser's tolerance);
+/// returns how many there are.
+std::size_t all_reached_are_there(Scene& s, const std::vector<blackboard::ShadedTriangle>& out,
+                                  const std::vector<glm::dvec3>& skeleton, double dist_max) {
+    std::vector<glm::dvec3> got;
+    for (const auto& t : out) got.insert(got.end(), t.corners.begin(), t.corners.end());
+    std::sort(got.begin(), got.end(), [](const glm::dvec3& a, const glm::dvec3& b) { return a.x < b.x; });
+    field::Evaluator& ev = s.evaluator();
+    std::size_t reached = 0;
+    for (const auto& tri : s.mesh.triangles) {
+        bool near = false, seen = true;
+        for (const auto v : tri) {
+            const glm::dvec3& q = s.mesh.positions[v];
+            near = near || distance2_to_polyline(q, skeleton) < 0.9 * dist_max * dist_max;
+        }
+        if (!near) continue;
+        for (const auto v : tri) seen = seen && s.visibility->visible(ev, s.mesh.positions[v]);
+        if (!seen) continue;
+        ++reached;
+        for (const auto v : tri) {
+            const glm::dvec3& q = s.mesh.positions[v];
+            auto it = std::lower_bound(got.begin(), got.end(), q.x - 1e-9,
+                                       [](const glm::dvec3& a, double x) { return a.x < x; });
+            double closest = 1e300;
+            for (; it != got.end() && it->x <= q.x + 1e-9; ++it) closest = std::min(closest, glm::length(*it - q));
+            CAPTURE(q.x, q.y, q.z);
+            CHECK(closest < 1e-9);
+        }
+    }
+    return reached;
+}
+
 double max_diff(const glm::dvec3& a, const glm::dvec3& b) {
     const glm::dvec3 d = glm::abs(a - b);
     return std::max({d.x, d.y, d.z});
@@ -168,28 +202,25 @@ TEST_CASE("engine::shade: colour round a skeleton") {
         }
         CHECK(on_point);
         CHECK(beyond);
-        // Every visible triangle the neighbourhood reaches is there.
-        std::vector<glm::dvec3> got;
-        for (const auto& t : out) got.insert(got.end(), t.corners.begin(), t.corners.end());
-        field::Evaluator& ev = s.evaluator();
-        std::size_t reached = 0;
-        for (const auto& tri : s.mesh.triangles) {
-            bool near = false, seen = true;
-            for (const auto v : tri) {
-                const glm::dvec3& q = s.mesh.positions[v];
-                near = near || glm::dot(q - p, q - p) < 0.9 * dist_max * dist_max;
-                seen = seen && s.visibility->visible(ev, q);
-            }
-            if (!near || !seen) continue;
-            ++reached;
-            for (const auto v : tri) {
-                // A corner is moved onto the surface by no more than the polygoniser's tolerance.
-                double closest = 1e300;
-                for (const glm::dvec3& g : got) closest = std::min(closest, glm::length(g - s.mesh.positions[v]));
-                CHECK(closest < 1e-9);
-            }
-        }
-        CHECK(reached > 10);
+        CHECK(all_reached_are_there(s, out, {p}, dist_max) > 10);
+    }
+
+    SECTION("a neighbourhood of one voxel: every triangle it reaches, and only the voxels near it visited") {
+        const glm::dvec3 p = s.front_vertex();
+        r.lines.push_back({{p}, colour, 1});
+        const auto out = s.shade(r);
+        CHECK(all_reached_are_there(s, out, {p}, s.voxel()) > 2);
+        // A skeleton off the surface by more than its dist_max colours
+        // nothing and costs (projecting the corners of the voxels round it)
+        // a small fraction of one evaluation per mesh vertex.
+        Scene fine(sphere(), 32);
+        ShadingRequest off;
+        off.lines.push_back({{fine.front_vertex() + glm::dvec3(0.0, 0.0, 1.5 * fine.voxel())}, colour, 1});
+        const std::uint64_t before = fine.field->evaluations();
+        CHECK(fine.shade(off).empty());
+        const std::uint64_t cost = fine.field->evaluations() - before;
+        CAPTURE(cost, fine.mesh.positions.size());
+        CHECK(cost * 10 < fine.mesh.positions.size());
     }
 
     SECTION("α grows with the distance along a ray across the surface") {
@@ -231,6 +262,7 @@ TEST_CASE("engine::shade: colour round a skeleton") {
                 if (to_ends > dm && t.weights[k] > 0.0) ++between;
             }
         CHECK(between > 0);  // coloured by the segment's middle alone
+        CHECK(all_reached_are_there(s, out, skeleton, dm) > 10);
     }
 
     SECTION("a polyline of 10 000 points: each corner from its closest segment") {
@@ -245,6 +277,7 @@ TEST_CASE("engine::shade: colour round a skeleton") {
         const double dm = s.voxel();
         const auto out = s.shade(r);
         REQUIRE(out.size() > 20);
+        CHECK(all_reached_are_there(s, out, skeleton, dm) > 10);
         for (std::size_t i = 0; i < out.size(); i += 7)
             for (int k = 0; k < 3; ++k) {
                 const double d2 = distance2_to_polyline(out[i].corners[k], skeleton);
@@ -323,7 +356,7 @@ TEST_CASE("engine::shade: colour of a primitive or group") {
     }
 }
 
-TEST_CASE("engine::shade: only the visible parts, in painter's order") {
+TEST_CASE("engine::shade: only the visible parts and in painter's order") {
     Scene s(sphere(), 16);
     field::Evaluator& ev = s.evaluator();
     ShadingRequest r;
@@ -340,7 +373,10 @@ TEST_CASE("engine::shade: only the visible parts, in painter's order") {
         std::size_t partly = 0;
         for (const auto& t : out) {
             int seen = 0;
-            for (int k = 0; k < 3; ++k) seen += s.visibility->visible(ev, t.corners[k]);
+            for (int k = 0; k < 3; ++k) {
+                seen += s.visibility->visible(ev, t.corners[k]);
+                CHECK(std::abs(ev.value(t.corners[k]) - s.field->iso()) < 1e-9);  // projected, the midpoints too
+            }
             CHECK(seen > 0);
             // Nothing behind the sphere's contour (the eye is at +z, far).
             CHECK(std::min({t.corners[0].z, t.corners[1].z, t.corners[2].z}) > -0.25 * rs);
