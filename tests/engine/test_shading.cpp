@@ -100,7 +100,7 @@ double distance2_to_polyline(const glm::dvec3& p, const std::vector<glm::dvec3>&
     return best;
 }
 
-/// Checks that every mesh triangle with a corner well within dist_max of the
+/// Checks that every mesh triangle with a corner within dist_max of the
 /// skeleton and its three corners visible is in the output (its corners are
 /// moved onto the surface by no more than the polygoniser's tolerance);
 /// returns how many there are.
@@ -115,7 +115,7 @@ std::size_t all_reached_are_there(Scene& s, const std::vector<blackboard::Shaded
         bool near = false, seen = true;
         for (const auto v : tri) {
             const glm::dvec3& q = s.mesh.positions[v];
-            near = near || distance2_to_polyline(q, skeleton) < 0.9 * dist_max * dist_max;
+            near = near || distance2_to_polyline(q, skeleton) < dist_max * dist_max;
         }
         if (!near) continue;
         for (const auto v : tri) seen = seen && s.visibility->visible(ev, s.mesh.positions[v]);
@@ -221,6 +221,19 @@ TEST_CASE("engine::shade: colour round a skeleton") {
         const std::uint64_t cost = fine.field->evaluations() - before;
         CAPTURE(cost, fine.mesh.positions.size());
         CHECK(cost * 10 < fine.mesh.positions.size());
+    }
+
+    SECTION("skeleton points just off the surface: the corners barely within reach are coloured") {
+        // A point off each of many vertices by 0.9 dist_max along the
+        // normal reaches only a few corners, at the edge of its reach.
+        std::size_t reached = 0;
+        for (std::size_t v = 0; v < s.mesh.positions.size(); v += 9) {
+            const glm::dvec3 p = s.mesh.positions[v] + 0.9 * s.voxel() * s.mesh.normals[v];
+            ShadingRequest one;
+            one.lines.push_back({{p}, colour, 1});
+            reached += all_reached_are_there(s, s.shade(one), {p}, s.voxel());
+        }
+        CHECK(reached > 20);
     }
 
     SECTION("α grows with the distance along a ray across the surface") {
@@ -457,6 +470,11 @@ TEST_CASE("engine::shade: overlapping requests average their colours") {
 
 TEST_CASE("engine::shade: the same output for any thread count") {
     Scene s(three_spheres(), 18);
+    // Looking along −z with parallel rays, many triangles (those whose
+    // corners lie in one grid plane z = const) are at exactly the same
+    // depth: their order is the mesh's, whatever the tasks' schedule.
+    s.camera.orthographic = true;
+    s.make_visibility();
     ShadingRequest r;
     r.lines.push_back({{s.front_vertex(), s.front_vertex() + glm::dvec3(0.6, 0.3, -0.2)}, {1.0, 0.6, 0.2}, 3});
     r.primitives.push_back({std::nullopt, "right", {0.4, 0.6, 1.0}, true});
