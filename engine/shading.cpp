@@ -79,6 +79,12 @@ double box_distance(const field::Box& a, const field::Box& b) {
     return glm::length(gap);
 }
 
+/// Squared distance from a point to a box (0 inside).
+double box_distance2(const glm::dvec3& p, const field::Box& b) {
+    const glm::dvec3 gap = glm::max(glm::max(b.lo - p, p - b.hi), glm::dvec3(0.0));
+    return glm::dot(gap, gap);
+}
+
 double distance2_to_segment(const glm::dvec3& p, const glm::dvec3& a, const glm::dvec3& b) {
     const glm::dvec3 ab = b - a;
     const double len2 = glm::dot(ab, ab);
@@ -110,7 +116,7 @@ struct PrimitivePlan {
 struct Cell {
     VoxelKey key;
     std::vector<std::uint32_t> triangles;
-    std::vector<std::uint32_t> chunks;      ///< skeleton chunks within reach
+    std::vector<std::uint32_t> chunks;      ///< skeleton chunks within reach, by request
     std::vector<std::uint32_t> primitives;  ///< primitive requests whose supports reach it
 };
 
@@ -355,26 +361,33 @@ private:
             sum_w += w;
             sum_w2 += w * w;
         };
-        // Around skeletons: the closest point over the request's chunks here.
-        std::uint32_t current = std::numeric_limits<std::uint32_t>::max();
-        double best = std::numeric_limits<double>::infinity();
-        auto flush = [&] {
-            if (current == std::numeric_limits<std::uint32_t>::max()) return;
-            const double alpha = std::min(best / lines_[current].dist_max2, 1.0);
-            if (alpha < 1.0) add(1.0 - alpha, lines_[current].colour);
-        };
-        for (const std::uint32_t id : cell.chunks) {  // in request order
-            const Chunk& ch = chunks_[id];
-            if (ch.request != current) {
-                flush();
-                current = ch.request;
-                best = std::numeric_limits<double>::infinity();
+        // Around skeletons: per request, the closest point over its chunks
+        // here, the chunk with the nearest box first, then only chunks whose
+        // boxes are nearer than the best so far (and than dist_max).
+        for (std::size_t g = 0; g < cell.chunks.size();) {
+            const std::uint32_t r = chunks_[cell.chunks[g]].request;
+            std::size_t end = g;
+            std::size_t nearest = g;
+            double nearest_box = std::numeric_limits<double>::infinity();
+            for (; end < cell.chunks.size() && chunks_[cell.chunks[end]].request == r; ++end) {
+                const double d2 = box_distance2(c.p, chunks_[cell.chunks[end]].box);
+                if (d2 < nearest_box) nearest_box = d2, nearest = end;
             }
-            const std::vector<glm::dvec3>& s = request_.lines[ch.request].skeleton;
-            if (ch.first == ch.last) best = std::min(best, glm::dot(c.p - s[ch.first], c.p - s[ch.first]));
-            for (std::uint32_t k = ch.first; k < ch.last; ++k) best = std::min(best, distance2_to_segment(c.p, s[k], s[k + 1]));
+            double best = lines_[r].dist_max2;
+            const std::vector<glm::dvec3>& s = request_.lines[r].skeleton;
+            auto visit = [&](const Chunk& ch) {
+                if (ch.first == ch.last) best = std::min(best, glm::dot(c.p - s[ch.first], c.p - s[ch.first]));
+                for (std::uint32_t k = ch.first; k < ch.last; ++k) best = std::min(best, distance2_to_segment(c.p, s[k], s[k + 1]));
+            };
+            if (nearest_box < best) {
+                visit(chunks_[cell.chunks[nearest]]);
+                for (std::size_t k = g; k < end; ++k)
+                    if (k != nearest && box_distance2(c.p, chunks_[cell.chunks[k]].box) < best) visit(chunks_[cell.chunks[k]]);
+            }
+            const double alpha = std::min(best / lines_[r].dist_max2, 1.0);
+            if (alpha < 1.0) add(1.0 - alpha, lines_[r].colour);
+            g = end;
         }
-        flush();
         // By primitive (GetShadeValue).
         if (!cell.primitives.empty()) {
             const std::vector<field::Contribution> contributions = ev.contributions(c.p);
