@@ -1,6 +1,7 @@
 // `smarticles render MODEL.json [-o out.svg] [--png out.png] [--pdf out.pdf]
 // [--features out.json] [--threads N] [--seed S] [--res R] [--lod L] [--hidden] [--rough]
-// [--max-evals N] [--time-limit S] [--max-memory MiB]`: the whole system,
+// [--max-evals N] [--time-limit S] [--max-memory MiB] [--page SIZE] [--margin MM]
+// [--background [COLOUR]] [--dpi N] [--transparent]`: the whole system,
 // automatic mode (§3.3). These flags are the contract other tools call
 // (docs/cli.md).
 //
@@ -24,9 +25,11 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <chrono>
 #include <csignal>
 #include <memory>
+#include <optional>
 
 namespace smarticles::cli {
 
@@ -41,6 +44,12 @@ struct RenderOptions {
     int lod = 5;
     bool hidden = false;
     bool rough = false;
+    // The page and the pictures (docs/svg-layers.md).
+    std::optional<render::PageSize> page;
+    double margin_mm = 10.0;
+    std::optional<std::string> background;  // "#rrggbb" with --background
+    int dpi = 96;
+    bool transparent = false;
     std::uint64_t max_evals = 0;
     double time_limit = 0.0;
     std::uint64_t max_memory_mib = default_memory_limit();
@@ -60,7 +69,9 @@ std::string stop_cause(const engine::RunResult& r, const RenderOptions& o, int s
 std::string explain_empty(const render::Drawing& drawing, const engine::RunResult& r, const field::Model& model,
                           const field::Field& field, const RenderOptions& o, int sig) {
     for (const render::Layer& l : drawing.layers)
-        if (l.id != "hidden" && l.id != "rough" && !l.polylines.empty()) return "";
+        if (l.id != render::layer_name(render::LayerId::hidden) && l.id != render::layer_name(render::LayerId::rough) &&
+            !l.empty())
+            return "";
     const field::Camera& c = model.camera;
     if (!c.orthographic) {
         field::Evaluator ev(field);
@@ -104,10 +115,31 @@ std::string explain_empty(const render::Drawing& drawing, const engine::RunResul
                        traced);
 }
 
+// The drawing of a run: its lines, strokes and shading on the page the
+// flags ask for. Every output (SVG, PNG, PDF) renders this one Drawing.
+render::Drawing make_render_drawing(const field::Camera& camera, const engine::RunResult& r, const RenderOptions& o) {
+    std::vector<render::LineInput> lines;
+    for (const auto& l : r.lines) lines.push_back({&l.line, &l.visible});
+    render::DrawingOptions dopt;
+    dopt.hidden = o.hidden;
+    dopt.rough = o.rough;
+    render::DrawingStyle style;
+    if (o.background) style.background = *o.background;
+    render::Drawing drawing = render::make_drawing(camera, lines, {}, {}, dopt, style);
+    if (o.page) render::fit_page(drawing, *o.page, o.margin_mm);
+    if (o.background) drawing.background = style.background;
+    return drawing;
+}
+
 int run_render(const RenderOptions& o) {
     if (o.svg.empty() && o.png.empty() && o.pdf.empty() && o.features.empty())
         throw InputError("render: nothing to write: give -o FILE.svg, --png FILE.png, --pdf FILE.pdf or --features "
                          "FILE.json (- for stdout)");
+    if (o.page && 2.0 * o.margin_mm >= std::min(o.page->width_mm, o.page->height_mm))
+        throw InputError(fmt::format("--margin {}: expected less than half the page's smaller side ({} mm for --page "
+                                     "{}x{}mm)",
+                                     o.margin_mm, 0.5 * std::min(o.page->width_mm, o.page->height_mm), o.page->width_mm,
+                                     o.page->height_mm));
     // Before the work: every output path, the model, the resources.
     OutputFiles outputs;
     const std::string& model_path = o.input.path;
@@ -119,6 +151,15 @@ int run_render(const RenderOptions& o) {
 
     const field::LoadResult loaded = load_model(o.input);
     const field::Model& model = loaded.model;
+    if (png_out != no_output) {
+        // The PNG's size is known before the work: the page at --dpi.
+        render::Drawing page;
+        page.width = model.camera.width;
+        page.height = model.camera.height;
+        if (o.page) render::fit_page(page, *o.page, o.margin_mm);
+        if (const std::string why = render::png_limits(page, o.dpi); !why.empty())
+            throw InputError(fmt::format("--dpi {}: {}; lower --dpi or use a smaller --page", o.dpi, why));
+    }
     const auto threads = limit_threads(o.threads);
     const field::Field f(model);
     if (f.bounds().empty())
@@ -158,14 +199,9 @@ int run_render(const RenderOptions& o) {
     const int sig = InterruptScope::signal_caught();
     const auto t_outputs = std::chrono::steady_clock::now();
 
-    std::vector<render::LineInput> lines;
-    for (const auto& l : r.lines) lines.push_back({&l.line, &l.visible});
-    render::DrawingOptions dopt;
-    dopt.hidden = o.hidden;
-    dopt.rough = o.rough;
-    const render::Drawing drawing = render::make_drawing(model.camera, lines, dopt);
+    const render::Drawing drawing = make_render_drawing(model.camera, r, o);
     if (svg_out != no_output) outputs.set(svg_out, render::svg(drawing));
-    if (png_out != no_output) outputs.set(png_out, render::png(drawing));
+    if (png_out != no_output) outputs.set(png_out, render::png(drawing, {o.dpi, o.transparent}));
     if (pdf_out != no_output) outputs.set(pdf_out, render::pdf(drawing));
     if (json_out != no_output) outputs.set(json_out, engine::features_json(model, r));
 
@@ -202,7 +238,7 @@ Action add_render_command(CLI::App& app) {
     add_model_options(*cmd, o->input);
     cmd->add_option("-o,--output", o->svg, "Output drawing (.svg), - for stdout")->type_name("FILE");
     cmd->add_option("--png", o->png, "Write the drawing as PNG, - for stdout")->type_name("FILE");
-    cmd->add_option("--pdf", o->pdf, "Write the drawing as PDF (one page of the SVG's size), - for stdout")
+    cmd->add_option("--pdf", o->pdf, "Write the drawing as PDF (one page of the SVG's page size), - for stdout")
         ->type_name("FILE");
     cmd->add_option("--features", o->features, "Write the lines as data (features.json), - for stdout")->type_name("FILE");
     add_threads_option(*cmd, o->threads);
@@ -211,6 +247,37 @@ Action add_render_command(CLI::App& app) {
     add_whole_option(*cmd, "--lod", o->lod, 1, 10, "Level of detail, 1 (coarse) to 10 (fine)");
     cmd->add_flag("--hidden", o->hidden, "Draw hidden parts of lines as a dashed layer");
     cmd->add_flag("--rough", o->rough, "Draw the rough (polygon-processing) lines as a layer too");
+    cmd->add_option_function<std::string>(
+           "--page",
+           [o](const std::string& text) {
+               o->page = render::parse_page(text);
+               if (!o->page)
+                   throw CLI::ValidationError("--page: expected A4, A3, A5, Letter or WxHmm (e.g. 210x297mm, 1 to 10000 "
+                                              "mm), optionally with a landscape suffix (A4landscape), got " +
+                                              Terminal::printable(text));
+           },
+           "Page size of the SVG and PDF (and PNG at --dpi): the drawing fitted into it, centred, within --margin "
+           "(default: the image at 96 dpi)")
+        ->type_name("SIZE");
+    add_real_option(*cmd, "--margin", o->margin_mm, 0.0, 1000.0, "Margin on every side of the --page, in millimetres")
+        ->type_name("MM");
+    cmd->add_option_function<std::string>(
+           "--background",
+           [o](const std::string& text) {
+               o->background = render::parse_colour(text.empty() ? "white" : text);
+               if (!o->background)
+                   throw CLI::ValidationError("--background: expected a colour #rrggbb, #rgb or a name (white, black, "
+                                              "grey, red, green, blue, yellow, cyan, magenta, orange), got " +
+                                              Terminal::printable(text));
+           },
+           "Paint the page in this colour under the drawing (default without a colour: white); without the flag the "
+           "SVG and PDF have no background and the PNG a white one")
+        ->type_name("[COLOUR]")
+        ->expected(0, 1)
+        ->default_str("white");
+    add_whole_option(*cmd, "--dpi", o->dpi, render::kMinDpi, render::kMaxDpi,
+                     "PNG resolution: pixels per inch of the page (96: the camera's pixels)");
+    cmd->add_flag("--transparent", o->transparent, "PNG without a background: alpha 0 outside the ink");
     add_whole_option(*cmd, "--max-evals", o->max_evals, 0, UINT64_MAX,
                      "Budget of field evaluations (0: none); a run over it stops and writes what it traced, marked partial");
     add_real_option(*cmd, "--time-limit", o->time_limit, 0.0, 1e9,
