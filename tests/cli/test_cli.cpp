@@ -7,6 +7,7 @@
 
 #include "tests/cli/cli_process.hpp"
 #include "tests/cli/pdf_check.hpp"
+#include "tests/render/xml_check.hpp"
 
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
@@ -195,7 +196,7 @@ TEST_CASE("render: -o is optional when --png or --features is given") {
     }
 }
 
-TEST_CASE("render: --pdf writes the drawing as a one-page PDF of the SVG's size") {
+TEST_CASE("render: --pdf writes the drawing as a one-page PDF of the SVG's page") {
     const fs::path dir = scratch("pdf");
     // A camera that is not square, so that width and height cannot be swapped.
     auto model = nlohmann::json::parse(read_file(kTwo));
@@ -207,21 +208,25 @@ TEST_CASE("render: --pdf writes the drawing as a one-page PDF of the SVG's size"
     SECTION("the same drawing as the SVG: a page of its size, one stroke per polyline") {
         const CliResult r = cli({"render", wide.string(), "-o", (dir / "a.svg").string(), "--pdf", (dir / "a.pdf").string()});
         REQUIRE(r.status == 0);
-        const std::string svg = read_file(dir / "a.svg");
-        CHECK(svg.find("width=\"640\" height=\"360\"") != std::string::npos);
+        const smarticles::test::XmlElement svg = smarticles::test::parse_xml(read_file(dir / "a.svg"));
+        // 640 x 360 pixels at 96 dpi: 169.33 x 95.25 mm, 480 x 270 points.
+        CHECK(svg.at("width") == "169.33mm");
+        CHECK(svg.at("height") == "95.25mm");
+        CHECK(svg.at("viewBox") == "0 0 640 360");
         const std::string bytes = read_file(dir / "a.pdf");
         const smarticles::test::PdfSummary pdf = smarticles::test::read_pdf(bytes);
         CHECK(pdf.header);
         CHECK(pdf.trailer);
         REQUIRE(pdf.media_boxes.size() == 1);
-        CHECK(pdf.media_boxes[0] == std::array<double, 4>{0, 0, 640, 360});
-        // The SVG's polylines and their points, against the PDF's path operators.
+        CHECK(pdf.media_boxes[0][2] == Approx(480).margin(0.01));
+        CHECK(pdf.media_boxes[0][3] == Approx(270).margin(0.01));
+        // The SVG's paths ("M x,y L x,y x,y ...") and their points, against
+        // the PDF's path operators.
         std::size_t polylines = 0, points = 0;
-        for (std::size_t at = svg.find("<polyline points=\""); at != std::string::npos;
-             at = svg.find("<polyline points=\"", at + 1)) {
-            ++polylines;
-            const std::size_t begin = at + 18, end = svg.find('"', begin);
-            points += 1 + static_cast<std::size_t>(std::count(svg.begin() + begin, svg.begin() + end, ' '));
+        for (const smarticles::test::XmlElement* path : svg.all("path")) {
+            const std::string& d = path->at("d");
+            polylines += static_cast<std::size_t>(std::count(d.begin(), d.end(), 'M'));
+            points += static_cast<std::size_t>(std::count(d.begin(), d.end(), ','));
         }
         REQUIRE(polylines > 0);
         smarticles::test::PathOps ops;
@@ -283,6 +288,101 @@ TEST_CASE("render: --pdf writes the drawing as a one-page PDF of the SVG's size"
         CHECK(r.status == 2);
         CHECK(r.err.rfind("smarticles: error: --pdf " + (dir / "a.png").string() + ": ", 0) == 0);
         CHECK(listing(dir) == std::set<std::string>{"wide.json"});
+    }
+}
+
+// The big-endian 32-bit number at a PNG's byte offset.
+std::uint32_t png_u32(const std::string& png, std::size_t at) {
+    std::uint32_t v = 0;
+    for (std::size_t i = 0; i < 4; ++i) v = (v << 8) | static_cast<unsigned char>(png.at(at + i));
+    return v;
+}
+
+TEST_CASE("render: --page, --margin, --background, --dpi and --transparent") {
+    const fs::path dir = scratch("page");
+    const std::vector<std::string> layers = {"6-shading", "8-rough",     "7-hidden",  "5-stipples",
+                                             "4-strokes", "3-curvature", "2-creases", "1-silhouettes"};
+    SECTION("A4: the SVG and PDF on the page, the PNG at --dpi with its pHYs, the same eight layers") {
+        const CliResult r = cli({"render", kTwo, "-o", (dir / "a.svg").string(), "--pdf", (dir / "a.pdf").string(),
+                                 "--png", (dir / "a.png").string(), "--page", "A4", "--dpi", "150", "--hidden"});
+        REQUIRE(r.status == 0);
+        const smarticles::test::XmlElement svg = smarticles::test::parse_xml(read_file(dir / "a.svg"));
+        CHECK(svg.at("width") == "210mm");
+        CHECK(svg.at("height") == "297mm");
+        CHECK(smarticles::test::svg_layers(svg) == layers);
+        CHECK(svg.all("rect").empty());
+        std::istringstream vb(svg.at("viewBox"));
+        double x = 0, y = 0, w = 0, h = 0;
+        vb >> x >> y >> w >> h;
+        CHECK(w / h == Approx(210.0 / 297.0).epsilon(1e-3));
+        CHECK(x < 0.0);
+        CHECK(x + w > 800.0);
+        const auto pdf = smarticles::test::read_pdf(read_file(dir / "a.pdf"));
+        REQUIRE(pdf.media_boxes.size() == 1);
+        CHECK(pdf.media_boxes[0][2] == Approx(595.28).margin(0.01));
+        CHECK(pdf.media_boxes[0][3] == Approx(841.89).margin(0.01));
+        const std::string png = read_file(dir / "a.png");
+        REQUIRE(is_png(png));
+        CHECK(png_u32(png, 16) == 1240);  // 210 mm at 150 dpi
+        CHECK(png_u32(png, 20) == 1754);
+        CHECK(png.substr(37, 4) == "pHYs");
+        CHECK(png_u32(png, 41) == 5906);  // 150 / 0.0254 pixels per metre
+        CHECK(png[25] == '\x02');  // RGB: a filled background
+    }
+    SECTION("without flags: no background rectangle, the same layers; --background paints one") {
+        const CliResult plain = cli({"render", kTwo, "-o", "-"});
+        REQUIRE(plain.status == 0);
+        const auto svg = smarticles::test::parse_xml(plain.out);
+        CHECK(smarticles::test::svg_layers(svg) == layers);
+        CHECK(plain.out.find("<rect") == std::string::npos);
+        const CliResult white = cli({"render", kTwo, "-o", "-", "--background"});
+        REQUIRE(white.status == 0);
+        const auto rects = smarticles::test::parse_xml(white.out).all("rect");
+        REQUIRE(rects.size() == 1);
+        CHECK(rects[0]->at("fill") == "#ffffff");
+        CHECK(rects[0]->at("width") == "800");
+        const CliResult tinted = cli({"render", kTwo, "-o", "-", "--background", "#abc", "--rough"});
+        REQUIRE(tinted.status == 0);
+        CHECK(smarticles::test::parse_xml(tinted.out).all("rect").at(0)->at("fill") == "#aabbcc");
+    }
+    SECTION("--transparent: a PNG with alpha; the size scales with --dpi") {
+        const CliResult r = cli({"render", kTwo, "--png", "-", "--transparent", "--dpi", "48"});
+        REQUIRE(r.status == 0);
+        REQUIRE(is_png(r.out));
+        CHECK(png_u32(r.out, 16) == 400);
+        CHECK(png_u32(r.out, 20) == 400);
+        CHECK(r.out[25] == '\x06');  // RGBA
+    }
+    SECTION("bad values: one line naming the flag and what was expected, exit 2, before the work") {
+        const std::string svg = (dir / "b.svg").string();
+        const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
+            {{"--page", "B5"},
+             "--page: expected A4, A3, A5, Letter or WxHmm (e.g. 210x297mm, 1 to 10000 mm), optionally with a "
+             "landscape suffix (A4landscape), got B5 (see smarticles --help)"},
+            {{"--page", "0x10mm"},
+             "--page: expected A4, A3, A5, Letter or WxHmm (e.g. 210x297mm, 1 to 10000 mm), optionally with a "
+             "landscape suffix (A4landscape), got 0x10mm (see smarticles --help)"},
+            {{"--margin", "-1"}, "--margin: expected a number from 0 to 1000, got -1 (see smarticles --help)"},
+            {{"--page", "A4", "--margin", "105"},
+             "--margin 105: expected less than half the page's smaller side (105 mm for --page 210x297mm)"},
+            {{"--dpi", "0"}, "--dpi: expected a whole number from 10 to 2400, got 0 (see smarticles --help)"},
+            {{"--dpi", "2400", "--page", "A3", "--png", (dir / "b.png").string()},
+             "--dpi 2400: the PNG would be 28063x39685 pixels, more than the limit of 32767 pixels a side and 256 "
+             "Mpx; lower --dpi or use a smaller --page"},
+            {{"--background", "#12"},
+             "--background: expected a colour #rrggbb, #rgb or a name (white, black, grey, red, green, blue, yellow, "
+             "cyan, magenta, orange), got #12 (see smarticles --help)"},
+        };
+        for (const auto& [extra, message] : cases) {
+            CAPTURE(extra);
+            std::vector<std::string> args{"-v", "render", kTwo, "-o", svg};
+            args.insert(args.end(), extra.begin(), extra.end());
+            const CliResult r = cli(args);
+            CHECK(r.status == 2);
+            // One line, even with -v: nothing was estimated or run.
+            CHECK(r.err == "smarticles: error: " + message + "\n");
+            CHECK(listing(dir).empty());
+        }
     }
 }
 
