@@ -39,19 +39,19 @@ struct LayerStyle {
 /// @brief A stroke drawn as one path: its visible runs as polylines, or
 /// (curved strokes) one cubic Bézier per run: start, two control points, end.
 struct DrawingStroke {
-    std::vector<std::vector<Vec2>> runs{};
-    std::vector<std::array<Vec2, 4>> curves{};
+    std::vector<std::vector<Vec2>> runs{};        ///< polylines, each at least two points
+    std::vector<std::array<Vec2, 4>> curves{};    ///< cubic Béziers (curved strokes)
 };
 
 /// @brief A filled dot (a dotted stroke's point, a stipple).
 struct DrawingDot {
-    Vec2 at{};
+    Vec2 at{};            ///< its centre, pixels
     double radius = 1.0;  ///< pixels
 };
 
 /// @brief A filled polygon (a shaded triangle of 6-shading).
 struct DrawingPolygon {
-    std::vector<Vec2> points{};
+    std::vector<Vec2> points{};  ///< its corners, pixels
     std::string fill{};  ///< "#rrggbb"
 };
 
@@ -70,8 +70,12 @@ struct DrawingLayer {
 /// the rectangle of image pixels it shows (the SVG's viewBox). All zero:
 /// the image at 96 dpi (1 px = 25.4 / 96 mm), viewBox the image.
 struct DrawingPage {
-    double width_mm = 0.0, height_mm = 0.0;
-    double x = 0.0, y = 0.0, width = 0.0, height = 0.0;  ///< viewBox, pixels
+    double width_mm = 0.0;   ///< the page's width, millimetres
+    double height_mm = 0.0;  ///< the page's height, millimetres
+    double x = 0.0;          ///< the viewBox's left edge, pixels of the image
+    double y = 0.0;          ///< the viewBox's top edge, pixels
+    double width = 0.0;      ///< the viewBox's width, pixels
+    double height = 0.0;     ///< the viewBox's height, pixels
 };
 
 /// @brief A drawing as values: image size, page and layers, bottom to top.
