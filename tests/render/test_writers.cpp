@@ -102,29 +102,31 @@ render::Drawing sample() {
 
 TEST_CASE("render: PNG with a pHYs chunk of its dpi, sized by the dpi") {
     const render::Drawing d = sample();
-    for (const int dpi : {96, 300, 10}) {
-        CAPTURE(dpi);
-        const std::string png = render::png(d, {dpi, false});
-        const std::vector<Chunk> cs = chunks(png);
-        REQUIRE(cs.size() >= 4);
-        CHECK(cs[0].type == "IHDR");
-        CHECK(cs[1].type == "pHYs");
-        CHECK(cs.back().type == "IEND");
-        std::size_t phys = 0;
-        for (const Chunk& c : cs) {
-            CHECK(c.crc == zlib_crc(c));  // every chunk's CRC, ours too
-            if (c.type != "pHYs") continue;
-            ++phys;
-            REQUIRE(c.data.size() == 9);
-            const auto ppm = static_cast<std::uint32_t>(std::lround(dpi / 0.0254));
-            CHECK(be32(c.data, 0) == ppm);
-            CHECK(be32(c.data, 4) == ppm);
-            CHECK(c.data[8] == '\x01');  // metres
+    SECTION("96, 240 and 10 dpi") {
+        for (const int dpi : {96, 240, 10}) {
+            CAPTURE(dpi);
+            const std::string png = render::png(d, {dpi, false});
+            const std::vector<Chunk> cs = chunks(png);
+            REQUIRE(cs.size() >= 4);
+            CHECK(cs[0].type == "IHDR");
+            CHECK(cs[1].type == "pHYs");
+            CHECK(cs.back().type == "IEND");
+            std::size_t phys = 0;
+            for (const Chunk& c : cs) {
+                CHECK(c.crc == zlib_crc(c));  // every chunk's CRC, ours too
+                if (c.type != "pHYs") continue;
+                ++phys;
+                REQUIRE(c.data.size() == 9);
+                const auto ppm = static_cast<std::uint32_t>(std::lround(dpi / 0.0254));
+                CHECK(be32(c.data, 0) == ppm);
+                CHECK(be32(c.data, 4) == ppm);
+                CHECK(c.data[8] == '\x01');  // metres
+            }
+            CHECK(phys == 1);
+            // IHDR: the image's pixels at 96 dpi scaled by dpi / 96.
+            CHECK(be32(cs[0].data, 0) == static_cast<std::uint32_t>(std::lround(800.0 * dpi / 96.0)));
+            CHECK(be32(cs[0].data, 4) == static_cast<std::uint32_t>(std::lround(800.0 * dpi / 96.0)));
         }
-        CHECK(phys == 1);
-        // IHDR: the image's pixels at 96 dpi scaled by dpi / 96.
-        CHECK(be32(cs[0].data, 0) == static_cast<std::uint32_t>(std::lround(800.0 * dpi / 96.0)));
-        CHECK(be32(cs[0].data, 4) == static_cast<std::uint32_t>(std::lround(800.0 * dpi / 96.0)));
     }
     CHECK(render::png_crc(reinterpret_cast<const unsigned char*>("IEND"), 4) == 0xae426082u);
     SECTION("on a page: the page's size in inches × dpi") {
