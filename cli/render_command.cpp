@@ -270,8 +270,8 @@ Action add_render_command(CLI::App& app) {
                                               "grey, red, green, blue, yellow, cyan, magenta, orange), got " +
                                               Terminal::printable(text));
            },
-           "Paint the page in this colour under the drawing (default without a colour: white); without the flag the "
-           "SVG and PDF have no background and the PNG a white one")
+           "Paint the page under the drawing in this colour (#rrggbb, #rgb or a name); without the flag the SVG and "
+           "PDF have no background, the PNG a white one")
         ->type_name("[COLOUR]")
         ->expected(0, 1)
         ->default_str("white");
