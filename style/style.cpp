@@ -15,11 +15,13 @@ using blackboard::StrokeStyle;
 
 StyleError::StyleError(std::string json_path, const std::string& message, std::string expected, std::string got)
     : std::runtime_error(json_path.empty() ? message : json_path + ": " + message), path_(std::move(json_path)),
-      expected_(std::move(expected)), got_(std::move(got)) {}
+      message_(message), expected_(std::move(expected)), got_(std::move(got)) {}
 
 StyleError StyleError::in_file(const std::string& file) const {
     StyleError e("", file + ": " + what(), expected_, got_);
     e.path_ = path_;
+    e.message_ = message_;
+    e.file_ = file;
     return e;
 }
 
@@ -499,7 +501,7 @@ Style load_style(const std::string& name_or_path) {
     if (!in) {
         std::string list;
         for (const Preset& p : kPresets) list += (list.empty() ? "" : ", ") + std::string(p.name);
-        throw StyleError("", name_or_path + ": neither a preset (" + list + ") nor a readable file");
+        throw StyleError("", "neither a preset (" + list + ") nor a readable file").in_file(name_or_path);
     }
     std::string text;
     text.resize(kMaxStyleBytes + 1);

@@ -49,11 +49,13 @@ public:
     /// The same error, what() prefixed with the file it came from.
     [[nodiscard]] StyleError in_file(const std::string& file) const;
     [[nodiscard]] const std::string& json_path() const noexcept { return path_; }
+    [[nodiscard]] const std::string& message() const noexcept { return message_; }  ///< without path and file
+    [[nodiscard]] const std::string& file() const noexcept { return file_; }        ///< empty: from text
     [[nodiscard]] const std::string& expected() const noexcept { return expected_; }
     [[nodiscard]] const std::string& got() const noexcept { return got_; }
 
 private:
-    std::string path_, expected_, got_;
+    std::string path_, message_, file_, expected_, got_;
 };
 
 /// The presets, in the order `--help` lists them: outline (default, the
