@@ -21,6 +21,7 @@
 #include "field/evaluator.hpp"
 #include "engine/manager.hpp"
 #include "render/writers.hpp"
+#include "style/style.hpp"
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -44,6 +45,7 @@ struct RenderOptions {
     int lod = 5;
     bool hidden = false;
     bool rough = false;
+    std::string style = "outline";  // a preset or a style file (docs/styles.md)
     // The page and the pictures (docs/svg-layers.md).
     std::optional<render::PageSize> page;
     double margin_mm = 10.0;
@@ -117,15 +119,16 @@ std::string explain_empty(const render::Drawing& drawing, const engine::RunResul
 
 // The drawing of a run: its lines, strokes and shading on the page the
 // flags ask for. Every output (SVG, PNG, PDF) renders this one Drawing.
-render::Drawing make_render_drawing(const field::Camera& camera, const engine::RunResult& r, const RenderOptions& o) {
+render::Drawing make_render_drawing(const field::Camera& camera, const engine::RunResult& r, const RenderOptions& o,
+                                    const style::Style& look) {
     std::vector<render::LineInput> lines;
     for (const auto& l : r.lines) lines.push_back({&l.line, &l.visible});
     render::DrawingOptions dopt;
     dopt.hidden = o.hidden;
     dopt.rough = o.rough;
-    render::DrawingStyle style;
+    render::DrawingStyle style = style::drawing_style(look);
     if (o.background) style.background = *o.background;
-    render::Drawing drawing = render::make_drawing(camera, lines, {}, {}, dopt, style);
+    render::Drawing drawing = render::make_drawing(camera, lines, r.strokes, r.shading, dopt, style);
     if (o.page) render::fit_page(drawing, *o.page, o.margin_mm);
     if (o.background) drawing.background = style.background;
     return drawing;
@@ -149,6 +152,12 @@ int run_render(const RenderOptions& o) {
     const std::size_t pdf_out = o.pdf.empty() ? no_output : outputs.add("--pdf", o.pdf, model_path, {".pdf"});
     const std::size_t json_out = o.features.empty() ? no_output : outputs.add("--features", o.features, model_path, {".json"});
 
+    style::Style look;
+    try {
+        look = style::load_style(o.style);
+    } catch (const style::StyleError& e) {
+        throw InputError(std::string("--style: ") + e.what());
+    }
     const field::LoadResult loaded = load_model(o.input);
     const field::Model& model = loaded.model;
     if (png_out != no_output) {
@@ -178,6 +187,9 @@ int run_render(const RenderOptions& o) {
     eo.seed = o.seed;
     eo.max_evals = o.max_evals;
     eo.time_limit = o.time_limit;
+    eo.illustration = look.illustration;
+    // Shading fades into the page's colour.
+    if (o.background) eo.illustration.shading.background = style::rgb(*o.background);
     const InterruptScope interrupts;  // over the run and the writes
     eo.stop = &InterruptScope::stop_flag();
     Terminal& term = Terminal::instance();
@@ -199,7 +211,7 @@ int run_render(const RenderOptions& o) {
     const int sig = InterruptScope::signal_caught();
     const auto t_outputs = std::chrono::steady_clock::now();
 
-    const render::Drawing drawing = make_render_drawing(model.camera, r, o);
+    const render::Drawing drawing = make_render_drawing(model.camera, r, o, look);
     if (svg_out != no_output) outputs.set(svg_out, render::svg(drawing));
     if (png_out != no_output) outputs.set(png_out, render::png(drawing, {o.dpi, o.transparent}));
     if (pdf_out != no_output) outputs.set(pdf_out, render::pdf(drawing));
@@ -219,8 +231,8 @@ int run_render(const RenderOptions& o) {
     std::string names;
     for (std::size_t i = 0; i < outputs.size(); ++i)
         names += (i ? ", " : "") + (outputs.path(i) == "-" ? std::string("stdout") : outputs.path(i));
-    spdlog::info("{}: {} traced lines ({} rough), {} smarticles, {} steps, {} field evaluations, {:.3f} s, threads: {}{}",
-                 names, traced, r.lines.size() - traced, r.stats.smarticles, r.stats.steps, r.stats.field_evals,
+    spdlog::info("{}: {} traced lines ({} rough), {} strokes, {} smarticles, {} steps, {} field evaluations, {:.3f} s, threads: {}{}",
+                 names, traced, r.lines.size() - traced, r.strokes.size(), r.stats.smarticles, r.stats.steps, r.stats.field_evals,
                  r.stats.wall_seconds, r.stats.threads, r.partial ? " (partial)" : "");
     std::string stages;
     for (std::size_t i = 0; i < engine::kRunStages; ++i)
@@ -247,6 +259,12 @@ Action add_render_command(CLI::App& app) {
     add_whole_option(*cmd, "--lod", o->lod, 1, 10, "Level of detail, 1 (coarse) to 10 (fine)");
     cmd->add_flag("--hidden", o->hidden, "Draw hidden parts of lines as a dashed layer");
     cmd->add_flag("--rough", o->rough, "Draw the rough (polygon-processing) lines as a layer too");
+    std::string presets;
+    for (const std::string& p : style::preset_names()) presets += (presets.empty() ? "" : ", ") + p;
+    cmd->add_option("--style", o->style,
+                    "What the drawing holds and how it looks: a preset (" + presets +
+                        ") or a style file (.json, docs/styles.md); default outline")
+        ->type_name("NAME|FILE");
     cmd->add_option_function<std::string>(
            "--page",
            [o](const std::string& text) {

@@ -2,5 +2,5 @@
 # the look of the drawing's layers.
 smarticles_add_module(style
   SOURCES style.cpp
-  PUBLIC smarticles::engine
+  PUBLIC smarticles::engine smarticles::render
   PRIVATE nlohmann_json::nlohmann_json)

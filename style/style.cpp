@@ -210,10 +210,6 @@ std::string colour(const json& j, const std::string& path) {
     return s;
 }
 
-glm::dvec3 rgb(const std::string& hex) {
-    const auto h = [&](std::size_t i) { return std::stoi(hex.substr(i, 2), nullptr, 16) / 255.0; };
-    return {h(1), h(3), h(5)};
-}
 
 glm::dvec3 point(const json& j, const std::string& path) {
     const std::string what = "a point [x, y, z] of finite numbers";
@@ -455,6 +451,37 @@ json parse_json(std::string_view text) {
 }
 
 }  // namespace
+
+glm::dvec3 rgb(const std::string& hex) {
+    const auto h = [&](std::size_t i) { return std::stoi(hex.substr(i, 2), nullptr, 16) / 255.0; };
+    return {h(1), h(3), h(5)};
+}
+
+render::DrawingStyle drawing_style(const Style& style) {
+    render::DrawingStyle d;
+    for (std::size_t i = 0; i < std::size(kLayerNames); ++i) {
+        const auto it = style.layers.find(kLayerNames[i]);
+        if (it == style.layers.end()) continue;
+        const LayerLook& look = it->second;
+        // kLayerNames lists the layers in render::LayerId's order.
+        const auto id = static_cast<render::LayerId>(i);
+        render::Style& s = d[id];
+        if (look.width) s.width = *look.width;
+        if (look.colour) s.colour = *look.colour;
+        if (look.opacity) s.opacity = *look.opacity;
+        if (look.dashed) s.dashed = *look.dashed;
+        if (look.cap) s.cap = *look.cap == "butt" ? render::LineCap::butt : *look.cap == "square" ? render::LineCap::square : render::LineCap::round;
+        if (look.join) s.join = *look.join == "miter" ? render::LineJoin::miter : *look.join == "bevel" ? render::LineJoin::bevel : render::LineJoin::round;
+        if (look.radius) {
+            if (id == render::LayerId::stipples) d.stipple_radius = *look.radius;
+            else d.dot_radius = *look.radius;
+        }
+    }
+    if (style.background) d.background = *style.background;
+    if (style.curve_scale) d.curve_scalar = *style.curve_scale;
+    if (style.width_by_depth) d.width_by_depth = *style.width_by_depth;
+    return d;
+}
 
 std::vector<std::string> preset_names() {
     std::vector<std::string> out;

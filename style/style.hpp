@@ -6,6 +6,7 @@
 // what it names; everything it does not name keeps the preset's value.
 
 #include "engine/illustration.hpp"
+#include "render/drawing.hpp"
 
 #include <map>
 #include <optional>
@@ -36,9 +37,16 @@ struct Style {
     engine::IllustrationOptions illustration;
     std::map<std::string, LayerLook, std::less<>> layers;  ///< by layer name (kLayerNames)
     std::optional<std::string> background;  ///< the colour shading blends into (and --background's default)
-    std::optional<double> curve_scale;      ///< curved strokes' scalar (eqs 2.8–2.11)
+    std::optional<double> curve_scale;      ///< curved strokes' scalar (eqs 2.8–2.11): how far they bend
     std::optional<bool> width_by_depth;     ///< outlines thinner with distance
 };
+
+/// "#rrggbb" as RGB components 0–1 (the text must be such a colour).
+glm::dvec3 rgb(const std::string& hex);
+
+/// The drawing's look under a style: render's defaults with what the style
+/// sets (layers by name, background, curve scale, width by depth).
+render::DrawingStyle drawing_style(const Style& style);
 
 /// A style file that cannot be used: where (a JSON path such as
 /// "strokes[0].density") and what was expected.
