@@ -2,6 +2,7 @@
 
 #include "agents/behaviour.hpp"
 #include "blackboard/mesh.hpp"
+#include "blackboard/polygoniser.hpp"
 #include "engine/commit.hpp"
 #include "engine/pool.hpp"
 
@@ -105,6 +106,7 @@ public:
     }
 
     Illustration run() {
+        polygonise_finer();
         std::vector<Seed> seeds = make_seeds();
         for (std::size_t begin = 0; begin < seeds.size(); begin += o_.batch) {
             if (out_.tasks >= o_.max_strokes || (c_.stop && c_.stop())) break;
@@ -138,9 +140,29 @@ private:
 
     // --- Seeds ---------------------------------------------------------------
 
+    // The finer mesh that seeds strokes and carries the shading.
+    void polygonise_finer() {
+        if (o_.strokes.empty() && !o_.shade_by_attr && !o_.shade_silhouettes && o_.shading.lines.empty() &&
+            o_.shading.primitives.empty())
+            return;
+        const int res = o_.resolution > 0 ? o_.resolution : std::min(256, 2 * c_.resolution);
+        if (res <= c_.resolution) {
+            mesh_ = blackboard::collect_mesh(c_.board);
+            return;
+        }
+        blackboard::Blackboard fine(c_.field.bounds(), {64, res});
+        blackboard::PolygoniserOptions po;
+        po.counter = c_.counter;
+        po.curvature = false;  // the strokes sample their own
+        if (c_.stop) po.stop = c_.stop;
+        blackboard::polygonise(c_.field, fine, po);
+        mesh_ = blackboard::collect_mesh(fine);
+        spdlog::debug("illustration: a mesh of {} triangles at --res {}", mesh_.triangles.size(), res);
+    }
+
     std::vector<Seed> make_seeds() {
         std::vector<Seed> raw;
-        const blackboard::Mesh mesh = blackboard::collect_mesh(c_.board);
+        const blackboard::Mesh& mesh = mesh_;
         const double face = c_.voxel * c_.voxel;
         for (std::size_t f = 0; f < o_.strokes.size(); ++f) {
             const StrokeFamily& fam = o_.strokes[f];
@@ -449,14 +471,15 @@ private:
                 if (l.kind == blackboard::FeatureKind::silhouette && !l.points.empty())
                     req.lines.push_back({l.points, *o_.shade_silhouettes, o_.shade_neighbourhood});
         if (req.lines.empty() && req.primitives.empty()) return;
-        const blackboard::Mesh mesh = blackboard::collect_mesh(c_.board);
-        out_.shading = engine::shade(c_.field, c_.model.camera, mesh, glm::dvec3(c_.board.voxel_size()), req, c_.evaluator,
+        // Reaches are in the run's voxels, whatever the mesh's resolution.
+        out_.shading = engine::shade(c_.field, c_.model.camera, mesh_, glm::dvec3(c_.voxel), req, c_.evaluator,
                                      c_.visibility);
     }
 
     const IllustrationContext& c_;
     const IllustrationOptions& o_;
     std::vector<glm::dvec3> lights_;
+    blackboard::Mesh mesh_;
     std::vector<agents::StrokeDensity> density_;
     std::vector<agents::SteeringSettings> steering_;
     std::vector<agents::TraceSettings> trace_;
@@ -469,6 +492,8 @@ private:
 
 Illustration illustrate(const IllustrationContext& context, const IllustrationOptions& options) {
     if (options.batch < 1) throw std::invalid_argument("illustration: batch must be at least 1");
+    if (options.resolution < 0 || options.resolution > 1024)
+        throw std::invalid_argument("illustration: resolution must be 0 (twice the run's) or from 1 to 1024");
     return Stage(context, options).run();
 }
 

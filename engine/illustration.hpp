@@ -34,6 +34,7 @@
 #include "blackboard/illustration.hpp"
 #include "engine/shading.hpp"
 #include "engine/visibility.hpp"
+#include "field/evaluation_counter.hpp"
 #include "field/field.hpp"
 #include "field/model.hpp"
 
@@ -111,6 +112,11 @@ struct IllustrationOptions {
     /// (none: not).
     std::optional<glm::dvec3> shade_silhouettes;
     int shade_neighbourhood = 2;  ///< voxels, for shade_silhouettes
+    /// Voxels along the longest axis of the finer polygonisation that seeds
+    /// the strokes and carries the shading (0: twice the run's, at most
+    /// 256): the run's rough mesh misses thin parts (§6.3's limit of using
+    /// the polygonisation for colour, Fig 6.11).
+    int resolution = 0;
     std::size_t batch = 256;      ///< stroke tasks per system iteration
     std::size_t max_strokes = 200000;  ///< budget: stroke tasks over the run
     [[nodiscard]] bool empty() const {
@@ -140,6 +146,8 @@ struct IllustrationContext {
     double voxel = 0.1;
     std::uint64_t seed = 1;
     std::uint64_t first_task = 0;  ///< task numbers continue the run's
+    int resolution = 20;           ///< the run's blackboard resolution
+    field::EvaluationCounter* counter = nullptr;  ///< the run's, for the finer polygonisation
     const std::vector<blackboard::FeatureLine>& lines;  ///< the traced lines
     std::function<field::Evaluator&()> evaluator;       ///< the calling thread's evaluator
     std::function<bool()> stop;                         ///< asked between iterations

@@ -427,7 +427,7 @@ private:
             if (l.line.stage == blackboard::Stage::traced) traced.push_back(l.line);
         const Visibility visibility(field_, model_.camera, 0.2 * voxel_);
         const IllustrationContext context{model_, field_, board_, traced_, behaviours_, pool_, visibility, ts_.step,
-                                          voxel_, opt_.seed, stats().tasks, traced,
+                                          voxel_, opt_.seed, stats().tasks, opt_.resolution, &evaluations_, traced,
                                           [this]() -> field::Evaluator& { return evaluator(); },
                                           [this] { return should_stop(); }};
         Illustration ill = engine::illustrate(context, opt_.illustration);

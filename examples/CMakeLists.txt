@@ -44,7 +44,7 @@ if(examples_run_tests)
     PASS_REGULAR_EXPRESSION "refused: root.children\\[2\\].radius: expected a positive number, got -1.0 \\(path root.children\\[2\\].radius\\)\nsnowman: 3 primitives, labels: base body head\ncrease: 2 traced, 2 closed\n")
   add_test(NAME example_build_model_svg
     COMMAND ${CMAKE_COMMAND} -DSVG=${out}/snowman.svg -DWIDTH=600 -DHEIGHT=600
-            "-DLAYERS=hidden;curvature;creases;silhouettes" "-DNONEMPTY=creases;silhouettes"
+            "-DNONEMPTY=7-hidden;2-creases;1-silhouettes"
             -P ${CMAKE_CURRENT_SOURCE_DIR}/check_svg.cmake)
   set_tests_properties(example_build_model_svg PROPERTIES FIXTURES_REQUIRED snowman_svg)
 

@@ -1,8 +1,9 @@
-# cmake -DSVG=file -DWIDTH=w -DHEIGHT=h -DLAYERS=a;b -DNONEMPTY=a;b -P check_svg.cmake
+# cmake -DSVG=file -DWIDTH=w -DHEIGHT=h -DNONEMPTY=a;b -P check_svg.cmake
 # Checks a drawing written by smarticles: an XML document whose root is an
-# <svg> of the given size, with exactly the given Inkscape layers after the
-# background, bottom to top, the NONEMPTY ones holding polylines, and every
-# point of every polyline inside the image.
+# <svg> whose viewBox is the given image size in pixels and whose width and
+# height are that size in millimetres at 96 dpi, with the eight numbered
+# Inkscape layers in their fixed order, the NONEMPTY ones holding paths, and
+# every point of every path inside the image.
 cmake_minimum_required(VERSION 3.20)
 
 function(fail msg)
@@ -16,8 +17,15 @@ file(READ "${SVG}" text)
 if(NOT text MATCHES "^<\\?xml version=\"1.0\" encoding=\"UTF-8\"\\?>\n<svg ")
   fail("does not start with an XML declaration and <svg")
 endif()
-if(NOT text MATCHES "width=\"${WIDTH}\" height=\"${HEIGHT}\" viewBox=\"0 0 ${WIDTH} ${HEIGHT}\"")
-  fail("expected width ${WIDTH}, height ${HEIGHT} and a matching viewBox")
+if(NOT text MATCHES "width=\"([0-9.]+)mm\" height=\"([0-9.]+)mm\" viewBox=\"0 0 ${WIDTH} ${HEIGHT}\"")
+  fail("expected a width and height in mm and the viewBox 0 0 ${WIDTH} ${HEIGHT}")
+endif()
+# 96 dpi: a pixel is 25.4 / 96 mm; compare whole millimetres.
+set(width_mm "${CMAKE_MATCH_1}")
+string(REGEX REPLACE "\\..*" "" width_whole "${width_mm}")
+math(EXPR want_whole "${WIDTH} * 254 / 960")
+if(NOT width_whole EQUAL want_whole)
+  fail("width ${width_mm}mm is not ${WIDTH} pixels at 96 dpi")
 endif()
 if(NOT text MATCHES "</svg>\n$")
   fail("does not end with </svg>")
@@ -29,21 +37,23 @@ foreach(g IN LISTS groups)
   string(REGEX REPLACE "<g id=\"([^\"]*)\".*" "\\1" id "${g}")
   list(APPEND found ${id})
 endforeach()
-set(expected background ${LAYERS})
+set(expected 6-shading 8-rough 7-hidden 5-stipples 4-strokes 3-curvature 2-creases 1-silhouettes)
 if(NOT found STREQUAL expected)
   fail("layers '${found}', expected '${expected}'")
 endif()
 
-foreach(layer IN LISTS LAYERS)
-  string(REGEX MATCH "<g id=\"${layer}\"[^>]*>[^<]*(<polyline[^>]*>[^<]*)*</g>" body "${text}")
-  string(REGEX MATCHALL "<polyline points=\"[^\"]*\"" polylines "${body}")
+foreach(layer IN LISTS expected)
+  string(REGEX MATCH "<g id=\"${layer}\"[^>]*>[^<]*(<path[^>]*>[^<]*)*</g>" body "${text}")
+  string(REGEX MATCHALL "<path d=\"[^\"]*\"" polylines "${body}")
   list(LENGTH polylines n)
   message(STATUS "${layer}: ${n} polylines")
   if(layer IN_LIST NONEMPTY AND n EQUAL 0)
     fail("layer ${layer} has no polyline")
   endif()
   foreach(pl IN LISTS polylines)
-    string(REGEX REPLACE "<polyline points=\"([^\"]*)\"" "\\1" points "${pl}")
+    string(REGEX REPLACE "<path d=\"([^\"]*)\"" "\\1" points "${pl}")
+    string(REGEX REPLACE "[ML] ?" "" points "${points}")
+    string(STRIP "${points}" points)
     string(REPLACE " " ";" points "${points}")
     list(LENGTH points npoints)
     if(npoints LESS 2)

@@ -400,8 +400,8 @@ void shading(const json& j, const std::string& path, engine::IllustrationOptions
 
 void apply_json(const json& j, Style& s) {
     object(j, "");
-    check_keys(j, "", {"format", "name", "extends", "background", "layers", "curve_scale", "width_by_depth", "strokes",
-                       "shading"});
+    check_keys(j, "", {"format", "name", "extends", "background", "layers", "curve_scale", "width_by_depth", "resolution",
+                       "strokes", "shading"});
     if (auto it = j.find("format"); it != j.end())
         if (!it->is_string() || it->get<std::string>() != "smarticles-style/1")
             expected("format", "\"smarticles-style/1\"", *it);
@@ -430,6 +430,8 @@ void apply_json(const json& j, Style& s) {
     }
     if (auto it = j.find("curve_scale"); it != j.end()) s.curve_scale = number(*it, "curve_scale", 0.0, 10.0);
     if (auto it = j.find("width_by_depth"); it != j.end()) s.width_by_depth = boolean(*it, "width_by_depth");
+    if (auto it = j.find("resolution"); it != j.end())
+        s.illustration.resolution = static_cast<int>(whole(*it, "resolution", 0, 1024));
     if (auto it = j.find("strokes"); it != j.end()) {
         if (!it->is_array() || it->size() > kMaxFamilies) expected("strokes", "an array of at most 64 stroke families", *it);
         s.illustration.strokes.clear();

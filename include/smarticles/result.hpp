@@ -91,7 +91,16 @@ enum class StrokeStyle : std::uint8_t {
 
 /// @brief What steered the path a stroke comes from.
 enum class StrokeDirection : std::uint8_t {
-    principal1, principal2, contour, horizontal, vertical, diagonal, wander, seek, between, centroid,
+    principal1,  ///< the first principal direction of curvature
+    principal2,  ///< the second principal direction
+    contour,     ///< across the view vector
+    horizontal,  ///< a plane through the start, horizontal in the view
+    vertical,    ///< ... vertical in the view
+    diagonal,    ///< ... diagonal in the view
+    wander,      ///< a smoothly random heading
+    seek,        ///< towards a target point
+    between,     ///< a seek stroke between two seek paths
+    centroid,    ///< a short stroke along a principal direction at a mesh point
 };
 
 /// @brief "long", "dotted", "stipple", "short" or "curved", as in features.json.
@@ -102,8 +111,8 @@ std::string_view to_string(StrokeDirection direction);
 /// @brief A stroke or a run of stipples the illustration laid on the surface.
 struct Stroke {
     std::size_t id = 0;                 ///< index in Result::strokes
-    StrokeStyle style = StrokeStyle::long_;
-    StrokeDirection direction = StrokeDirection::principal1;
+    StrokeStyle style = StrokeStyle::long_;                   ///< how it is drawn
+    StrokeDirection direction = StrokeDirection::principal1;  ///< what steered its path
     std::vector<LinePoint> points{};    ///< on the surface, in order, with visibility
     std::vector<Vec3> normals{};        ///< the outward unit normal at each point
     double curvature = 0.0;             ///< normal curvature along the stroke at its middle (curved strokes)
@@ -113,8 +122,8 @@ struct Stroke {
 /// @brief A triangle of the rough mesh with a colour accent: an RGB colour
 /// (0–1) at each corner.
 struct ShadedTriangle {
-    std::array<Vec3, 3> corners{};
-    std::array<Vec3, 3> colours{};
+    std::array<Vec3, 3> corners{};      ///< in object space, near the surface
+    std::array<Vec3, 3> colours{};      ///< RGB 0–1 at each corner
     std::array<double, 3> weights{};    ///< how much of the accent each corner keeps (1: all, 0: background)
 };
 

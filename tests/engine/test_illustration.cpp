@@ -153,7 +153,7 @@ TEST_CASE("the dense-region termination spaces strokes out") {
     fam.spacing = 0.0;
     const engine::RunResult dense = run_with(m, f, {fam});
     fam.spacing = 0.3;
-    fam.spacing_limit = 2;
+    fam.spacing_limit = 1;
     const engine::RunResult spaced = run_with(m, f, {fam});
     std::size_t a = 0, b = 0;
     for (const auto& s : dense.strokes) a += s.points.size();
