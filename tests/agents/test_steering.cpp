@@ -5,6 +5,7 @@
 
 #include "agents/flocking.hpp"
 #include "agents/steering.hpp"
+#include "tests/util/sphere_geometry.hpp"
 #include "tests/util/tree_builder.hpp"
 
 #include <catch2/catch.hpp>
@@ -232,6 +233,14 @@ TEST_CASE("Steering: principal strokes on a torus follow its lines of curvature"
             }
             CAPTURE(worst);
             CHECK(worst < 5.0);
+            // One stroke through its seed: it neither folds back there nor
+            // anywhere else (the directions are oriented step to step).
+            double fold = 0.0;
+            for (std::size_t i = 2; i < out.points.size(); ++i)
+                fold = std::max(fold, angle(out.points[i - 1].position - out.points[i - 2].position,
+                                            out.points[i].position - out.points[i - 1].position));
+            CAPTURE(degrees(fold));
+            CHECK(degrees(fold) < 45.0);  // the lines of curvature bend by at most 12° a step here
         }
 }
 
@@ -303,13 +312,16 @@ TEST_CASE("Steering: wander is reproducible from its seed") {
     // step: at most asin(wander) from the last one (in the tangent plane).
     double turn = 0.0, mean_turn = 0.0;
     for (std::size_t i = 27; i + 1 < a.size(); ++i) {
-        const double t = angle(a[i] - a[i - 1], a[i + 1] - a[i]);
+        // In the tangent plane at a[i], where a great circle goes straight.
+        const glm::dvec3 n = glm::normalize(a[i]);
+        auto flat = [&](const glm::dvec3& x) { return x - glm::dot(x, n) * n; };
+        const double t = angle(flat(a[i] - a[i - 1]), flat(a[i + 1] - a[i]));
         turn = std::max(turn, t);
         mean_turn += t / 23.0;
     }
     CAPTURE(degrees(turn), degrees(mean_turn));
     CHECK(turn < std::asin(st.wander) + 0.1);
-    CHECK(mean_turn > 0.05);  // it does wander
+    CHECK(mean_turn > 0.1);  // it does wander
 }
 
 TEST_CASE("Flocking: separation spreads a flock; cohesion gathers it; alignment aligns it") {
@@ -627,4 +639,47 @@ TEST_CASE("Steering: at umbilics a principal stroke keeps its heading") {
             CHECK(worst < 1e-6);
             CHECK(glm::length(pts[60] - pts[0]) > 20.0 * kStep);  // it went somewhere
         }
+}
+
+TEST_CASE("Steering: contour strokes run perpendicular to the view") {
+    Scene s(sphere());
+    const field::Camera& cam = s.model.camera;
+    // Away from the point that faces the eye, where n × V vanishes.
+    for (const glm::dvec3& seed : {glm::dvec3(0.6, 0.1, 0.5), glm::dvec3(-0.5, 0.6, 0.3), glm::dvec3(0.7, -0.1, 0.2)}) {
+        SteeringSettings st = settings(StrokeDirection::contour);
+        st.max_normal_angle = 0.0;
+        const auto pts = positions(stroke(s, st, seed).points);
+        REQUIRE(pts.size() == 61);
+        double worst = 0.0;
+        for (std::size_t i = 1; i < pts.size(); ++i) {
+            const glm::dvec3 m = glm::normalize(0.5 * (pts[i] + pts[i - 1]));  // the sphere's normal there
+            const glm::dvec3 e = glm::normalize(glm::cross(m, cam.view_vector(m * 2.0 * kIsoRadius)));
+            worst = std::max(worst, std::acos(std::min(1.0, std::abs(glm::dot(glm::normalize(pts[i] - pts[i - 1]), e)))));
+        }
+        CAPTURE(seed.x, seed.y, degrees(worst));
+        CHECK(degrees(worst) < 5.0);
+    }
+}
+
+TEST_CASE("Steering: a path ends at a crease, landed there by subdivision") {
+    // Two spheres in a union meet on a circle in the plane x = 0.15; a
+    // horizontal path along y = 0 from the left one crosses it.
+    const std::vector<test::Sphere> spheres = {{{-0.2, 0.0, 0.0}, kIsoRadius}, {{0.5, 0.0, 0.0}, kIsoRadius}};
+    test::TreeBuilder b;
+    b.op(field::NodeKind::union_, {b.point(spheres[0].c, 1.0), b.point(spheres[1].c, 1.0)});
+    Scene s(b.model(), {0.0, 0.0, 6.0});
+    const std::vector<glm::dvec3> crease = test::union_creases(spheres, 3600);
+    for (const double x : {-0.3, -0.2, -0.1}) {
+        SteeringSettings st = settings(StrokeDirection::horizontal);
+        st.max_normal_angle = 0.0;
+        const agents::TraceOutcome out = stroke(s, st, {x, 0.0, 0.5});
+        CAPTURE(x, out.points.size(), agents::to_string(out.forward), agents::to_string(out.backward));
+        CHECK(out.forward == Termination::hit_crease);
+        // Every point on the start's sphere; the last within a sixteenth of
+        // a step of the crease.
+        for (const auto& p : out.points) CHECK(glm::length(p.position - spheres[0].c) == Approx(kIsoRadius));
+        const double gap = test::nearest(crease, out.points.back().position);
+        CAPTURE(gap);
+        CHECK(gap < kStep / 8.0);
+    }
 }
