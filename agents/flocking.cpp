@@ -122,8 +122,7 @@ public:
     }
 
     Settled settle(Team& team, std::span<Proposal> props) override {
-        for (const Proposal& p : props)
-            if (p.ended != Termination::none) return Settled::ok;  // the flock stops
+        if (stop_all(props)) return Settled::ok;
         // The second stage: flocking over the interim states, then each
         // member's constrained step with its final velocity.
         const double step = s_.step;
@@ -141,6 +140,7 @@ public:
             final_v[i] = l > step ? v * (step / l) : v;
         }
         for (std::size_t i = 0; i < props.size(); ++i) props[i] = members_[i].step(team[i].evaluator(), final_v[i]);
+        stop_all(props);
         return Settled::ok;
     }
 
@@ -149,6 +149,19 @@ public:
     }
 
 private:
+    /// When one member's path ended, the flock stops with its reason: every
+    /// member is told, so that none acts on a proposal first (an interim one
+    /// in the first stage).
+    static bool stop_all(std::span<Proposal> props) {
+        for (const Proposal& p : props)
+            if (p.ended != Termination::none) {
+                const Termination why = p.ended;
+                for (Proposal& q : props) q.ended = why;
+                return true;
+            }
+        return false;
+    }
+
     field::Camera camera_;
     TraceSettings trace_;
     SteeringSettings s_;
