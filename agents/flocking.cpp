@@ -85,6 +85,7 @@ public:
         const double spread = s_.flock_spread > 0.0 ? s_.flock_spread : s_.step;
         const std::size_t n = team.size();
         members_.clear();
+        members_.reserve(n);
         for (std::size_t i = 0; i < n; ++i) {
             const double a = 2.0 * std::numbers::pi * static_cast<double>(i) / static_cast<double>(n);
             const glm::dvec3 at = s0.position + spread * (std::cos(a) * t1 + std::sin(a) * t2);

@@ -283,7 +283,7 @@ bool Steerer::begin(field::Evaluator& ev, const glm::dvec3& at) {
         if (!(std::abs(target_.value - iso) <= kOnSurface)) return false;
     }
     cur_ = {p0_, glm::dvec3(0.0), std::nullopt, 0.0, false};
-    if (needs_curvature()) k0_ = curvature_here(ev);
+    k0_ = needs_curvature() ? std::optional(curvature_here(ev)) : std::nullopt;
     h0_ = initial_heading(ev);
     if (glm::dot(h0_, h0_) == 0.0) return false;
     cur_.v = s_.step * h0_;

@@ -20,7 +20,15 @@
 // leave its region (the normal turned too far from the start's, the sign of
 // H or K changed, a crease, a length walked, a region dense with strokes):
 // binary subdivision of that step lands the path's last point near the
-// region's boundary, and the step outside is not part of the path.
+// region's boundary, and the step outside is not part of the path. Why a
+// path ended: feature_ended (the normal angle, a curvature sign), hit_crease,
+// hit_traced (dense with strokes), done (max_length walked, a seek's target
+// reached), max_steps, lost (no surface where the step went).
+//
+// Cost per step: the surface correction's evaluations, one more for the
+// curvature where principal directions or the curvature sign are used, a
+// bisection (§5.6.2) where the gradient turns by more than the crease angle,
+// and at a region's boundary one correction per subdivision.
 //
 // Threading: a Steerer, a behaviour and its settings belong to one task;
 // the StrokeDensity they read is shared and must not change while tasks run.
