@@ -181,7 +181,8 @@ TEST_CASE("Steering: every stroke point lies on the surface for every direction"
     const StrokeDirection directions[] = {StrokeDirection::principal1, StrokeDirection::principal2,
                                           StrokeDirection::contour,    StrokeDirection::horizontal,
                                           StrokeDirection::vertical,   StrokeDirection::diagonal,
-                                          StrokeDirection::wander,     StrokeDirection::seek};
+                                          StrokeDirection::wander,     StrokeDirection::seek,
+                                          StrokeDirection::between};
     struct Case {
         const char* name;
         field::Model model;
@@ -197,7 +198,7 @@ TEST_CASE("Steering: every stroke point lies on the surface for every direction"
             Scene s(c.model);
             SteeringSettings st = settings(d);
             st.target = c.target;
-            st.max_steps = d == StrokeDirection::seek ? 200 : 30;
+            st.max_steps = d == StrokeDirection::seek || d == StrokeDirection::between ? 200 : 30;
             for (const glm::dvec3& seed : c.seeds) {
                 const agents::TraceOutcome out = stroke(s, st, seed);
                 CAPTURE(c.name, blackboard::to_string(d), seed.x, seed.y, seed.z, out.points.size(),
@@ -340,6 +341,10 @@ TEST_CASE("Flocking: separation spreads a flock; cohesion gathers it; alignment 
                 const double first = mean_nearest(f.paths, 1), last = mean_nearest(f.paths, f.paths[0].size() - 1);
                 CAPTURE(n, seed.x, seed.y, first, last, f.paths[0].size(), agents::to_string(f.outcome.forward));
                 CHECK(last > 1.5 * first);
+                double off = 0.0;
+                for (const auto& p : f.paths)
+                    for (const glm::dvec3& x : p) off = std::max(off, s.residual(x));
+                CHECK(off <= 1e-6);
             }
     }
     SECTION("cohesion") {
