@@ -329,22 +329,21 @@ private:
 
     [[nodiscard]] double max_step() const { return 0.5 * min_edge_; }
 
-    /// p moved onto the surface by Newton steps p ← p − (f − iso)∇f/|∇f|²,
-    /// each at most half a voxel; p itself if they do not converge.
+    /// p moved onto the surface by Newton steps p ← p − (f − iso)∇f/|∇f|²
+    /// (SPEC §2.4); p itself if they do not converge within half a voxel of
+    /// it (so that a corner stays within its triangle's reach).
     glm::dvec3 onto_surface(field::Evaluator& ev, const glm::dvec3& p) const {
         glm::dvec3 q = p;
         for (int i = 0; i < kProjectionSteps; ++i) {
             const field::Sample s = ev.sample(q);
             const double r = s.value - field_.iso();
-            if (std::abs(r) <= kSurfaceTolerance) return q;
+            if (std::abs(r) <= kSurfaceTolerance) return glm::length(q - p) <= max_step() ? q : p;
             const double g2 = glm::dot(s.gradient, s.gradient);
             if (g2 == 0.0) break;
-            glm::dvec3 step = r * s.gradient / g2;
-            const double len = glm::length(step);
-            if (len > max_step()) step *= max_step() / len;
-            q -= step;
+            q -= r * s.gradient / g2;
+            if (!(glm::length(q - p) <= max_step())) break;
         }
-        return std::abs(ev.value(q) - field_.iso()) < std::abs(ev.value(p) - field_.iso()) ? q : p;
+        return p;
     }
 
     /// The corner at p (a point of the mesh or a midpoint): on the surface,
