@@ -4,6 +4,7 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/partitioner.h>
 
 #include <algorithm>
 #include <array>
@@ -132,10 +133,15 @@ struct Corner {
 struct Keyed {
     double depth;
     std::uint32_t triangle;
-    std::uint32_t part;  ///< the path of halvings that made it (0: the whole triangle)
+    std::uint32_t part;  ///< the halvings that made it: 1 the whole triangle, 4q + k the k-th quarter of q
     blackboard::ShadedTriangle shaded;
 };
 
+/// One shade() call. Built on the calling thread: the requests checked and
+/// planned, the triangles binned, the voxels each request reaches marked.
+/// Then immutable: shade_block() runs on any thread with that thread's
+/// evaluator, each block's corners computed anew (a pure function of their
+/// positions), so that no block depends on another.
 class Shader {
 public:
     Shader(const field::Field& field, const field::Camera& camera, const blackboard::Mesh& mesh,
@@ -469,10 +475,14 @@ std::vector<blackboard::ShadedTriangle> shade(const field::Field& field, const f
                                               const Visibility& visibility) {
     const Shader shader(field, camera, mesh, voxel_size, request, evaluator());
     std::vector<std::vector<Keyed>> parts(shader.blocks());
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, parts.size()), [&](const tbb::blocked_range<std::size_t>& r) {
-        field::Evaluator& ev = evaluator();
-        for (std::size_t b = r.begin(); b != r.end(); ++b) parts[b] = shader.shade_block(b, ev, visibility);
-    });
+    // One task per block of voxels, each with its thread's evaluator.
+    tbb::parallel_for(
+        tbb::blocked_range<std::size_t>(0, parts.size(), 1),
+        [&](const tbb::blocked_range<std::size_t>& r) {
+            field::Evaluator& ev = evaluator();
+            for (std::size_t b = r.begin(); b != r.end(); ++b) parts[b] = shader.shade_block(b, ev, visibility);
+        },
+        tbb::simple_partitioner());
     std::vector<Keyed> all;
     for (auto& p : parts) all.insert(all.end(), std::make_move_iterator(p.begin()), std::make_move_iterator(p.end()));
     // Painter's order: the farthest first; ties in mesh order.
