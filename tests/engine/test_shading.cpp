@@ -109,13 +109,16 @@ std::size_t all_reached_are_there(Scene& s, const std::vector<blackboard::Shaded
     std::vector<glm::dvec3> got;
     for (const auto& t : out) got.insert(got.end(), t.corners.begin(), t.corners.end());
     std::sort(got.begin(), got.end(), [](const glm::dvec3& a, const glm::dvec3& b) { return a.x < b.x; });
+    field::Box around;
+    for (const glm::dvec3& p : skeleton) around.extend(p);
+    around = around.inflated(dist_max);
     field::Evaluator& ev = s.evaluator();
     std::size_t reached = 0;
     for (const auto& tri : s.mesh.triangles) {
         bool near = false, seen = true;
         for (const auto v : tri) {
             const glm::dvec3& q = s.mesh.positions[v];
-            near = near || distance2_to_polyline(q, skeleton) < dist_max * dist_max;
+            near = near || (around.contains(q) && distance2_to_polyline(q, skeleton) < dist_max * dist_max);
         }
         if (!near) continue;
         for (const auto v : tri) seen = seen && s.visibility->visible(ev, s.mesh.positions[v]);
