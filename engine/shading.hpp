@@ -9,9 +9,10 @@
 // are binned into a grid of voxels, each request marks the voxels it can
 // reach (within dist_max of its skeleton, or within its primitives'
 // supports), and only the marked voxels are processed, in blocks, one oneTBB
-// task per block with the calling thread's own evaluator. Every corner is a
-// pure function of its position, so the output is the same for any thread
-// count.
+// task per block with its thread's own evaluator. Every corner is a pure
+// function of its position and the output is sorted by a total order, so it
+// is the same for any thread count. A triangle is kept when a request gives
+// one of its corners a weight above 0.
 //
 // Per corner, each request gives a weight w in [0, 1] (how much of its
 // colour the corner keeps) and a colour w·colour + (1−w)·background:
