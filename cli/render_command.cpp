@@ -156,7 +156,7 @@ int run_render(const RenderOptions& o) {
     try {
         look = style::load_style(o.style);
     } catch (const style::StyleError& e) {
-        throw InputError(std::string("--style: ") + e.what());
+        throw InputError(std::string("--style ") + e.what());
     }
     const field::LoadResult loaded = load_model(o.input);
     const field::Model& model = loaded.model;
@@ -200,6 +200,9 @@ int run_render(const RenderOptions& o) {
     engine::RunResult r;
     try {
         r = engine::run(model, f, eo);
+    } catch (const engine::IllustrationError& e) {
+        term.end_progress();
+        throw InputError("--style " + o.style + ": " + e.what());
     } catch (const std::invalid_argument& e) {
         term.end_progress();
         throw InputError(std::string("render: ") + e.what());

@@ -1,6 +1,7 @@
 # bash completion for smarticles (installed as
 # share/bash-completion/completions/smarticles; or `source` this file).
-# Completes the commands, each command's flags, the values of --format, and
+# Completes the commands, each command's flags, the values of --format,
+# --style, --page and --background, and
 # file names: models (*.json) for the positional argument, the extension an
 # output flag expects for its value.
 
@@ -18,7 +19,7 @@ _smarticles() {
     local global_flags="-q --quiet -v --verbose --help -h --version"
     local commands="render info mesh help"
     local model_flags="--max-depth --max-nodes"
-    local render_flags="-o --output --png --pdf --features --threads --seed --res --lod --hidden --rough --max-evals --time-limit --max-memory $model_flags"
+    local render_flags="-o --output --png --pdf --features --threads --seed --res --lod --hidden --rough --style --page --margin --background --dpi --transparent --max-evals --time-limit --max-memory $model_flags"
     local mesh_flags="-o --output --format --res --threads --linear $model_flags"
     local info_flags="$model_flags"
 
@@ -40,7 +41,14 @@ _smarticles() {
             if [[ $command == mesh ]]; then _smarticles_files 'obj|ply'; else _smarticles_files svg; fi
             return ;;
         --format) COMPREPLY=($(compgen -W "obj ply" -- "$cur")); return ;;
-        --threads|--seed|--res|--lod|--max-evals|--time-limit|--max-memory|--max-depth|--max-nodes)
+        --style)
+            # A preset or a style file.
+            _smarticles_files json
+            COMPREPLY+=($(compgen -W "outline hatched stippled shaded concept" -- "$cur"))
+            return ;;
+        --page) COMPREPLY=($(compgen -W "A3 A4 A5 Letter A3landscape A4landscape A5landscape Letterlandscape" -- "$cur")); return ;;
+        --background) COMPREPLY=($(compgen -W "white black grey red green blue yellow cyan magenta orange" -- "$cur")); return ;;
+        --threads|--seed|--res|--lod|--margin|--dpi|--max-evals|--time-limit|--max-memory|--max-depth|--max-nodes)
             COMPREPLY=(); return ;;
     esac
 

@@ -80,7 +80,7 @@ public:
         density_.reserve(o.strokes.size());
         for (std::size_t f = 0; f < o.strokes.size(); ++f) {
             const StrokeFamily& fam = o.strokes[f];
-            check(fam);
+            check(fam, f);
             const double spacing = std::max(fam.spacing * c.voxel, 1e-9);
             density_.emplace_back(spacing);
             agents::SteeringSettings s;
@@ -122,13 +122,15 @@ public:
     }
 
 private:
+  private:
     static bool flocking(const StrokeFamily& f) {
         return f.flock.separation != 0.0 || f.flock.alignment != 0.0 || f.flock.cohesion != 0.0;
     }
 
-    static void check(const StrokeFamily& f) {
+  public:
+    static void check(const StrokeFamily& f, std::size_t i) {
         auto bad = [&](const std::string& what) {
-            throw std::invalid_argument("stroke family '" + f.name + "': " + what);
+            throw IllustrationError("strokes[" + std::to_string(i) + "] ('" + f.name + "'): " + what);
         };
         if (!(f.density >= 0.0 && f.density <= 1000.0)) bad("density must be from 0 to 1000");
         if (f.steps < 1 || f.steps > 10000) bad("steps must be from 1 to 10000");
@@ -490,10 +492,22 @@ private:
 
 }  // namespace
 
-Illustration illustrate(const IllustrationContext& context, const IllustrationOptions& options) {
-    if (options.batch < 1) throw std::invalid_argument("illustration: batch must be at least 1");
+void check_illustration(const IllustrationOptions& options, const field::Model& model, const field::Field& field) {
+    if (options.batch < 1) throw IllustrationError("batch: expected at least 1");
     if (options.resolution < 0 || options.resolution > 1024)
-        throw std::invalid_argument("illustration: resolution must be 0 (twice the run's) or from 1 to 1024");
+        throw IllustrationError("resolution: expected 0 (twice the run's) or from 1 to 1024, got " +
+                                std::to_string(options.resolution));
+    for (std::size_t i = 0; i < options.strokes.size(); ++i) Stage::check(options.strokes[i], i);
+    if (options.shading.lines.empty() && options.shading.primitives.empty()) return;
+    field::Evaluator ev(field);
+    try {
+        check_request(field, model.camera, options.shading, ev);
+    } catch (const std::invalid_argument& e) {
+        throw IllustrationError(std::string("shading.") + e.what());
+    }
+}
+
+Illustration illustrate(const IllustrationContext& context, const IllustrationOptions& options) {
     return Stage(context, options).run();
 }
 

@@ -153,6 +153,18 @@ struct IllustrationContext {
     std::function<bool()> stop;                         ///< asked between iterations
 };
 
+/// Options that cannot be used: what() names the place ("shading.primitives[0].attr: ...",
+/// "strokes[1] ('hatching'): ...").
+class IllustrationError : public std::invalid_argument {
+public:
+    using std::invalid_argument::invalid_argument;
+};
+
+/// Checks the options against the model before any work: the families'
+/// ranges, the shading requests' labels and points.
+/// @throw IllustrationError naming the place
+void check_illustration(const IllustrationOptions& options, const field::Model& model, const field::Field& field);
+
 /// Runs the illustration stage.
 /// @throw std::invalid_argument for options out of range (naming the family)
 Illustration illustrate(const IllustrationContext& context, const IllustrationOptions& options);

@@ -518,6 +518,7 @@ RunResult run(const field::Model& model, const field::Field& field, const Engine
     if (opt.lod < 1 || opt.lod > 10) throw std::invalid_argument("lod must be in [1, 10]");
     if (opt.batch < 1) throw std::invalid_argument("batch must be at least 1");
     if (field.bounds().empty()) throw std::invalid_argument("the model has no surface (empty bounds)");
+    check_illustration(opt.illustration, model, field);
     return Manager(model, field, opt).run();
 }
 

@@ -495,6 +495,12 @@ std::vector<blackboard::ShadedTriangle> shade(const field::Field& field, const f
     return out;
 }
 
+void check_request(const field::Field& field, const field::Camera& camera, const ShadingRequest& request,
+                   field::Evaluator& evaluator) {
+    const blackboard::Mesh none;
+    (void)Shader(field, camera, none, glm::dvec3(1.0), request, evaluator);
+}
+
 std::vector<std::string> labels(const field::Model& model) {
     std::vector<std::string> out;
     const field::BlobTree& tree = model.tree;

@@ -106,6 +106,11 @@ std::vector<blackboard::ShadedTriangle> shade(const field::Field& field, const f
                                               const std::function<field::Evaluator&()>& evaluator,
                                               const Visibility& visibility);
 
+/// The checks shade() makes of a request, alone (before a run's work):
+/// @throw std::invalid_argument as shade() does
+void check_request(const field::Field& field, const field::Camera& camera, const ShadingRequest& request,
+                   field::Evaluator& evaluator);
+
 /// The attribute labels of a model's primitives, in tree order: each
 /// primitive's own attr or that of its nearest labelled ancestor (as
 /// field::Field::primitive_label), distinct, unlabelled primitives left out

@@ -404,8 +404,13 @@ TEST_CASE("drawings") {
     CHECK(d.width == 800);
     std::vector<std::string> ids;
     for (const auto& l : d.layers) ids.push_back(l.style.id);
-    CHECK(ids == std::vector<std::string>{"hidden", "rough", "curvature", "creases", "silhouettes"});
-    CHECK(make_drawing(r).layers.size() == 3);
+    // The eight numbered layers, bottom to top, whatever the options.
+    const std::vector<std::string> layers{"6-shading", "8-rough",     "7-hidden",  "5-stipples",
+                                          "4-strokes", "3-curvature", "2-creases", "1-silhouettes"};
+    CHECK(ids == layers);
+    ids.clear();
+    for (const auto& l : make_drawing(r).layers) ids.push_back(l.style.id);
+    CHECK(ids == layers);
 
     SECTION("a sink receives every layer and polyline in order") {
         struct Recorder : DrawingSink {
@@ -420,7 +425,7 @@ TEST_CASE("drawings") {
         draw(d, rec);
         REQUIRE(rec.calls.size() == 2 + 2 * d.layers.size());
         CHECK(rec.calls.front() == "begin 800x800");
-        CHECK(rec.calls[1] == "layer hidden");
+        CHECK(rec.calls[1] == "layer 6-shading");
         CHECK(rec.calls.back() == "end");
         std::vector<std::vector<Vec2>> expected;
         for (const auto& l : d.layers) expected.insert(expected.end(), l.polylines.begin(), l.polylines.end());
@@ -444,13 +449,14 @@ TEST_CASE("drawings") {
         CHECK(pdf.header);
         CHECK(pdf.trailer);
         REQUIRE(pdf.media_boxes.size() == 1);
-        CHECK(pdf.media_boxes[0] == std::array<double, 4>{0, 0, 800, 800});
+        // 800 pixels at 96 dpi: 211.67 mm, 600 points.
+        CHECK(pdf.media_boxes[0] == std::array<double, 4>{0, 0, 600, 600});
         // The page's size is the drawing's, not a square (Cairo leaves out
         // strokes entirely off the page, so the count is of the full page).
         Drawing wide = d;
         wide.width = 640;
         wide.height = 360;
-        CHECK(test::read_pdf(to_pdf(wide)).media_boxes == std::vector<std::array<double, 4>>{{0, 0, 640, 360}});
+        CHECK(test::read_pdf(to_pdf(wide)).media_boxes == std::vector<std::array<double, 4>>{{0, 0, 480, 270}});
         std::size_t polylines = 0, points = 0;
         for (const auto& l : d.layers)
             for (const auto& pl : l.polylines) ++polylines, points += pl.size();
