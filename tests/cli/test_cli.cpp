@@ -938,3 +938,80 @@ TEST_CASE("smarticles: the bash completion knows every command and flag") {
         CHECK(flags >= 8);
     }
 }
+
+TEST_CASE("render: --style lays strokes, stipples and shading; a bad style is refused before the work") {
+    const fs::path dir = scratch("style");
+    using smarticles::test::parse_xml;
+    using smarticles::test::svg_layer;
+    auto paths_in = [](const smarticles::test::XmlElement& svg, const std::string& layer, const std::string& tag) {
+        const smarticles::test::XmlElement* g = svg_layer(svg, layer);
+        return g ? g->all(tag).size() : std::size_t{0};
+    };
+    SECTION("outline (the default) draws no strokes; hatched, stippled and shaded each fill their layer") {
+        const CliResult plain = cli({"render", kPear, "-o", (dir / "outline.svg").string(), "--features",
+                                     (dir / "outline.json").string()});
+        REQUIRE(plain.status == 0);
+        CHECK(nlohmann::json::parse(read_file(dir / "outline.json"))["strokes"].empty());
+        const auto svg0 = parse_xml(read_file(dir / "outline.svg"));
+        CHECK(paths_in(svg0, "4-strokes", "path") == 0);
+        CHECK(paths_in(svg0, "1-silhouettes", "path") > 0);
+        for (const std::string style : {"hatched", "stippled", "shaded"}) {
+            CAPTURE(style);
+            const fs::path svg = dir / (style + ".svg"), json = dir / (style + ".json");
+            const CliResult r = cli({"render", kPear, "--style", style, "-o", svg.string(), "--features", json.string()});
+            REQUIRE(r.status == 0);
+            const auto doc = parse_xml(read_file(svg));
+            const nlohmann::json features = nlohmann::json::parse(read_file(json));
+            if (style == "hatched") {
+                CHECK(paths_in(doc, "4-strokes", "path") > 20);
+                CHECK(features["strokes"].size() == paths_in(doc, "4-strokes", "path"));  // one path per stroke, all seen
+                for (const auto& s : features["strokes"]) {
+                    CHECK(s["direction"] == "principal2");
+                    CHECK(s["points"].size() == s["visible"].size());
+                }
+            } else if (style == "stippled") {
+                CHECK(paths_in(doc, "5-stipples", "circle") > 100);
+                CHECK(features["strokes"][0]["style"] == "stipple");
+            } else {
+                CHECK(paths_in(doc, "6-shading", "path") > 100);
+                CHECK(features["strokes"].empty());
+            }
+            // The outlines are the same whatever the style.
+            CHECK(features["lines"] == nlohmann::json::parse(read_file(dir / "outline.json"))["lines"]);
+        }
+    }
+    SECTION("a style file; its errors name the file, the place and what was expected, exit 2, nothing written") {
+        const fs::path mine = dir / "mine.json";
+        write_file(mine, R"({"extends": "hatched", "layers": {"strokes": {"colour": "#aa0000", "width": 0.5}}})");
+        const CliResult ok = cli({"render", kPear, "--style", mine.string(), "-o", (dir / "mine.svg").string()});
+        REQUIRE(ok.status == 0);
+        const auto doc = parse_xml(read_file(dir / "mine.svg"));
+        const auto* strokes = svg_layer(doc, "4-strokes");
+        REQUIRE(strokes != nullptr);
+        CHECK(strokes->at("stroke") == "#aa0000");
+        const std::vector<std::pair<std::string, std::string>> bad = {
+            {R"({"strokes": [{"density": "lots"}]})",
+             ": strokes[0].density: expected a number from 0.0 to 100.0, got \"lots\""},
+            {R"({"shading": {"primitives": [{"attr": "leaf"}]}})",
+             ": shading.primitives[0].attr: no primitive is labelled \"leaf\" (the labels: \"body\", \"top\", \"bite\", "
+             "\"stalk\")"},
+            {R"({"strokes": [)", ": not valid JSON: parse error"},
+        };
+        for (const auto& [text, message] : bad) {
+            CAPTURE(text);
+            write_file(mine, text);
+            const fs::path out = dir / "never.svg";
+            const CliResult r = cli({"render", kPear, "--style", mine.string(), "-o", out.string()});
+            CHECK(r.status == 2);
+            const std::vector<std::string> err = lines_of(r.err);
+            REQUIRE(err.size() == 1);
+            CHECK_THAT(err[0], Catch::Matchers::StartsWith("smarticles: error: --style " + mine.string() + message));
+            CHECK_FALSE(fs::exists(out));
+        }
+        const CliResult unknown = cli({"render", kPear, "--style", "sketchy", "-o", (dir / "never.svg").string()});
+        CHECK(unknown.status == 2);
+        REQUIRE(lines_of(unknown.err).size() == 1);
+        CHECK(lines_of(unknown.err)[0] == "smarticles: error: --style sketchy: neither a preset (outline, hatched, stippled, "
+                                      "shaded, concept) nor a readable file");
+    }
+}
