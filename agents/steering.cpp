@@ -41,6 +41,17 @@ glm::dvec3 principal_direction(const field::Curvature& k, StrokeDirection which,
     return oriented(which == StrokeDirection::principal1 ? k.dir1 : k.dir2, heading);
 }
 
+/// The principal direction that continues a path's line of curvature: of
+/// the two (perpendicular) principal directions, the one nearer the
+/// heading. Where k1 and k2 trade places along a line (a surface of
+/// revolution where meridian and parallel curvatures meet), the line of
+/// curvature goes on; the numbering would turn the stroke by 90°.
+glm::dvec3 continued_principal(const field::Curvature& k, const glm::dvec3& heading, double step) {
+    if (umbilic(k, step)) return heading;
+    const glm::dvec3& d = std::abs(glm::dot(k.dir1, heading)) >= std::abs(glm::dot(k.dir2, heading)) ? k.dir1 : k.dir2;
+    return oriented(d, heading);
+}
+
 bool plane_path(StrokeDirection d) {
     return d == StrokeDirection::horizontal || d == StrokeDirection::vertical || d == StrokeDirection::diagonal;
 }
@@ -334,7 +345,7 @@ glm::dvec3 Steerer::desired(field::Evaluator& ev) {
     auto or_heading = [&](const glm::dvec3& d) { return glm::dot(d, d) > 0.0 ? oriented(d, heading) : heading; };
     switch (s_.direction) {
     case StrokeDirection::principal1:
-    case StrokeDirection::principal2: return principal_direction(curvature_here(ev), s_.direction, heading, s_.step);
+    case StrokeDirection::principal2: return continued_principal(curvature_here(ev), heading, s_.step);
     case StrokeDirection::contour:
         return or_heading(unit_or_zero(
             glm::cross(-unit_or_zero(cur_.p.gradient), camera_.view_vector(cur_.p.position))));

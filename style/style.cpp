@@ -47,12 +47,24 @@ constexpr std::string_view kHatched = R"({
       "direction": "principal2",
       "style": "long",
       "seeds": "mesh",
-      "density": 2.5,
-      "steps": 4,
+      "density": 4.0,
+      "steps": 5,
       "step_scale": 0.5,
       "spacing": 0.2,
       "spacing_limit": 4,
       "lighting": {"lower": 0.0, "upper": 0.5}
+    },
+    {
+      "name": "cross-hatching",
+      "direction": "principal1",
+      "style": "long",
+      "seeds": "mesh",
+      "density": 3.0,
+      "steps": 4,
+      "step_scale": 0.5,
+      "spacing": 0.2,
+      "spacing_limit": 4,
+      "lighting": {"lower": -0.3, "upper": 0.15}
     }
   ]
 }

@@ -46,9 +46,10 @@ TEST_CASE("the presets are the files of docs/styles, and parse") {
     }
     CHECK(style::preset("outline").illustration.empty());
     const style::Style h = style::preset("hatched");
-    REQUIRE(h.illustration.strokes.size() == 1);
+    REQUIRE(h.illustration.strokes.size() == 2);
     CHECK(h.illustration.strokes[0].direction == blackboard::StrokeDirection::principal2);
     CHECK(h.illustration.strokes[0].lighting.upper == 0.5);
+    CHECK(h.illustration.strokes[1].direction == blackboard::StrokeDirection::principal1);
     CHECK(style::preset("shaded").illustration.shade_by_attr);
     const style::Style c = style::preset("concept");
     CHECK(c.illustration.strokes.size() == 2);
