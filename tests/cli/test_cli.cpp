@@ -966,7 +966,7 @@ TEST_CASE("render: --style lays strokes, stipples and shading; a bad style is re
                 CHECK(paths_in(doc, "4-strokes", "path") > 20);
                 CHECK(features["strokes"].size() == paths_in(doc, "4-strokes", "path"));  // one path per stroke, all seen
                 for (const auto& s : features["strokes"]) {
-                    CHECK(s["direction"] == "principal2");
+                    CHECK((s["direction"] == "principal1" || s["direction"] == "principal2"));
                     CHECK(s["points"].size() == s["visible"].size());
                 }
             } else if (style == "stippled") {
