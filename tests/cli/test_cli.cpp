@@ -337,7 +337,8 @@ TEST_CASE("render: --page, --margin, --background, --dpi and --transparent") {
         CHECK(plain.out.find("<rect") == std::string::npos);
         const CliResult white = cli({"render", kTwo, "-o", "-", "--background"});
         REQUIRE(white.status == 0);
-        const auto rects = smarticles::test::parse_xml(white.out).all("rect");
+        const smarticles::test::XmlElement white_svg = smarticles::test::parse_xml(white.out);
+        const auto rects = white_svg.all("rect");
         REQUIRE(rects.size() == 1);
         CHECK(rects[0]->at("fill") == "#ffffff");
         CHECK(rects[0]->at("width") == "800");
