@@ -8,7 +8,8 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
-#include <regex>
+#include <algorithm>
+#include <cctype>
 
 using namespace smarticles;
 using render::LayerId;
@@ -161,8 +162,16 @@ TEST_CASE("render: clean geometry") {
         const auto paths = in_layer(svg, "2-creases", "path");
         REQUIRE(paths.size() == 1);
         CHECK(paths[0]->at("d") == "M100.12,100.99 L200.56,100 -3.14,7.78");
-        const std::regex long_decimal("[0-9]\\.[0-9]{3,}");
-        CHECK_FALSE(std::regex_search(svg_of(render::make_drawing(cam, test::inputs(l), {})), long_decimal));
+        // Nowhere in the document a number with three decimals or more.
+        const std::string text = svg_of(render::make_drawing(cam, test::inputs(l), {}));
+        std::size_t longest = 0;
+        for (std::size_t i = 0; i < text.size(); ++i) {
+            if (text[i] != '.' || i == 0 || !std::isdigit(static_cast<unsigned char>(text[i - 1]))) continue;
+            std::size_t n = 0;
+            while (i + 1 + n < text.size() && std::isdigit(static_cast<unsigned char>(text[i + 1 + n]))) ++n;
+            longest = std::max(longest, n);
+        }
+        CHECK(longest == 2);
     }
 }
 
