@@ -171,24 +171,5 @@ field::Model writer_model(const Result& r) {
     return m;
 }
 
-render::Drawing to_render(const Drawing& d) {
-    render::Drawing out;
-    out.width = d.width;
-    out.height = d.height;
-    for (const DrawingLayer& l : d.layers) {
-        render::Layer layer;
-        layer.id = l.style.id;
-        layer.style = {l.style.stroke_width, l.style.colour, l.style.dashed};
-        for (const auto& pl : l.polylines) {
-            std::vector<glm::dvec2> points;
-            points.reserve(pl.size());
-            for (const Vec2& p : pl) points.emplace_back(p.x, p.y);
-            layer.polylines.push_back(std::move(points));
-        }
-        out.layers.push_back(std::move(layer));
-    }
-    return out;
-}
-
 }  // namespace api
 }  // namespace smarticles

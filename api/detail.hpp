@@ -76,7 +76,6 @@ engine::RunResult to_engine(const Result& result);
 /// A model holding only what the writers read of it: name and camera.
 field::Model writer_model(const Result& result);
 
-render::Drawing to_render(const Drawing& d);
 
 /// The agents' registry behind a public one.
 const agents::BehaviourRegistry& registry(const Behaviours& behaviours);

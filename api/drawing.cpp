@@ -98,7 +98,9 @@ Drawing make_drawing(const Result& result, const DrawOptions& options) {
     render::DrawingOptions ro;
     ro.hidden = options.hidden;
     ro.rough = options.rough;
-    return to_public(render::make_drawing(api::to_field(result.camera), lines, ro));
+    const render::DrawingStyle look =
+        options.style != nullptr ? style::drawing_style(options.style->impl().style) : render::DrawingStyle{};
+    return to_public(render::make_drawing(api::to_field(result.camera), lines, r.strokes, r.shading, ro, look));
 }
 
 void fit_page(Drawing& drawing, const std::string& page, double margin_mm) {

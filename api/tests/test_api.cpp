@@ -506,3 +506,62 @@ TEST_CASE("drawings") {
         CHECK(doc["camera"]["eye"][2] == 5.0);
     }
 }
+
+TEST_CASE("styles: a run lays the style's strokes and the drawing shows them its way") {
+    const Model pear = Model::load(std::string(SMARTICLES_SOURCE_DIR) + "/models/pear.json");
+    const Style hatched = Style::load("hatched");
+    CHECK(hatched.name() == "hatched");
+    CHECK(hatched.illustrates());
+    CHECK_FALSE(Style().illustrates());
+    CHECK(Style::presets().front() == "outline");
+    RunOptions o;
+    o.threads = 2;
+    const Result plain = pear.run(o);
+    CHECK(plain.strokes.empty());
+    o.style = &hatched;
+    const Result r = pear.run(o);
+    REQUIRE(r.strokes.size() > 20);
+    for (const Stroke& s : r.strokes) {
+        CHECK((s.direction == StrokeDirection::principal1 || s.direction == StrokeDirection::principal2));
+        CHECK(to_string(s.style) == "long");
+        REQUIRE(s.normals.size() == s.points.size());
+        for (const LinePoint& p : s.points) CHECK(std::abs(pear.sample(p.position).value - pear.iso()) <= 1e-4);
+    }
+    // The outlines are the style's business no more than the seed's.
+    CHECK(r.lines.size() == plain.lines.size());
+    // The drawing: one path per stroke in 4-strokes, in the style's colour and width.
+    const Style custom = Style::parse(R"({"extends": "hatched", "layers": {"strokes": {"colour": "#aa0000", "width": 0.4}}})");
+    DrawOptions d;
+    d.style = &custom;
+    const Drawing drawing = make_drawing(r, d);
+    const DrawingLayer* strokes = nullptr;
+    for (const DrawingLayer& l : drawing.layers)
+        if (l.style.id == "4-strokes") strokes = &l;
+    REQUIRE(strokes != nullptr);
+    CHECK(strokes->style.colour == "#aa0000");
+    CHECK(strokes->style.stroke_width < 0.5);
+    CHECK(strokes->strokes.size() > 20);
+    CHECK(to_svg(drawing).find("stroke=\"#aa0000\"") != std::string::npos);
+    // features.json carries them.
+    const auto doc = nlohmann::json::parse(features_json(r));
+    CHECK(doc["strokes"].size() == r.strokes.size());
+
+    SECTION("style errors are Errors of kind options with the place") {
+        const Error e = test::error_of([] { (void)Style::parse(R"({"strokes": [{"steps": 0}]})"); });
+        CHECK(e.kind() == Error::Kind::options);
+        CHECK(e.json_path() == "strokes[0].steps");
+        CHECK(e.expected() == "a whole number from 1 to 1000");
+        CHECK(e.got() == "0");
+        const Error f = test::error_of([] { (void)Style::load("/nonexistent/style.json"); });
+        CHECK(f.file() == "/nonexistent/style.json");
+        const Error g = test::error_of([] { (void)Style::preset("sketchy"); });
+        CHECK(g.message().find("no preset named 'sketchy'") != std::string::npos);
+        // A shading request the model cannot satisfy is refused by the run, before the work.
+        const Style leaf = Style::parse(R"({"shading": {"primitives": [{"attr": "leaf"}]}})");
+        RunOptions lo;
+        lo.style = &leaf;
+        const Error h = test::error_of([&] { (void)pear.run(lo); });
+        CHECK(h.kind() == Error::Kind::options);
+        CHECK(h.message().find("shading.primitives[0].attr: no primitive is labelled \"leaf\"") != std::string::npos);
+    }
+}

@@ -10,6 +10,7 @@
 /// listed in docs/svg-layers.md.
 
 #include <smarticles/result.hpp>
+#include <smarticles/style.hpp>
 #include <smarticles/vec.hpp>
 
 #include <array>
@@ -21,8 +22,12 @@ namespace smarticles {
 
 /// @brief What a drawing holds besides the visible traced lines.
 struct DrawOptions {
-    bool hidden = false;  ///< the hidden parts of lines, as a dashed layer `hidden`
-    bool rough = false;   ///< the rough lines, as a layer `rough`
+    bool hidden = false;  ///< the hidden parts of lines, in the dashed layer `7-hidden`
+    bool rough = false;   ///< the rough lines, in the layer `8-rough`
+    /// How the layers look (widths, colours, opacity, caps and joins, dot
+    /// radii, curved strokes' bend, background); null: the defaults. The
+    /// style a run was made with draws its strokes as it meant them.
+    const Style* style = nullptr;
 };
 
 /// @brief A layer of a drawing: its name and stroke style.
