@@ -179,8 +179,13 @@ std::vector<glm::dvec2> clean_polyline(const std::vector<glm::dvec2>& points) {
 
 std::array<glm::dvec3, 4> curved_stroke(const glm::dvec3& g0, const glm::dvec3& g1, const glm::dvec3& normal,
                                         double curvature, double scalar) {
-    const double scl = glm::distance(g0, g1) * scalar;
-    const glm::dvec3 d = normal * (scl * curvature);
+    const double chord = glm::distance(g0, g1);
+    const double scl = chord * scalar;
+    // The bulge (1.5 |d|) at most a quarter of the chord: past that, on a
+    // part thinner than the stroke is long (a stalk, a spoke), the curve
+    // would loop round it instead of bending with it.
+    const double bend = std::clamp(scl * curvature, -chord / 6.0, chord / 6.0);
+    const glm::dvec3 d = normal * bend;
     // Eqs 2.8, 2.10, 2.11, 2.9 with ∇f read as the outward normal: the ends
     // sink below the inner control points, as a sphere's surface falls away
     // from its tangent line ...

@@ -189,7 +189,9 @@ std::vector<glm::dvec2> clean_polyline(const std::vector<glm::dvec2>& points);
 /// c3 = g1 + d, c4 = g1 − d; the curve is moved by d so that it starts at
 /// g0 and ends at g1, and bulges by 1.5 d at its middle: outwards where the
 /// surface bends away from its normal (γ > 0, a sphere), inwards where
-/// γ < 0, as the surface does.
+/// γ < 0, as the surface does; the bulge is at most a quarter of the chord
+/// (|d| ≤ |g1 − g0| / 6), so that a stroke longer than the part it lies on
+/// is thick bends with it instead of looping round it.
 std::array<glm::dvec3, 4> curved_stroke(const glm::dvec3& g0, const glm::dvec3& g1, const glm::dvec3& normal,
                                         double curvature, double scalar);
 

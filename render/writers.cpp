@@ -68,6 +68,10 @@ void bezier_data(std::string& out, const Bezier& b) {
     point(out, b[3]);
 }
 
+/// Pixels: the outline each shading polygon gets in its own colour, which
+/// closes the anti-aliasing seams between neighbours.
+constexpr double kSeamWidth = 0.6;
+
 std::string opacity_attr(const char* name, double opacity) {
     if (opacity >= 1.0) return "";
     return std::string(" ") + name + "=\"" + num(std::clamp(opacity, 0.0, 1.0)) + '"';
@@ -90,7 +94,11 @@ std::string svg(const Drawing& d) {
         const Style& s = l.style;
         o += "  <g id=\"" + l.id + "\" inkscape:groupmode=\"layer\" inkscape:label=\"" + l.id + "\" fill=\"none\" stroke=\"" +
              s.colour + "\" stroke-width=\"" + num(s.width) + "\" stroke-linecap=\"" + std::string(to_string(s.cap)) +
-             "\" stroke-linejoin=\"" + std::string(to_string(s.join)) + '"' + opacity_attr("stroke-opacity", s.opacity);
+             "\" stroke-linejoin=\"" + std::string(to_string(s.join)) + '"' +
+             // Filled polygons (6-shading) take the layer's opacity as a
+             // group, once, so that the hairlines closing the seams between
+             // them do not darken where neighbours overlap.
+             (l.polygons.empty() ? opacity_attr("stroke-opacity", s.opacity) : opacity_attr("opacity", s.opacity));
         if (s.dashed) o += " stroke-dasharray=\"" + num(4.0 * s.width) + ' ' + num(3.0 * s.width) + '"';
         if (l.empty()) {
             o += "/>\n";
@@ -100,7 +108,7 @@ std::string svg(const Drawing& d) {
         for (const Polygon& p : l.polygons) {
             o += "    <path d=\"";
             polyline_data(o, p.points);
-            o += " Z\" fill=\"" + p.fill + "\" stroke=\"none\"" + opacity_attr("fill-opacity", s.opacity) + "/>\n";
+            o += " Z\" fill=\"" + p.fill + "\" stroke=\"" + p.fill + "\" stroke-width=\"" + num(kSeamWidth) + "\"/>\n";
         }
         for (std::size_t i = 0; i < l.polylines.size(); ++i) {
             o += "    <path d=\"";
@@ -251,12 +259,21 @@ void paint(cairo_t* cr, const Drawing& d, double units_per_mm, const std::option
         cairo_set_line_join(cr, cairo_join(s.join));
         const double dash[2] = {4.0 * s.width, 3.0 * s.width};
         cairo_set_dash(cr, dash, s.dashed && s.width > 0.0 ? 2 : 0, 0.0);
-        for (const Polygon& p : l.polygons) {
-            if (p.points.size() < 3) continue;
-            source(cr, p.fill, s.opacity);
-            trace(cr, p.points);
-            cairo_close_path(cr);
-            cairo_fill(cr);
+        if (!l.polygons.empty()) {
+            // Opaque polygons with hairlines over their seams, then the
+            // whole layer at its opacity, as in the SVG.
+            cairo_push_group(cr);
+            cairo_set_line_width(cr, kSeamWidth);
+            for (const Polygon& p : l.polygons) {
+                if (p.points.size() < 3) continue;
+                source(cr, p.fill, 1.0);
+                trace(cr, p.points);
+                cairo_close_path(cr);
+                cairo_fill_preserve(cr);
+                cairo_stroke(cr);
+            }
+            cairo_pop_group_to_source(cr);
+            cairo_paint_with_alpha(cr, std::clamp(s.opacity, 0.0, 1.0));
         }
         source(cr, s.colour, s.opacity);
         for (std::size_t i = 0; i < l.polylines.size(); ++i) {

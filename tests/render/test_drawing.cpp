@@ -291,8 +291,14 @@ TEST_CASE("render: shading polygons in 6-shading, the mean of their corners' col
     REQUIRE(polys.size() == 2);
     CHECK(polys[0]->at("fill") == "#555555");  // (1/3, 1/3, 1/3) × 255 = 85
     CHECK(polys[1]->at("fill") == "#cc6666");  // (0.8, 0.4, 0.4)
-    CHECK(polys[0]->at("stroke") == "none");
-    CHECK(polys[0]->at("fill-opacity") == "0.5");
+    // Each polygon outlined in its own colour (no seams between
+    // neighbours), the layer's opacity on the group once.
+    CHECK(polys[0]->at("stroke") == "#555555");
+    CHECK(polys[1]->at("stroke") == "#cc6666");
+    CHECK_FALSE(polys[0]->has("fill-opacity"));
+    const smarticles::test::XmlElement* layer = smarticles::test::svg_layer(svg, "6-shading");
+    REQUIRE(layer != nullptr);
+    CHECK(layer->at("opacity") == "0.5");
     const test::PathData pd = path_data(polys[0]->at("d"));
     CHECK(pd.closed);
     CHECK(pd.subpaths.at(0) == std::vector<glm::dvec2>{{10, 10}, {100, 10}, {10, 100}});

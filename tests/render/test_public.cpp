@@ -59,7 +59,7 @@ TEST_CASE("public drawing: strokes, dots and polygons reach the SVG and the sink
     REQUIRE(shading->children.size() == 1);
     CHECK(shading->children[0].at("d") == "M10,10 L50,10 10,50 Z");
     CHECK(shading->children[0].at("fill") == "#ff8000");
-    CHECK(shading->children[0].at("fill-opacity") == "0.25");
+    CHECK(shading->at("opacity") == "0.25");
     const test::XmlElement* strokes = test::svg_layer(svg, "4-strokes");
     REQUIRE(strokes->children.size() == 3);
     CHECK(strokes->children[0].at("d") == "M20,20 L30,25 M40,20 L50,25");  // one path, two runs
