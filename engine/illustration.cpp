@@ -94,6 +94,13 @@ public:
             s.density_radius = fam.spacing > 0.0 ? spacing : 0.0;
             s.density_limit = fam.spacing > 0.0 ? fam.spacing_limit : 0;
             s.both_ways = fam.seeds != StrokeSeeds::seek && !flocking(fam);
+            if (fam.seeds == StrokeSeeds::seek) {
+                // The user's own strokes go where they are sent: no
+                // start-normal limit, no dense-region stop.
+                s.max_normal_angle = 0.0;
+                s.density_radius = 0.0;
+                s.density_limit = 0;
+            }
             steering_.push_back(s);
             agents::TraceSettings ts;
             ts.step = s.step;
@@ -108,11 +115,12 @@ public:
     Illustration run() {
         polygonise_finer();
         std::vector<Seed> seeds = make_seeds();
-        for (std::size_t begin = 0; begin < seeds.size(); begin += o_.batch) {
+        for (std::size_t begin = 0; begin < seeds.size();) {
             if (out_.tasks >= o_.max_strokes || (c_.stop && c_.stop())) break;
             const std::size_t end = std::min({seeds.size(), begin + o_.batch,
                                               static_cast<std::size_t>(begin + o_.max_strokes - out_.tasks)});
             run_batch(std::span<const Seed>(seeds).subspan(begin, end - begin));
+            begin = end;
             // Strokes between two seek paths: their seeds once both paths are known.
             if (end == seeds.size()) append_between(seeds);
         }
@@ -396,7 +404,9 @@ private:
             if (b <= a) return;
             Stroke st;
             st.style = fam.style;
-            st.direction = fam.seeds == StrokeSeeds::seek ? (fam.count > 0 ? StrokeDirection::between : StrokeDirection::seek)
+            // Seek strokes: the two guides (keys 0 and 1) seek, the strokes
+            // laid between them are "between".
+            st.direction = fam.seeds == StrokeSeeds::seek ? (s.key >= 2 ? StrokeDirection::between : StrokeDirection::seek)
                                                           : fam.direction;
             const bool dots = fam.style == StrokeStyle::dotted || fam.style == StrokeStyle::stipple;
             const std::size_t mid = (a + b) / 2;

@@ -198,3 +198,45 @@ TEST_CASE("the illustration is the same for 1 and 2 threads and follows the seed
     CHECK(one == text(2, 1));
     CHECK(one != text(2, 2));
 }
+
+TEST_CASE("seek strokes reach their target; strokes between two seek paths join them") {
+    test::TreeBuilder b;
+    b.point({0, 0, 0}, 2.0);
+    field::Model m = b.model();
+    m.camera.eye = {0, 0, 8};
+    m.camera.target = {0, 0, 0};
+    m.lights = {field::Light{{0, 0, 8}}};
+    const field::Field f(m);
+    const double r = 2.0 * std::sqrt(1.0 - std::cbrt(0.5));  // the sphere's radius at iso 0.5
+    auto on = [&](double x, double y) { return glm::dvec3(x, y, std::sqrt(r * r - x * x - y * y)); };
+    engine::StrokeFamily fam;
+    fam.name = "between";
+    fam.seeds = engine::StrokeSeeds::seek;
+    fam.direction = StrokeDirection::seek;
+    fam.steps = 200;
+    fam.start = on(-0.6, 0.5);
+    fam.target = on(0.6, 0.5);
+    fam.start2 = on(-0.6, -0.5);
+    fam.target2 = on(0.6, -0.5);
+    fam.count = 5;
+    const engine::RunResult run = run_with(m, f, {fam});
+    std::size_t seeks = 0, between = 0;
+    engine::EngineOptions probe;
+    const double step = 2.5 * f.bounds().extent().x / probe.resolution / probe.lod;  // the tracing step, roughly
+    for (const blackboard::Stroke& s : run.strokes) {
+        REQUIRE(s.points.size() >= 2);
+        if (s.direction == StrokeDirection::seek) {
+            ++seeks;
+            CHECK(glm::distance(s.points.back(), seeks == 1 ? fam.target : fam.target2) <= 1e-6);
+        } else {
+            REQUIRE(s.direction == StrokeDirection::between);
+            ++between;
+            // From the first seek path (y ≈ 0.5) to the second (y ≈ −0.5).
+            CHECK(s.points.front().y > 0.3);
+            CHECK(s.points.back().y < -0.3);
+            for (std::size_t i = 1; i < s.points.size(); ++i) CHECK(glm::distance(s.points[i - 1], s.points[i]) <= 1.01 * step);
+        }
+    }
+    CHECK(seeks == 2);
+    CHECK(between == 5);
+}
