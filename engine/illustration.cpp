@@ -44,19 +44,12 @@ struct Path {
     std::vector<glm::dvec3> points, normals;
 };
 
-Path path_of(const std::vector<agents::SurfacePoint>& pts) {
+/// A path from the points of a line (SurfacePoint) or of a smarticle's
+/// history (SamplePoint), repeated points dropped.
+template <typename Point>
+Path path_of(const std::vector<Point>& pts) {
     Path p;
-    for (const agents::SurfacePoint& s : pts) {
-        if (!p.points.empty() && glm::length(s.position - p.points.back()) < 1e-12) continue;  // repeated
-        p.points.push_back(s.position);
-        p.normals.push_back(outward(s.gradient));
-    }
-    return p;
-}
-
-Path path_of(const std::vector<blackboard::SamplePoint>& pts) {
-    Path p;
-    for (const blackboard::SamplePoint& s : pts) {
+    for (const Point& s : pts) {
         if (!p.points.empty() && glm::length(s.position - p.points.back()) < 1e-12) continue;
         p.points.push_back(s.position);
         p.normals.push_back(outward(s.gradient));
