@@ -19,11 +19,19 @@ set(SMARTICLES_SANITIZE "" CACHE STRING "Sanitizer build: empty, 'address' (ASan
 set(SMARTICLES_EMBREE_DEVICE_CONFIG "" CACHE STRING "Embree device configuration string")
 set(SMARTICLES_TEST_ENV "" CACHE STRING "ctest ENVIRONMENT entries (a ;-list) for every test")
 
+# Sanitizer reports need file and line, not full debug information: the
+# smaller level (after the build type's -g, so it wins) keeps the sanitizer
+# builds' compile and link times down.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  set(smarticles_line_info -gline-tables-only)
+else()
+  set(smarticles_line_info -g1)
+endif()
 if(SMARTICLES_SANITIZE STREQUAL "address")
-  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -g)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer ${smarticles_line_info})
   add_link_options(-fsanitize=address,undefined -fno-sanitize-recover=all)
 elseif(SMARTICLES_SANITIZE STREQUAL "thread")
-  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer -g)
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer ${smarticles_line_info})
   add_link_options(-fsanitize=thread)
 elseif(NOT SMARTICLES_SANITIZE STREQUAL "")
   message(FATAL_ERROR "SMARTICLES_SANITIZE must be empty, 'address' or 'thread', not '${SMARTICLES_SANITIZE}'")
