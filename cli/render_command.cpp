@@ -249,13 +249,13 @@ int run_render(const RenderOptions& o) {
 
 Action add_render_command(CLI::App& app) {
     auto o = std::make_shared<RenderOptions>();
-    CLI::App* cmd = app.add_subcommand("render", "Trace the model's feature outlines and draw them (SVG, PNG, PDF, features.json)");
+    CLI::App* cmd = app.add_subcommand("render", "Trace the model's feature outlines, illustrate them in a --style and draw them (SVG, PNG, PDF, features.json)");
     add_model_options(*cmd, o->input);
     cmd->add_option("-o,--output", o->svg, "Output drawing (.svg), - for stdout")->type_name("FILE");
     cmd->add_option("--png", o->png, "Write the drawing as PNG, - for stdout")->type_name("FILE");
     cmd->add_option("--pdf", o->pdf, "Write the drawing as PDF (one page of the SVG's page size), - for stdout")
         ->type_name("FILE");
-    cmd->add_option("--features", o->features, "Write the lines as data (features.json), - for stdout")->type_name("FILE");
+    cmd->add_option("--features", o->features, "Write the lines and strokes as data (features.json), - for stdout")->type_name("FILE");
     add_threads_option(*cmd, o->threads);
     add_whole_option(*cmd, "--seed", o->seed, 0, UINT64_MAX, "Random seed; the output depends on it, not on --threads");
     add_whole_option(*cmd, "--res", o->resolution, 1, 1024, "Blackboard voxels along the longest axis");
