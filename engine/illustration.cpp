@@ -284,7 +284,6 @@ private:
             if (fam.direction != StrokeDirection::centroid) {
                 const agents::BehaviourInfo& b = behaviour_for(fam);
                 for (std::size_t m = 0; m < b.team_size; ++m) j.members.push_back(c_.pool.acquire());
-                out_.smarticles = std::max<std::uint64_t>(out_.smarticles, b.team_size);
             }
             if (fam.seeds == StrokeSeeds::seek) {
                 j.steering.direction = StrokeDirection::seek;

@@ -130,7 +130,6 @@ struct Illustration {
     std::vector<blackboard::Stroke> strokes;  ///< ids in order, each with visibility
     std::vector<blackboard::ShadedTriangle> shading;  ///< painter's order
     std::uint64_t tasks = 0, steps = 0, iterations = 0;
-    std::uint64_t smarticles = 0;  ///< team members the stage's tasks used
 };
 
 /// What the stage needs from the run.
