@@ -503,11 +503,27 @@ std::vector<std::string> preset_names() {
     return out;
 }
 
+namespace {
+
+/// "outline, hatched, ...": the presets for messages.
+std::string preset_list() {
+    std::string list;
+    for (const Preset& p : kPresets) list += (list.empty() ? "" : ", ") + std::string(p.name);
+    return list;
+}
+
+bool is_preset(std::string_view name) {
+    for (const Preset& p : kPresets)
+        if (p.name == name) return true;
+    return false;
+}
+
+}  // namespace
+
 std::string preset_text(std::string_view name) {
     for (const Preset& p : kPresets)
         if (p.name == name) return std::string(p.text);
-    std::string list;
-    for (const Preset& p : kPresets) list += (list.empty() ? "" : ", ") + std::string(p.name);
+    const std::string list = preset_list();
     throw StyleError("", "no preset named '" + std::string(name) + "' (the presets: " + list + ")", "one of: " + list,
                      std::string(name));
 }
@@ -523,12 +539,8 @@ Style parse_style(std::string_view text) {
     Style s;
     if (j.is_object())
         if (auto it = j.find("extends"); it != j.end()) {
-            std::string list;
-            for (const Preset& p : kPresets) list += (list.empty() ? "" : ", ") + std::string(p.name);
-            if (!it->is_string()) expected("extends", "a preset name (" + list + ")", *it);
-            bool known = false;
-            for (const Preset& p : kPresets) known = known || p.name == it->get<std::string>();
-            if (!known) expected("extends", "a preset name (" + list + ")", *it);
+            if (!it->is_string() || !is_preset(it->get<std::string>()))
+                expected("extends", "a preset name (" + preset_list() + ")", *it);
             s = preset(it->get<std::string>());
         }
     apply_json(j, s);
@@ -536,14 +548,10 @@ Style parse_style(std::string_view text) {
 }
 
 Style load_style(const std::string& name_or_path) {
-    for (const Preset& p : kPresets)
-        if (p.name == name_or_path) return preset(p.name);
+    if (is_preset(name_or_path)) return preset(name_or_path);
     std::ifstream in(name_or_path, std::ios::binary);
-    if (!in) {
-        std::string list;
-        for (const Preset& p : kPresets) list += (list.empty() ? "" : ", ") + std::string(p.name);
-        throw StyleError("", "neither a preset (" + list + ") nor a readable file").in_file(name_or_path);
-    }
+    if (!in)
+        throw StyleError("", "neither a preset (" + preset_list() + ") nor a readable file").in_file(name_or_path);
     std::string text;
     text.resize(kMaxStyleBytes + 1);
     in.read(text.data(), static_cast<std::streamsize>(text.size()));
