@@ -6,6 +6,8 @@
 #include "agents/dual_tracker.hpp"
 #include "tests/util/tree_builder.hpp"
 
+#include "tests/util/agent_scene.hpp"
+
 #include <catch2/catch.hpp>
 
 #include <cmath>
@@ -55,18 +57,7 @@ private:
     int taken_ = 0;
 };
 
-struct Scene {
-    field::Model model;
-    std::unique_ptr<field::Field> field;
-    std::unique_ptr<field::Evaluator> ev;
-    std::unique_ptr<blackboard::Blackboard> board;
-    agents::TracedIndex traced{1.0};
-    explicit Scene(field::Model m) : model(std::move(m)) {
-        field = std::make_unique<field::Field>(model);
-        ev = std::make_unique<field::Evaluator>(*field, field::Restriction::full);
-        board = std::make_unique<blackboard::Blackboard>(field->bounds(), blackboard::BlackboardOptions{64, 10});
-    }
-};
+using Scene = test::AgentScene;
 
 field::Model one_sphere() {
     test::TreeBuilder b;

@@ -8,6 +8,8 @@
 #include "tests/util/sphere_geometry.hpp"
 #include "tests/util/tree_builder.hpp"
 
+#include "tests/util/agent_scene.hpp"
+
 #include <catch2/catch.hpp>
 
 #include <cmath>
@@ -23,19 +25,15 @@ namespace {
 const double kIsoRadius = std::sqrt(1.0 - std::cbrt(0.5));  // iso radius of a point primitive of radius 1
 constexpr double kStep = 0.05;
 
-struct Scene {
-    field::Model model;
-    std::unique_ptr<field::Field> field;
-    std::unique_ptr<field::Evaluator> ev;
-    std::unique_ptr<blackboard::Blackboard> board;
-    agents::TracedIndex traced{1.0};
-    explicit Scene(field::Model m, glm::dvec3 eye = {0.3, 0.4, 5.0}) : model(std::move(m)) {
-        model.camera.eye = eye;
-        model.camera.target = {0, 0, 0};
-        field = std::make_unique<field::Field>(model);
-        ev = std::make_unique<field::Evaluator>(*field, field::Restriction::full);
-        board = std::make_unique<blackboard::Blackboard>(field->bounds(), blackboard::BlackboardOptions{64, 10});
-    }
+/// The model seen from `eye`, towards the origin.
+field::Model looking(field::Model m, const glm::dvec3& eye) {
+    m.camera.eye = eye;
+    m.camera.target = {0, 0, 0};
+    return m;
+}
+
+struct Scene : test::AgentScene {
+    explicit Scene(field::Model m, glm::dvec3 eye = {0.3, 0.4, 5.0}) : AgentScene(looking(std::move(m), eye)) {}
     double residual(const glm::dvec3& p) const {
         field::Evaluator e(*field, field::Restriction::full);
         return std::abs(e.value(p) - field->iso());
