@@ -15,7 +15,11 @@ std::vector<Task> choose_batch(TaskList& list, const agents::TracedIndex& traced
             const Candidate& c = list[i];
             if (c.done) continue;
             const blackboard::FeatureKind kind = c.behaviour->kind;
-            const double covered = c.scale > 0.0 ? std::min(c.scale, rules.covered_radius(kind)) : rules.covered_radius(kind);
+            // A small feature's candidate: covered within three quarters of
+            // its step (2 × scale), so that one between two points of a line
+            // traced at that step counts.
+            const double covered =
+                c.scale > 0.0 ? std::min(1.5 * c.scale, rules.covered_radius(kind)) : rules.covered_radius(kind);
             if (traced.near(kind, c.point, covered)) {  // already traced: skip
                 list.mark_done(i);
                 continue;

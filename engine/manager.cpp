@@ -5,6 +5,7 @@
 #include "blackboard/priority.hpp"
 #include "engine/batch.hpp"
 #include "engine/commit.hpp"
+#include "engine/crease_seeds.hpp"
 #include "engine/line_linking.hpp"
 #include "engine/pool.hpp"
 #include "engine/primitive_seeds.hpp"
@@ -203,6 +204,22 @@ private:
                 for (std::size_t q = 0; q < seeds.points.size(); ++q) tasks_.add(*b, seeds.points[q], seeds.scales[q]);
                 spdlog::debug("manager: {} seeds from {} small primitives", seeds.points.size(), seeds.primitives);
             }
+        // Creases where operands meet in less than the voxels resolve.
+        if (opt_.automatic && opt_.crease_seeds)
+            if (const BehaviourInfo* b = behaviours_.tracer_for(FeatureKind::crease)) {
+                CreaseSeedRules rules;
+                rules.voxel = voxel_;
+                rules.crease_angle = ts_.crease_angle;
+                rules.min_scale = ts_.step / 16.0;  // settings_for's finest step is ts_.step / 8
+                const CreaseSeeds seeds =
+                    crease_seeds(field_, [this]() -> field::Evaluator& { return evaluator(); }, rules);
+                // The rough creases there follow the same small feature.
+                for (std::size_t q = 0; q < seeds.points.size(); ++q) {
+                    tasks_.refine_around(b, seeds.points[q], std::min(voxel_, 10.0 * seeds.scales[q]), seeds.scales[q]);
+                    tasks_.add(*b, seeds.points[q], seeds.scales[q]);
+                }
+                spdlog::debug("manager: {} crease seeds from {} operand pairs", seeds.points.size(), seeds.pairs);
+            }
         explorer_ = opt_.automatic && opt_.explore ? behaviours_.find("explore") : nullptr;
         explored_.assign(keys_.size(), 0);
         for (std::size_t i = 0; i < keys_.size(); ++i) key_index_[keys_[i]] = i;
@@ -341,16 +358,20 @@ private:
         // Nothing to follow here: the candidates right around the seed would
         // fail the same way.
         if (r.outcome.points.size() < 2) tasks_.mark_around(t.behaviour, t.seed, t.scale > 0.0 ? std::min(t.scale, voxel_) : voxel_);
-        spdlog::debug("manager: task {} {} from ({:.3f}, {:.3f}, {:.3f}), phi {:.3f}: {} points, {}{} / {}", t.number,
-                      t.behaviour->name, t.seed.x, t.seed.y, t.seed.z, t.priority, r.outcome.points.size(),
-                      r.outcome.closed ? "closed, " : "", agents::to_string(r.outcome.forward),
-                      agents::to_string(r.outcome.backward));
         if (opt_.automatic) continue_met_ends(t, r.outcome);
-        for (FeatureLine& part : new_parts(r.outcome, t.behaviour->kind, traced_, ts_.criteria.traced_radius)) {
+        // Against the lines traced so far, at this task's own step: two
+        // small features closer than the run's step are both kept.
+        std::size_t kept = 0;
+        for (FeatureLine& part : new_parts(r.outcome, t.behaviour->kind, traced_, t.settings->criteria.traced_radius)) {
+            kept += part.points.size();
             traced_.add(part.kind, part.points);
             if (opt_.on_line && !opt_.on_line(part)) stop_for("stopped");
             lines_.push_back(std::move(part));
         }
+        spdlog::debug("manager: task {} {} from ({:.3f}, {:.3f}, {:.3f}), phi {:.3f}, step {:.3g}: {} points ({} kept), {}{} / {}",
+                      t.number, t.behaviour->name, t.seed.x, t.seed.y, t.seed.z, t.priority, t.settings->step,
+                      r.outcome.points.size(), kept, r.outcome.closed ? "closed, " : "",
+                      agents::to_string(r.outcome.forward), agents::to_string(r.outcome.backward));
     }
 
     // A path that stopped where another task's stretch begins expects that

@@ -61,6 +61,10 @@ struct EngineOptions {
     /// Silhouette candidates from the skeletons of primitives thinner than a
     /// few voxels, which the rough polygonisation may miss (automatic mode).
     bool primitive_seeds = true;
+    /// Crease candidates where the operands of unions, intersections and
+    /// differences meet in less than a few voxels (a band, a window, a pin),
+    /// which the rough polygonisation may miss (automatic mode).
+    bool crease_seeds = true;
     int neighbourhood = 3;         ///< n of the priority neighbourhood (§3.3)
     /// The behaviours the run may schedule (null: the built-in ones). The
     /// automatic run needs "silhouette", "crease", "curvature" and

@@ -41,7 +41,8 @@ void TaskList::refresh(const blackboard::Blackboard& board) {
     });
 }
 
-void TaskList::mark_around(const agents::BehaviourInfo* behaviour, const glm::dvec3& p, double radius) {
+template <class F>
+void TaskList::for_each_around(const agents::BehaviourInfo* behaviour, const glm::dvec3& p, double radius, F&& f) {
     for (int dk = -1; dk <= 1; ++dk)
         for (int dj = -1; dj <= 1; ++dj)
             for (int di = -1; di <= 1; ++di) {
@@ -49,8 +50,19 @@ void TaskList::mark_around(const agents::BehaviourInfo* behaviour, const glm::dv
                 if (it == grid_.end()) continue;
                 for (const std::size_t i : it->second)
                     if (!all_[i].done && all_[i].behaviour == behaviour && glm::length(all_[i].point - p) <= radius)
-                        mark_done(i);
+                        f(i);
             }
+}
+
+void TaskList::mark_around(const agents::BehaviourInfo* behaviour, const glm::dvec3& p, double radius) {
+    for_each_around(behaviour, p, radius, [&](std::size_t i) { mark_done(i); });
+}
+
+void TaskList::refine_around(const agents::BehaviourInfo* behaviour, const glm::dvec3& p, double radius, double scale) {
+    for_each_around(behaviour, p, radius, [&](std::size_t i) {
+        Candidate& c = all_[i];
+        c.scale = c.scale > 0.0 ? std::min(c.scale, scale) : scale;
+    });
 }
 
 std::vector<blackboard::VoxelKey> under_sampled(const blackboard::Blackboard& board,

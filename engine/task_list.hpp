@@ -48,8 +48,15 @@ public:
     void mark_done(std::size_t i);
     /// Marks done the candidates of a behaviour within `radius` (≤ cell) of p.
     void mark_around(const agents::BehaviourInfo* behaviour, const glm::dvec3& p, double radius);
+    /// Gives the open candidates of a behaviour within `radius` (≤ cell) of
+    /// p a feature scale of at most `scale`: they lie by a feature smaller
+    /// than the voxels, and trace it with steps to match.
+    void refine_around(const agents::BehaviourInfo* behaviour, const glm::dvec3& p, double radius, double scale);
 
 private:
+    template <class F>
+    void for_each_around(const agents::BehaviourInfo* behaviour, const glm::dvec3& p, double radius, F&& f);
+
     double cell_;
     std::vector<Candidate> all_;
     std::vector<std::size_t> order_;

@@ -113,6 +113,12 @@ public:
 
     Sample sample(const glm::dvec3& p);
     double value(const glm::dvec3& p) { return sample(p).value; }
+    /// @brief Value and gradient at p of another tape of this evaluator's
+    /// field (one evaluation): a subtree's, from Field::prune_subtree.
+    Sample sample(const Tape& tape, const glm::dvec3& p) {
+        count(1);
+        return run(tape, p, nullptr);
+    }
 
     /// @brief Curvature of the iso-surface through p, from the closed-form
     /// Hessian (1 evaluation). value and gradient are the bits sample(p) gives.

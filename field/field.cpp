@@ -315,4 +315,34 @@ Tape Field::prune(std::span<const std::uint32_t> primitives, std::vector<std::ui
     return compile(active);
 }
 
+Tape Field::prune_subtree(std::uint32_t node, std::span<const std::uint32_t> primitives,
+                          std::vector<std::uint32_t>& scratch) const {
+    if (scratch.size() != flat_.size() + 1) scratch.assign(flat_.size() + 1, 0);
+    const std::uint32_t stamp = ++scratch.back();
+    if (stamp == 0) {
+        std::fill(scratch.begin(), scratch.end(), 0);
+        return prune_subtree(node, primitives, scratch);
+    }
+    std::vector<std::uint32_t> active;
+    for (const std::uint32_t p : primitives) {
+        std::uint32_t i = prim_flat_[p];
+        if (i < node || i >= flat_[node].end) continue;
+        while (scratch[i] != stamp) {
+            scratch[i] = stamp;
+            active.push_back(i);
+            if (i == node) break;
+            i = flat_[i].parent;
+        }
+    }
+    if (active.empty()) return {};
+    // The warps above the subtree still map world space into it; the
+    // operators above it are left out.
+    for (std::uint32_t i = node; i != 0;) {
+        i = flat_[i].parent;
+        if (is_warp(flat_[i].kind)) active.push_back(i);
+    }
+    std::sort(active.begin(), active.end());
+    return compile(active);
+}
+
 }  // namespace smarticles::field

@@ -98,6 +98,15 @@ public:
     /// A tape pruned to the given primitives (sorted, unique); `scratch` is
     /// reused between calls by one thread.
     Tape prune(std::span<const std::uint32_t> primitives, std::vector<std::uint32_t>& scratch) const;
+    /// The tape of one node's subtree alone (preorder index `node`), pruned
+    /// to the given primitives (sorted, unique; those outside the subtree are
+    /// ignored): the field that node would have if it were the root, in world
+    /// space through the warps and transforms above it. What the CSG crease
+    /// search compares (engine/crease_seeds.hpp).
+    Tape prune_subtree(std::uint32_t node, std::span<const std::uint32_t> primitives,
+                       std::vector<std::uint32_t>& scratch) const;
+    /// Preorder index of primitive i.
+    [[nodiscard]] std::uint32_t primitive_preorder(std::uint32_t i) const { return prim_flat_[i]; }
 
     /// Primitives whose support overlaps a box / contains a point (one Embree query).
     void primitives_overlapping(const Box& box, std::vector<std::uint32_t>& out) const;

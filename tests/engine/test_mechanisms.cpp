@@ -278,9 +278,11 @@ TEST_CASE("exploration finds creases the rough polygonisation missed") {
         auto bumps_traced = [&](bool explore) {
             engine::EngineOptions opt;
             opt.explore = explore;
-            // Exploration alone: no seeds from the bumps' skeletons, and no
+            // Exploration alone: no seeds from the bumps' skeletons or from
+            // the union's crease search (which finds all 48 circles), and no
             // budget that would cut the explorers short.
             opt.primitive_seeds = false;
+            opt.crease_seeds = false;
             opt.explore_budget = 1e9;
             const engine::RunResult r = engine::run(m, f, opt);
             std::vector<char> found(bumps.size(), 0);

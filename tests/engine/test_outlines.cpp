@@ -2,10 +2,13 @@
 // - the tasks of an iteration share their lines (each stretch traced once);
 // - primitives thinner than a voxel are found from their skeletons (capsules,
 //   whose silhouettes are two segments beside the axis);
+// - creases narrower than a voxel are found from the tree: the circles where
+//   small balls are cut from or added to a big one;
 // - curvature lines only where H really changes sign: none on a rounded
 //   slab (convex everywhere), the two H = 0 circles of a fat torus;
 // - the run's cost by stage adds up to the run's.
 
+#include "engine/crease_seeds.hpp"
 #include "engine/features_json.hpp"
 #include "engine/manager.hpp"
 #include "tests/util/random_models.hpp"
@@ -154,6 +157,165 @@ TEST_CASE("primitives thinner than a voxel are found from their skeletons") {
         const field::Sample s = ev.sample(p);
         REQUIRE(std::abs(s.value - 0.5) <= 1e-6);
         REQUIRE(std::abs(glm::dot(glm::normalize(s.gradient), m.camera.view_vector(p))) <= 1e-4);
+    }
+}
+
+TEST_CASE("creases narrower than a voxel are found where a difference's or a union's operands meet") {
+    // A ball of surface radius 1 with small balls cut from it (a difference)
+    // and small balls added to it (a union), all facing a parallel camera
+    // on +z. Each small ball's sphere meets the big one's in a circle, in
+    // closed form; the crease circles are 0.06–0.1 across, the voxel about
+    // 0.12: the rough polygonisation misses them.
+    const double k = kIsoFactor;
+    for (const unsigned seed : {5u, 17u, 41u}) {
+        CAPTURE(seed);
+        std::mt19937 rng(seed);
+        std::uniform_real_distribution<double> u(0.0, 1.0);
+        struct Ball {
+            glm::dvec3 c;
+            double r;
+        };
+        std::vector<Ball> cuts, bumps;
+        test::TreeBuilder b;
+        const std::uint32_t big = b.point({0, 0, 0}, 1.0 / k);
+        std::vector<std::uint32_t> cut_nodes{big}, bump_nodes;
+        for (int i = 0; i < 6; ++i) {
+            // Directions 15°–35° from +z, spread round it.
+            const double polar = (15.0 + 20.0 * u(rng)) * std::numbers::pi / 180.0;
+            const double az = (i + 0.3 * u(rng)) * std::numbers::pi / 3.0;
+            const glm::dvec3 dir(std::sin(polar) * std::cos(az), std::sin(polar) * std::sin(az), std::cos(polar));
+            const double r = 0.05 + 0.02 * u(rng);
+            // A cut's centre just outside the big sphere, a bump's just inside.
+            const Ball ball{dir * (i % 2 == 0 ? 1.0 + 0.3 * r : 1.0 - 0.3 * r), r};
+            if (i % 2 == 0) {
+                cuts.push_back(ball);
+                cut_nodes.push_back(b.point(ball.c, r / k));
+            } else {
+                bumps.push_back(ball);
+                bump_nodes.push_back(b.point(ball.c, r / k));
+            }
+        }
+        const std::uint32_t cut = b.op(field::NodeKind::difference, cut_nodes);
+        bump_nodes.insert(bump_nodes.begin(), cut);
+        b.op(field::NodeKind::union_, bump_nodes);
+        field::Model m = b.model();
+        m.camera.orthographic = true;
+        m.camera.ortho_height = 2.6;
+        m.camera.eye = {0, 0, 10};
+        m.camera.target = {0, 0, 0};
+        const field::Field f(m);
+        // A tenth of the smallest circle's radius (0.5 % of the diagonal would
+        // be most of a circle's radius).
+        const double eps = 0.005;
+        // The circles |x| = 1, |x − c| = r: on the plane at a = (d² + 1 − r²) / 2d
+        // along c, radius ρ = √(1 − a²).
+        struct Circle {
+            glm::dvec3 centre, axis;
+            double radius;
+        };
+        std::vector<Circle> circles;
+        for (const auto* set : {&cuts, &bumps})
+            for (const Ball& ball : *set) {
+                const double d = glm::length(ball.c), a = (d * d + 1.0 - ball.r * ball.r) / (2.0 * d);
+                circles.push_back({a * ball.c / d, ball.c / d, std::sqrt(1.0 - a * a)});
+            }
+        auto off_circles = [&](const glm::dvec3& p) {
+            double off = 1e300;
+            for (const Circle& c : circles) {
+                const glm::dvec3 q = p - c.centre;
+                const double h = glm::dot(q, c.axis);
+                off = std::min(off, std::hypot(h, glm::length(q - h * c.axis) - c.radius));
+            }
+            return off;
+        };
+        // The seeds: on the circles, every circle seeded.
+        {
+            field::Evaluator ev(f);
+            engine::CreaseSeedRules rules;
+            rules.voxel = 2.6 / 20.0;
+            const engine::CreaseSeeds seeds = engine::crease_seeds(f, [&]() -> field::Evaluator& { return ev; }, rules);
+            CHECK(seeds.pairs == 6);
+            std::vector<int> seeded(circles.size(), 0);
+            for (const glm::dvec3& p : seeds.points) {
+                CAPTURE(p.x, p.y, p.z);
+                CHECK(off_circles(p) <= 1e-7);
+                for (std::size_t i = 0; i < circles.size(); ++i)
+                    seeded[i] += std::abs(glm::length(p - circles[i].centre) - circles[i].radius) <= 1e-6;
+            }
+            for (std::size_t i = 0; i < circles.size(); ++i) {
+                CAPTURE(i);
+                CHECK(seeded[i] >= 1);
+            }
+        }
+        std::vector<glm::dvec3> truth;
+        for (const Circle& c : circles) {
+            glm::dvec3 t1, t2;
+            t1 = glm::normalize(glm::cross(c.axis, glm::dvec3(1, 0, 0)));
+            t2 = glm::cross(c.axis, t1);
+            for (int i = 0; i < 64; ++i) {
+                const double phi = 2.0 * std::numbers::pi * i / 64.0;
+                truth.push_back(c.centre + c.radius * (std::cos(phi) * t1 + std::sin(phi) * t2));
+            }
+        }
+        auto coverage = [&](const engine::RunResult& run) {
+            std::size_t covered = 0;
+            for (const glm::dvec3& p : truth) covered += distance_to_segments(p, run, FeatureKind::crease) <= eps;
+            return static_cast<double>(covered) / static_cast<double>(truth.size());
+        };
+        const engine::RunResult with = engine::run(m, f);
+        engine::EngineOptions off;
+        off.crease_seeds = false;
+        const engine::RunResult without = engine::run(m, f, off);
+        const double cov_with = coverage(with), cov_without = coverage(without);
+        CAPTURE(cov_with, cov_without, eps, with.stats.voxels);
+        CHECK(cov_with >= 0.95);
+        CHECK(cov_without <= 0.5);
+        // Every crease point is on the surface and on one of the circles.
+        field::Evaluator ev(f, field::Restriction::full);
+        for (const glm::dvec3& p : traced_points(with, FeatureKind::crease)) {
+            REQUIRE(std::abs(ev.value(p) - 0.5) <= 1e-6);
+            REQUIRE(off_circles(p) <= 1e-4);
+        }
+    }
+}
+
+TEST_CASE("two small creases closer than the run's step are both kept") {
+    // A thin ring (a torus, tube radius r) lying on a ball of radius 1 meets
+    // it in two circles about 2r apart, far closer than the run's step:
+    // each is traced at the ring's own step and kept, not taken for a
+    // second pass over the other. In the (ρ, z) half-plane the tube's
+    // circle about (ρ0, z0) meets the unit circle at two points.
+    const double k = kIsoFactor;
+    for (const double polar_deg : {25.0, 35.0, 45.0}) {
+        CAPTURE(polar_deg);
+        const double polar = polar_deg * std::numbers::pi / 180.0, rho0 = std::sin(polar), z0 = std::cos(polar);
+        const double r = 0.025;
+        test::TreeBuilder b;
+        const std::uint32_t ball = b.point({0, 0, 0}, 1.0 / k);
+        const std::uint32_t ring = b.circle({0, 0, z0}, {0, 0, 1}, rho0, r / k);
+        b.op(field::NodeKind::union_, {ball, ring});
+        field::Model m = b.model();
+        m.camera.orthographic = true;
+        m.camera.ortho_height = 2.6;
+        m.camera.eye = {0, 0, 10};
+        m.camera.target = {0, 0, 0};
+        const field::Field f(m);
+        // The unit circle meets the circle of radius r about c = (ρ0, z0)
+        // (|c| = 1) at c·(1 − r²/2) ± r·√(1 − r²/4)·c⊥.
+        const glm::dvec2 c(rho0, z0), perp(-z0, rho0);
+        const double along = 1.0 - 0.5 * r * r, across = r * std::sqrt(1.0 - 0.25 * r * r);
+        std::vector<glm::dvec2> meets{along * c + across * perp, along * c - across * perp};
+        const engine::RunResult run = engine::run(m, f);
+        for (const glm::dvec2& q : meets) {
+            CAPTURE(q.x, q.y);
+            std::size_t covered = 0;
+            for (int i = 0; i < 64; ++i) {
+                const double phi = 2.0 * std::numbers::pi * i / 64.0;
+                const glm::dvec3 p(q.x * std::cos(phi), q.x * std::sin(phi), q.y);
+                covered += distance_to_segments(p, run, FeatureKind::crease) <= 0.2 * r;
+            }
+            CHECK(covered >= 61);
+        }
     }
 }
 

@@ -190,3 +190,66 @@ TEST_CASE("nested transforms map bounds as one composed transform") {
     const field::Field g(field::parse_model(bent).model);
     CHECK(g.primitive_support(0).extent().x < 2.5);
 }
+
+TEST_CASE("a subtree's tape is that subtree's field alone, through the warps above it") {
+    // root = union(twist(transform(blend(line, point, circle))), point): the
+    // blend's subtree tape equals the field of a model whose root is
+    // twist(transform(blend(...))), and the transform's equals it too; the
+    // second point's is that point's alone. Values and gradients agree at
+    // random points, pruned to every primitive or to those near the point.
+    auto build = [](bool whole) {
+        test::TreeBuilder b;
+        const auto l = b.line({-0.9, 0, 0}, {0.9, 0.1, 0.1}, 0.6);
+        const auto p = b.point({0.3, 0.4, 0.0}, 0.7);
+        const auto c = b.circle({-0.3, 0, -0.1}, {1, 0.2, 0}, 0.4, 0.5);
+        const auto bl = b.op(field::NodeKind::blend, {l, p, c});
+        field::WarpParams tr;
+        tr.rotate_deg = {15, 25, -40};
+        tr.scale = 0.8;
+        tr.translate = {0.1, 0.2, -0.1};
+        const auto w0 = b.warp(field::NodeKind::transform, tr, bl);
+        field::WarpParams tw;
+        tw.axis = field::Axis::x;
+        tw.rate = 0.9;
+        const auto w1 = b.warp(field::NodeKind::twist, tw, w0);
+        if (whole) b.op(field::NodeKind::union_, {w1, b.point({1.2, 0.3, 0.2}, 0.9)});
+        return b.model();
+    };
+    const field::Model whole = build(true), part = build(false);
+    test::TreeBuilder lone;
+    lone.point({1.2, 0.3, 0.2}, 0.9);
+    const field::Model point = lone.model();
+    const field::Field f(whole), g(part), h(point);
+    const std::vector<field::FlatNode>& flat = f.flat();
+    auto preorder_of = [&](field::NodeKind kind) {
+        for (std::uint32_t i = 0; i < flat.size(); ++i)
+            if (flat[i].kind == kind) return i;
+        FAIL("no node of that kind");
+        return 0u;
+    };
+    const std::uint32_t blend = preorder_of(field::NodeKind::blend);
+    std::vector<std::uint32_t> all(f.primitive_count());
+    for (std::uint32_t i = 0; i < all.size(); ++i) all[i] = i;
+    std::vector<std::uint32_t> scratch;
+    const field::Tape blend_tape = f.prune_subtree(blend, all, scratch);
+    const field::Tape warp_tape = f.prune_subtree(preorder_of(field::NodeKind::twist), all, scratch);
+    const std::uint32_t last = static_cast<std::uint32_t>(f.primitive_count() - 1);
+    const field::Tape point_tape = f.prune_subtree(f.primitive_preorder(last), all, scratch);
+    CHECK(f.prune_subtree(blend, std::vector<std::uint32_t>{last}, scratch).empty());  // not in the subtree
+    field::Evaluator ev(f), ref(g, field::Restriction::full), ref_point(h, field::Restriction::full);
+    for (const unsigned seed : {1u, 2u, 3u})
+        for (const glm::dvec3& x : random_points(f.support(), 200, seed)) {
+            const field::Sample want = ref.sample(x);
+            std::vector<std::uint32_t> near;
+            f.primitives_containing(x, near);
+            std::sort(near.begin(), near.end());
+            for (const field::Tape* t : {&blend_tape, &warp_tape}) {
+                const field::Sample got = ev.sample(*t, x);
+                REQUIRE(got.value == Approx(want.value).margin(1e-12));
+                REQUIRE(glm::length(got.gradient - want.gradient) <= 1e-10);
+            }
+            const field::Sample pruned = ev.sample(f.prune_subtree(blend, near, scratch), x);
+            REQUIRE(pruned.value == Approx(want.value).margin(1e-12));
+            REQUIRE(ev.sample(point_tape, x).value == Approx(ref_point.value(x)).margin(1e-12));
+        }
+}
