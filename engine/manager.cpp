@@ -199,9 +199,13 @@ private:
             if (const BehaviourInfo* b = behaviours_.tracer_for(FeatureKind::silhouette)) {
                 PrimitiveSeedRules rules;
                 rules.voxel = voxel_;
+                rules.min_scale = ts_.step / 16.0;  // settings_for's finest step is ts_.step / 8
                 const PrimitiveSeeds seeds =
                     primitive_seeds(field_, model_.camera, [this]() -> field::Evaluator& { return evaluator(); }, rules);
-                for (std::size_t q = 0; q < seeds.points.size(); ++q) tasks_.add(*b, seeds.points[q], seeds.scales[q]);
+                for (std::size_t q = 0; q < seeds.points.size(); ++q) {
+                    tasks_.refine_around(b, seeds.points[q], std::min(voxel_, 10.0 * seeds.scales[q]), seeds.scales[q]);
+                    tasks_.add(*b, seeds.points[q], seeds.scales[q]);
+                }
                 spdlog::debug("manager: {} seeds from {} small primitives", seeds.points.size(), seeds.primitives);
             }
         // Creases where operands meet in less than the voxels resolve.
@@ -325,7 +329,7 @@ private:
         std::vector<VoxelKey> touched;
         for (const TaskResult& r : results) touched.insert(touched.end(), r.touched.begin(), r.touched.end());
         const Committed committed = commit_inboxes(board_, std::move(touched));
-        changed_ = !committed.voxels.empty();
+        changed_ = committed.voxels;
         for (std::size_t i = 0; i < batch.size(); ++i) commit_task(batch[i], results[i]);
         add_continuations();
         if (opt_.automatic) {
@@ -405,7 +409,21 @@ private:
     // the task list reads them (refresh, at the next choice).
     void update_priorities() {
         const auto t0 = clock::now();
-        if (changed_) blackboard::update_priorities(board_, board_.keys(), opt_.neighbourhood);
+        // The terms are local (maxima over the neighbourhood, §3.3): only
+        // the voxels with a changed one within n take new ones.
+        if (!changed_.empty()) {
+            const int n = opt_.neighbourhood;
+            std::vector<VoxelKey> near;
+            near.reserve(changed_.size() * static_cast<std::size_t>((2 * n + 1) * (2 * n + 1) * (2 * n + 1)));
+            for (const VoxelKey& c : changed_)
+                for (int dk = -n; dk <= n; ++dk)
+                    for (int dj = -n; dj <= n; ++dj)
+                        for (int di = -n; di <= n; ++di) near.push_back(c + VoxelKey{di, dj, dk});
+            std::sort(near.begin(), near.end());
+            near.erase(std::unique(near.begin(), near.end()), near.end());
+            std::erase_if(near, [&](const VoxelKey& k) { return !board_.contains(k); });
+            blackboard::update_priorities(board_, near, n);
+        }
         commit_s_ += since(t0);
         progress(0.15 + 0.7 * static_cast<double>(tasks_.done()) /
                             static_cast<double>(std::max<std::size_t>(1, tasks_.size())),
@@ -515,7 +533,7 @@ private:
     std::unordered_map<VoxelKey, std::size_t, blackboard::VoxelKeyHash> key_index_;
     std::vector<FeatureLine> lines_;
     std::vector<std::vector<agents::Decision>> decisions_;
-    bool changed_ = false;
+    std::vector<VoxelKey> changed_;  // the voxels the last commit changed, sorted
     tbb::enumerable_thread_specific<std::unique_ptr<field::Evaluator>> evaluators_;
     double choose_s_ = 0.0, run_s_ = 0.0, commit_s_ = 0.0;  // where the tracing stage's time goes (-v)
 };

@@ -50,7 +50,7 @@ PrimitiveSeeds primitive_seeds(const field::Field& field, const field::Camera& c
         const double width = std::min({extent.x, extent.y, extent.z});
         if (!(width > 0.0) || width >= rules.small * rules.voxel) return;
         small[i] = 1;
-        scale[i] = 0.2 * width;
+        scale[i] = std::max(0.05 * width, rules.min_scale);
         field::Evaluator& ev = evaluator();
         const double reach = width;  // twice the radius of influence, at least: the surface lies within
         for (const field::Field::SkeletonSample& s :

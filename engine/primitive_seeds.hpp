@@ -24,6 +24,7 @@ struct PrimitiveSeedRules {
     std::size_t per_primitive = 16;       ///< skeleton samples per primitive at most
     std::size_t max_seeds = 200'000;      ///< over the whole model (a documented bound on the cost)
     int bisection_steps = 12;             ///< per surface crossing
+    double min_scale = 0.0;               ///< the smallest feature scale given (the tracer's finest step / 2)
 };
 
 struct PrimitiveSeeds {

@@ -15,6 +15,13 @@ void TaskList::add(const agents::BehaviourInfo& behaviour, const glm::dvec3& p, 
     c.point = p;
     c.order = i;
     c.scale = scale;
+    for (int dk = -1; dk <= 1; ++dk)
+        for (int dj = -1; dj <= 1; ++dj)
+            for (int di = -1; di <= 1; ++di)
+                if (auto it = refinements_.find(cell_key(p, cell_, di, dj, dk)); it != refinements_.end())
+                    for (const Refinement& r : it->second)
+                        if (r.behaviour == &behaviour && glm::length(r.point - p) <= r.radius)
+                            c.scale = c.scale > 0.0 ? std::min(c.scale, r.scale) : r.scale;
     all_.push_back(c);
     order_.push_back(i);
     grid_[cell_key(p, cell_)].push_back(i);
@@ -59,6 +66,7 @@ void TaskList::mark_around(const agents::BehaviourInfo* behaviour, const glm::dv
 }
 
 void TaskList::refine_around(const agents::BehaviourInfo* behaviour, const glm::dvec3& p, double radius, double scale) {
+    refinements_[cell_key(p, cell_)].push_back({behaviour, p, radius, scale});
     for_each_around(behaviour, p, radius, [&](std::size_t i) {
         Candidate& c = all_[i];
         c.scale = c.scale > 0.0 ? std::min(c.scale, scale) : scale;

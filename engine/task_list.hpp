@@ -48,9 +48,10 @@ public:
     void mark_done(std::size_t i);
     /// Marks done the candidates of a behaviour within `radius` (≤ cell) of p.
     void mark_around(const agents::BehaviourInfo* behaviour, const glm::dvec3& p, double radius);
-    /// Gives the open candidates of a behaviour within `radius` (≤ cell) of
-    /// p a feature scale of at most `scale`: they lie by a feature smaller
-    /// than the voxels, and trace it with steps to match.
+    /// Gives the candidates of a behaviour within `radius` (≤ cell) of p,
+    /// open ones and those added later (the points smarticles identify
+    /// there), a feature scale of at most `scale`: they lie by a feature
+    /// smaller than the voxels, and trace it with steps to match.
     void refine_around(const agents::BehaviourInfo* behaviour, const glm::dvec3& p, double radius, double scale);
 
 private:
@@ -62,6 +63,12 @@ private:
     std::vector<std::size_t> order_;
     std::size_t done_ = 0;
     std::unordered_map<std::uint64_t, std::vector<std::size_t>> grid_;
+    struct Refinement {
+        const agents::BehaviourInfo* behaviour;
+        glm::dvec3 point;
+        double radius, scale;
+    };
+    std::unordered_map<std::uint64_t, std::vector<Refinement>> refinements_;  // by cell, as grid_
 };
 
 /// Exploration targets (§3.5.3's last priority, §5.6): the surface voxels no

@@ -556,7 +556,7 @@ TEST_CASE("render: outputs are checked before the work and never lost") {
     }
     SECTION("a write error on a regular file (EFBIG, as ENOSPC) leaves every previous file as it was") {
         CliRun run{{"render", kPear, "-o", svg.string(), "--features", json.string()}};
-        run.file_size_limit = 4096;  // the SVG fits, features.json does not
+        run.file_size_limit = 16384;  // the SVG fits, features.json does not
         const CliResult r = run_cli(run);
         CHECK(r.status == 2);
         CHECK(r.err == "smarticles: error: --features " + json.string() +
