@@ -167,8 +167,8 @@ Found search_pair(const field::Field& field, field::Evaluator& ev, const Operand
         const field::Box& support = field.primitive_support(p);
         const double width = min_extent(support);
         if (!(width > 0.0)) continue;
-        // A step of half the surface radius of a lone primitive of this width
-        // (about a quarter of the width) along the crease.
+        // A quarter of the surface radius of a lone primitive of this width
+        // (0.23 × width): its tracer steps half that radius along the crease.
         const double scale = std::max(0.05 * width, rules.min_scale);
         const field::Box near = pair.overlap.inflated(0.5 * width);
         for (const field::Field::SkeletonSample& s :

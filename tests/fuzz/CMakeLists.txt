@@ -1,6 +1,7 @@
-# libFuzzer harnesses (clang only), built by scripts/fuzz in their own build
-# folder with -DSMARTICLES_FUZZ=ON, SMARTICLES_SANITIZE=address and the
-# libraries instrumented for coverage (-fsanitize=fuzzer-no-link).
+# libFuzzer harnesses (clang only), built with -DSMARTICLES_FUZZ=ON,
+# SMARTICLES_SANITIZE=address and the libraries instrumented for coverage
+# (-fsanitize=fuzzer-no-link): in build-asan by `scripts/setup --sanitize
+# address`, or by scripts/fuzz in a folder of its own.
 if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
   message(FATAL_ERROR "SMARTICLES_FUZZ needs clang (libFuzzer), not ${CMAKE_CXX_COMPILER_ID}")
 endif()
