@@ -156,4 +156,17 @@ void update_priorities(Blackboard& board, std::span<const VoxelKey> voxels, int 
     });
 }
 
+std::vector<VoxelKey> within_neighbourhoods(const Blackboard& board, std::span<const VoxelKey> changed, int n) {
+    std::vector<VoxelKey> near;
+    near.reserve(changed.size() * static_cast<std::size_t>((2 * n + 1) * (2 * n + 1) * (2 * n + 1)));
+    for (const VoxelKey& c : changed)
+        for (int dk = -n; dk <= n; ++dk)
+            for (int dj = -n; dj <= n; ++dj)
+                for (int di = -n; di <= n; ++di) near.push_back(c + VoxelKey{di, dj, dk});
+    std::sort(near.begin(), near.end());
+    near.erase(std::unique(near.begin(), near.end()), near.end());
+    std::erase_if(near, [&](const VoxelKey& k) { return !board.contains(k); });
+    return near;
+}
+
 }  // namespace smarticles::blackboard

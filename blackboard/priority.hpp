@@ -16,6 +16,7 @@
 
 #include <cstdint>
 #include <span>
+#include <vector>
 
 namespace smarticles::blackboard {
 
@@ -52,5 +53,12 @@ WorkloadInput workload_input(const Voxel& v);
 /// maxima of its own neighbourhood of radius n (all voxels within n in
 /// every axis). Returns nothing; the terms are stored in the voxels.
 void update_priorities(Blackboard& board, std::span<const VoxelKey> voxels, int n);
+
+/// The voxels of the board within n (in every axis) of any of `changed`,
+/// sorted: those whose terms can differ when only the `changed` voxels'
+/// inputs did (every term is a voxel's own input or a maximum over its
+/// neighbourhood), so that updating them gives what updating every voxel
+/// gives.
+std::vector<VoxelKey> within_neighbourhoods(const Blackboard& board, std::span<const VoxelKey> changed, int n);
 
 }  // namespace smarticles::blackboard

@@ -202,10 +202,7 @@ private:
                 rules.min_scale = ts_.step / 16.0;  // settings_for's finest step is ts_.step / 8
                 const PrimitiveSeeds seeds =
                     primitive_seeds(field_, model_.camera, [this]() -> field::Evaluator& { return evaluator(); }, rules);
-                for (std::size_t q = 0; q < seeds.points.size(); ++q) {
-                    tasks_.refine_around(b, seeds.points[q], std::min(voxel_, 10.0 * seeds.scales[q]), seeds.scales[q]);
-                    tasks_.add(*b, seeds.points[q], seeds.scales[q]);
-                }
+                add_small_feature_seeds(*b, seeds.points, seeds.scales);
                 spdlog::debug("manager: {} seeds from {} small primitives", seeds.points.size(), seeds.primitives);
             }
         // Creases where operands meet in less than the voxels resolve.
@@ -217,16 +214,23 @@ private:
                 rules.min_scale = ts_.step / 16.0;  // settings_for's finest step is ts_.step / 8
                 const CreaseSeeds seeds =
                     crease_seeds(field_, [this]() -> field::Evaluator& { return evaluator(); }, rules);
-                // The rough creases there follow the same small feature.
-                for (std::size_t q = 0; q < seeds.points.size(); ++q) {
-                    tasks_.refine_around(b, seeds.points[q], std::min(voxel_, 10.0 * seeds.scales[q]), seeds.scales[q]);
-                    tasks_.add(*b, seeds.points[q], seeds.scales[q]);
-                }
+                add_small_feature_seeds(*b, seeds.points, seeds.scales);
                 spdlog::debug("manager: {} crease seeds from {} operand pairs", seeds.points.size(), seeds.pairs);
             }
         explorer_ = opt_.automatic && opt_.explore ? behaviours_.find("explore") : nullptr;
         explored_.assign(keys_.size(), 0);
         for (std::size_t i = 0; i < keys_.size(); ++i) key_index_[keys_[i]] = i;
+    }
+
+    // Seeds on features smaller than the voxels, each with its feature's
+    // size; the rough candidates around each (and the points identified
+    // there later) lie on the same small feature and take its step too.
+    void add_small_feature_seeds(const BehaviourInfo& b, const std::vector<glm::dvec3>& points,
+                                 const std::vector<double>& scales) {
+        for (std::size_t q = 0; q < points.size(); ++q) {
+            tasks_.refine_around(&b, points[q], std::min(voxel_, 10.0 * scales[q]), scales[q]);
+            tasks_.add(b, points[q], scales[q]);
+        }
     }
 
     // The next batch from the task list; when no outline is left, explorers
@@ -411,19 +415,9 @@ private:
         const auto t0 = clock::now();
         // The terms are local (maxima over the neighbourhood, §3.3): only
         // the voxels with a changed one within n take new ones.
-        if (!changed_.empty()) {
-            const int n = opt_.neighbourhood;
-            std::vector<VoxelKey> near;
-            near.reserve(changed_.size() * static_cast<std::size_t>((2 * n + 1) * (2 * n + 1) * (2 * n + 1)));
-            for (const VoxelKey& c : changed_)
-                for (int dk = -n; dk <= n; ++dk)
-                    for (int dj = -n; dj <= n; ++dj)
-                        for (int di = -n; di <= n; ++di) near.push_back(c + VoxelKey{di, dj, dk});
-            std::sort(near.begin(), near.end());
-            near.erase(std::unique(near.begin(), near.end()), near.end());
-            std::erase_if(near, [&](const VoxelKey& k) { return !board_.contains(k); });
-            blackboard::update_priorities(board_, near, n);
-        }
+        if (!changed_.empty())
+            blackboard::update_priorities(board_, blackboard::within_neighbourhoods(board_, changed_, opt_.neighbourhood),
+                                          opt_.neighbourhood);
         commit_s_ += since(t0);
         progress(0.15 + 0.7 * static_cast<double>(tasks_.done()) /
                             static_cast<double>(std::max<std::size_t>(1, tasks_.size())),

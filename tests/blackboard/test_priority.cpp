@@ -140,3 +140,60 @@ TEST_CASE("update_priorities takes each voxel's maxima over its own neighbourhoo
         CHECK(keys.size() > 400);
     }
 }
+
+TEST_CASE("updating the neighbourhoods of the changed voxels gives what updating every voxel gives") {
+    // Two equal random boards, every voxel updated; then the same few
+    // voxels' inputs change on both. One board updates every voxel again,
+    // the other only within_neighbourhoods of the changed ones: every
+    // voxel's terms agree to the last bit. The voxels just outside the
+    // neighbourhoods are needed: with radius n − 1 some differ.
+    const field::Box bounds{glm::dvec3(0.0), glm::dvec3(1.0)};
+    for (const unsigned seed : {3u, 8u, 21u})
+        for (const int n : {1, 3}) {
+            CAPTURE(seed, n);
+            auto build = [&](Blackboard& board) {
+                std::mt19937 rng(seed);
+                std::uniform_int_distribution<int> coord(0, 11), corners(0, 8), count(0, 50);
+                std::uniform_real_distribution<double> angle(0.0, 3.0);
+                for (int q = 0; q < 900; ++q)
+                    board.update(VoxelKey{coord(rng), coord(rng), coord(rng)}, [&](Voxel& v) {
+                        v.corners_inside = corners(rng);
+                        v.priority.theta = angle(rng);
+                        v.tallies.samples = static_cast<std::uint64_t>(count(rng));
+                    });
+                const std::vector<VoxelKey> all = board.keys();
+                update_priorities(board, all, n);
+                // A few voxels get work done: more samples and feature points.
+                std::vector<VoxelKey> changed;
+                for (std::size_t i = 0; i < all.size(); i += all.size() / 5) {
+                    board.update(all[i], [&](Voxel& v) {
+                        v.tallies.samples += 400;
+                        v.tallies.feature_points += 3;
+                        v.priority.theta += 2.0;
+                    });
+                    changed.push_back(all[i]);
+                }
+                return changed;
+            };
+            Blackboard full(bounds, {64, 12}), local(bounds, {64, 12}), short_reach(bounds, {64, 12});
+            build(full);
+            const std::vector<VoxelKey> changed = build(local);
+            build(short_reach);
+            update_priorities(full, full.keys(), n);
+            update_priorities(local, within_neighbourhoods(local, changed, n), n);
+            update_priorities(short_reach, within_neighbourhoods(short_reach, changed, n - 1), n);
+            std::size_t same = 0, same_short = 0;
+            const std::vector<VoxelKey> keys = full.keys();
+            for (const VoxelKey& k : keys) {
+                PriorityTerms a, b, c;
+                full.read(k, [&](const Voxel& v) { a = v.priority; });
+                local.read(k, [&](const Voxel& v) { b = v.priority; });
+                short_reach.read(k, [&](const Voxel& v) { c = v.priority; });
+                same += a.phi == b.phi && a.psi == b.psi && a.sigma == b.sigma && a.psi_g == b.psi_g;
+                same_short += a.phi == c.phi && a.psi == c.psi && a.sigma == c.sigma && a.psi_g == c.psi_g;
+            }
+            CHECK(same == keys.size());
+            CHECK(same_short < keys.size());
+            CHECK(keys.size() > 500);
+        }
+}
