@@ -48,7 +48,9 @@ std::vector<OperandPair> operand_pairs(const field::Field& field, const CreaseSe
                 const field::Box& p = bounds[flat[kids[i]].tree_node];
                 const field::Box& q = bounds[flat[kids[j]].tree_node];
                 const field::Box o{glm::max(p.lo, q.lo), glm::min(p.hi, q.hi)};
-                if (o.empty() || min_extent(o) >= rules.small * rules.voxel) continue;
+                // Where both operands are wide, the crease is as wide as the
+                // voxels resolve (two balls of a union): the rough lines have it.
+                if (o.empty() || std::min(min_extent(p), min_extent(q)) >= rules.small * rules.voxel) continue;
                 const bool base_and_cut = k == NodeKind::difference && i == 0;
                 out.push_back({kids[i], kids[j], base_and_cut ? -1.0 : 1.0, base_and_cut ? 2.0 * iso : 0.0, o});
             }

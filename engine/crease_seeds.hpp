@@ -22,9 +22,9 @@ namespace smarticles::engine {
 
 struct CreaseSeedRules {
     double voxel = 1.0;
-    /// Operand pairs whose overlap is narrower than this many voxels get
+    /// Operand pairs of which one is narrower than this many voxels get
     /// seeds; the polygonisation resolves the others.
-    double small = 6.0;
+    double small = 4.0;
     double crease_angle = 0.5235987755982988;  ///< radians the surface turns across the crease, at least (30°)
     double min_scale = 0.0;            ///< the smallest feature scale given (the tracer's finest step / 2)
     double spacing = 2.0;              ///< skeleton samples about this many voxels apart (at most)
