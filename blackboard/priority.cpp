@@ -157,8 +157,14 @@ void update_priorities(Blackboard& board, std::span<const VoxelKey> voxels, int 
 }
 
 std::vector<VoxelKey> within_neighbourhoods(const Blackboard& board, std::span<const VoxelKey> changed, int n) {
+    const auto cube = static_cast<std::size_t>((2 * n + 1) * (2 * n + 1) * (2 * n + 1));
+    if (changed.size() * cube >= board.size()) {  // the cubes would cover the board: all of it
+        std::vector<VoxelKey> all = board.keys();
+        std::sort(all.begin(), all.end());
+        return all;
+    }
     std::vector<VoxelKey> near;
-    near.reserve(changed.size() * static_cast<std::size_t>((2 * n + 1) * (2 * n + 1) * (2 * n + 1)));
+    near.reserve(changed.size() * cube);
     for (const VoxelKey& c : changed)
         for (int dk = -n; dk <= n; ++dk)
             for (int dj = -n; dj <= n; ++dj)

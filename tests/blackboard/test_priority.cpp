@@ -146,16 +146,18 @@ TEST_CASE("updating the neighbourhoods of the changed voxels gives what updating
     // voxels' inputs change on both. One board updates every voxel again,
     // the other only within_neighbourhoods of the changed ones: every
     // voxel's terms agree to the last bit. The voxels just outside the
-    // neighbourhoods are needed: with radius n − 1 some differ.
+    // neighbourhoods are needed: with radius n − 1 some differ. About 880
+    // voxels: five cubes of radius 1 or 2 are fewer (the cubes are listed),
+    // five of radius 3 more (the whole board is).
     const field::Box bounds{glm::dvec3(0.0), glm::dvec3(1.0)};
     for (const unsigned seed : {3u, 8u, 21u})
         for (const int n : {1, 3}) {
             CAPTURE(seed, n);
             auto build = [&](Blackboard& board) {
                 std::mt19937 rng(seed);
-                std::uniform_int_distribution<int> coord(0, 11), corners(0, 8), count(0, 50);
+                std::uniform_int_distribution<int> coord(0, 15), corners(0, 8), count(0, 50);
                 std::uniform_real_distribution<double> angle(0.0, 3.0);
-                for (int q = 0; q < 900; ++q)
+                for (int q = 0; q < 1000; ++q)
                     board.update(VoxelKey{coord(rng), coord(rng), coord(rng)}, [&](Voxel& v) {
                         v.corners_inside = corners(rng);
                         v.priority.theta = angle(rng);
@@ -175,7 +177,7 @@ TEST_CASE("updating the neighbourhoods of the changed voxels gives what updating
                 }
                 return changed;
             };
-            Blackboard full(bounds, {64, 12}), local(bounds, {64, 12}), short_reach(bounds, {64, 12});
+            Blackboard full(bounds, {64, 16}), local(bounds, {64, 16}), short_reach(bounds, {64, 16});
             build(full);
             const std::vector<VoxelKey> changed = build(local);
             build(short_reach);
@@ -194,6 +196,6 @@ TEST_CASE("updating the neighbourhoods of the changed voxels gives what updating
             }
             CHECK(same == keys.size());
             CHECK(same_short < keys.size());
-            CHECK(keys.size() > 500);
+            CHECK(keys.size() > 800);
         }
 }
