@@ -1,5 +1,7 @@
 #include "engine/crease_seeds.hpp"
 
+#include "engine/primitive_seeds.hpp"
+
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
@@ -56,29 +58,6 @@ std::vector<OperandPair> operand_pairs(const field::Field& field, const CreaseSe
             }
     }
     return out;
-}
-
-// The first crossing of iso by one tape's field along x + t·u, t in (0, reach].
-std::optional<glm::dvec3> crossing(field::Evaluator& ev, const field::Tape& tape, const glm::dvec3& x,
-                                   const glm::dvec3& u, double reach, int steps) {
-    const double iso = ev.field().iso();
-    const bool inside = ev.sample(tape, x).value >= iso;
-    double lo = 0.0, hi = -1.0;
-    for (int k = 1; k <= 4; ++k) {
-        const double t = 0.25 * reach * k;
-        if ((ev.sample(tape, x + t * u).value >= iso) != inside) {
-            hi = t;
-            break;
-        }
-        lo = t;
-    }
-    if (hi < 0.0) return std::nullopt;
-    for (int k = 0; k < steps; ++k) {
-        const double mid = 0.5 * (lo + hi);
-        if ((ev.sample(tape, x + mid * u).value >= iso) == inside) lo = mid;
-        else hi = mid;
-    }
-    return x + (0.5 * (lo + hi)) * u;
 }
 
 // Least-norm Newton step for two equations F1 = F2 = 0 with gradients g1,
@@ -176,8 +155,9 @@ Found search_pair(const field::Field& field, field::Evaluator& ev, const Operand
         for (const field::Field::SkeletonSample& s :
              field.skeleton_samples(p, std::min(rules.spacing * rules.voxel, width), rules.per_primitive)) {
             if (!near.contains(s.position)) continue;
+            const bool inside = ev.sample(*operand, s.position).value >= ev.field().iso();
             for (const glm::dvec3& u : kDirs) {
-                const auto q = crossing(ev, *operand, s.position, u, width, rules.bisection_steps);
+                const auto q = first_crossing(ev, operand, s.position, u, width, inside, rules.bisection_steps);
                 if (!q) continue;
                 const auto x = pull_onto_tie(ev, ta, tb, pair, *q, 0.25 * width, tolerance, rules.newton_steps);
                 if (!x || !near.contains(*x)) continue;

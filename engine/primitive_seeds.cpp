@@ -9,19 +9,14 @@
 
 namespace smarticles::engine {
 
-namespace {
-
-// The first crossing of iso along x + t·u, t in (0, reach], bracketed by
-// steps of a quarter of the reach and narrowed by bisection; nullopt when
-// the field stays on one side.
-std::optional<glm::dvec3> crossing(field::Evaluator& ev, const glm::dvec3& x, const glm::dvec3& u, double reach,
-                                   double at_x, int steps) {
+std::optional<glm::dvec3> first_crossing(field::Evaluator& ev, const field::Tape* tape, const glm::dvec3& x,
+                                         const glm::dvec3& u, double reach, bool inside, int steps) {
     const double iso = ev.field().iso();
-    const bool inside = at_x >= iso;
+    auto is_inside = [&](const glm::dvec3& p) { return (tape ? ev.sample(*tape, p).value : ev.value(p)) >= iso; };
     double lo = 0.0, hi = -1.0;
     for (int k = 1; k <= 4; ++k) {
         const double t = 0.25 * reach * k;
-        if ((ev.value(x + t * u) >= iso) != inside) {
+        if (is_inside(x + t * u) != inside) {
             hi = t;
             break;
         }
@@ -30,13 +25,11 @@ std::optional<glm::dvec3> crossing(field::Evaluator& ev, const glm::dvec3& x, co
     if (hi < 0.0) return std::nullopt;
     for (int k = 0; k < steps; ++k) {
         const double mid = 0.5 * (lo + hi);
-        if ((ev.value(x + mid * u) >= iso) == inside) lo = mid;
+        if (is_inside(x + mid * u) == inside) lo = mid;
         else hi = mid;
     }
     return x + (0.5 * (lo + hi)) * u;
 }
-
-}  // namespace
 
 PrimitiveSeeds primitive_seeds(const field::Field& field, const field::Camera& camera,
                                const std::function<field::Evaluator&()>& evaluator, const PrimitiveSeedRules& rules) {
@@ -68,9 +61,10 @@ PrimitiveSeeds primitive_seeds(const field::Field& field, const field::Camera& c
                 agents::tangent_basis(v, a, b);
                 dirs = {a, -a, b, -b};
             }
-            const double at_s = ev.value(s.position);
+            const bool inside = ev.value(s.position) >= ev.field().iso();
             for (const glm::dvec3& u : dirs)
-                if (auto q = crossing(ev, s.position, u, reach, at_s, rules.bisection_steps)) found[i].push_back(*q);
+                if (auto q = first_crossing(ev, nullptr, s.position, u, reach, inside, rules.bisection_steps))
+                    found[i].push_back(*q);
         }
     });
     PrimitiveSeeds out;

@@ -11,6 +11,7 @@
 #include "field/model.hpp"
 
 #include <functional>
+#include <optional>
 #include <vector>
 
 namespace smarticles::engine {
@@ -34,6 +35,13 @@ struct PrimitiveSeeds {
     std::vector<double> scales;
     std::size_t primitives = 0;      ///< primitives that were small enough
 };
+
+/// @brief The first crossing of iso along x + t·u, t in (0, reach], by the
+/// field of `tape` (the whole tree's where it is null): bracketed by steps
+/// of a quarter of the reach, from x on the side `inside` says, and narrowed
+/// by `steps` bisections; nullopt when the field stays on that side.
+std::optional<glm::dvec3> first_crossing(field::Evaluator& ev, const field::Tape* tape, const glm::dvec3& x,
+                                         const glm::dvec3& u, double reach, bool inside, int steps);
 
 /// Seeds on the surface around every small primitive's skeleton, in
 /// primitive order whatever the threads; `evaluator` gives each thread its own.
