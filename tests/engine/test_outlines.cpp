@@ -56,6 +56,13 @@ double distance_to_segments(const glm::dvec3& p, const engine::RunResult& r, Fea
     return best;
 }
 
+/// The fraction of `truth` within eps of the run's traced lines of a kind.
+double coverage(const std::vector<glm::dvec3>& truth, const engine::RunResult& run, FeatureKind kind, double eps) {
+    std::size_t covered = 0;
+    for (const glm::dvec3& p : truth) covered += distance_to_segments(p, run, kind) <= eps;
+    return static_cast<double>(covered) / static_cast<double>(truth.size());
+}
+
 std::uint64_t traced_line_points(const engine::RunResult& r) {
     std::uint64_t n = 0;
     for (const engine::OutputLine& l : r.lines)
@@ -140,16 +147,12 @@ TEST_CASE("primitives thinner than a voxel are found from their skeletons") {
             truth.push_back(p - r * side);
         }
     }
-    auto coverage = [&](const engine::RunResult& run) {
-        std::size_t covered = 0;
-        for (const glm::dvec3& p : truth) covered += distance_to_segments(p, run, FeatureKind::silhouette) <= eps;
-        return static_cast<double>(covered) / static_cast<double>(truth.size());
-    };
     const engine::RunResult with = engine::run(m, f);
     engine::EngineOptions off;
     off.primitive_seeds = false;
     const engine::RunResult without = engine::run(m, f, off);
-    const double cov_with = coverage(with), cov_without = coverage(without);
+    const double cov_with = coverage(truth, with, FeatureKind::silhouette, eps),
+                 cov_without = coverage(truth, without, FeatureKind::silhouette, eps);
     CAPTURE(cov_with, cov_without, eps, with.stats.voxels);
     CHECK(cov_with >= 0.95);
     CHECK(cov_without <= 0.5);
@@ -265,16 +268,12 @@ TEST_CASE("creases narrower than a voxel are found where a difference's or a uni
                 truth.push_back(c.centre + c.radius * (std::cos(phi) * t1 + std::sin(phi) * t2));
             }
         }
-        auto coverage = [&](const engine::RunResult& run) {
-            std::size_t covered = 0;
-            for (const glm::dvec3& p : truth) covered += distance_to_segments(p, run, FeatureKind::crease) <= eps;
-            return static_cast<double>(covered) / static_cast<double>(truth.size());
-        };
         const engine::RunResult with = engine::run(m, f);
         engine::EngineOptions off;
         off.crease_seeds = false;
         const engine::RunResult without = engine::run(m, f, off);
-        const double cov_with = coverage(with), cov_without = coverage(without);
+        const double cov_with = coverage(truth, with, FeatureKind::crease, eps),
+                     cov_without = coverage(truth, without, FeatureKind::crease, eps);
         CAPTURE(cov_with, cov_without, eps, with.stats.voxels);
         CHECK(cov_with >= 0.95);
         CHECK(cov_without <= 0.5);
@@ -372,16 +371,14 @@ TEST_CASE("a torus whose tube is fatter than half its ring has its two H = 0 cir
                 const double phi = 2.0 * std::numbers::pi * i / 200.0;
                 truth.push_back({rho * std::cos(phi), rho * std::sin(phi), z});
             }
-        std::size_t covered = 0;
-        for (const glm::dvec3& p : truth) covered += distance_to_segments(p, run, FeatureKind::curvature) <= eps;
+        const double covered = coverage(truth, run, FeatureKind::curvature, eps);
         const std::vector<glm::dvec3> traced = traced_points(run, FeatureKind::curvature);
         std::size_t precise = 0;
         for (const glm::dvec3& p : traced)
             precise += std::abs(std::hypot(p.x, p.y) - rho) <= eps && std::abs(std::abs(p.z) - h) <= eps;
-        const double coverage = static_cast<double>(covered) / truth.size();
         const double precision = traced.empty() ? 0.0 : static_cast<double>(precise) / traced.size();
-        CAPTURE(coverage, precision, traced.size());
-        CHECK(coverage >= 0.97);
+        CAPTURE(covered, precision, traced.size());
+        CHECK(covered >= 0.97);
         CHECK(precision >= 0.97);
     }
 }
