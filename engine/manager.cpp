@@ -44,6 +44,7 @@ struct TaskResult {
     agents::TraceOutcome outcome;
     std::vector<VoxelKey> touched;
     std::uint64_t steps = 0;
+    std::uint64_t evals = 0;  ///< field evaluations of the task
     std::array<std::uint64_t, agents::kActions> actions{};
 };
 
@@ -317,7 +318,9 @@ private:
         }
         agents::Team team(t.members);
         TaskResult out;
+        const std::uint64_t evals0 = ev.evaluations();
         out.outcome = agents::run_team(team, *behaviour, t.seed);
+        out.evals = ev.evaluations() - evals0;
         for (const agents::Smarticle* s : t.members) {
             out.steps += s->steps();
             out.touched.insert(out.touched.end(), s->log().touched.begin(), s->log().touched.end());
@@ -376,9 +379,9 @@ private:
             if (opt_.on_line && !opt_.on_line(part)) stop_for("stopped");
             lines_.push_back(std::move(part));
         }
-        spdlog::debug("manager: task {} {} from ({:.3f}, {:.3f}, {:.3f}), phi {:.3f}, step {:.3g}: {} points ({} kept), {}{} / {}",
+        spdlog::debug("manager: task {} {} from ({:.3f}, {:.3f}, {:.3f}), phi {:.3f}, step {:.3g}: {} points ({} kept), {} evaluations, {}{} / {}",
                       t.number, t.behaviour->name, t.seed.x, t.seed.y, t.seed.z, t.priority, t.settings->step,
-                      r.outcome.points.size(), kept, r.outcome.closed ? "closed, " : "",
+                      r.outcome.points.size(), kept, r.evals, r.outcome.closed ? "closed, " : "",
                       agents::to_string(r.outcome.forward), agents::to_string(r.outcome.backward));
     }
 

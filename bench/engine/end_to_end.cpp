@@ -2,7 +2,8 @@
 // clusters of 12, 40, 150 and 500 spheres and on the pear: wall time, field
 // evaluations, smarticle steps per second, and thread scaling 1..N with the
 // parallel efficiency T1 / (N · TN). Each configuration runs `--repeat`
-// times (default 3) and the fastest run counts.
+// times (default 3) and the fastest run counts. At the most threads, the
+// evaluations of each stage and the points traced and kept are printed too.
 //
 //   bench_engine [--threads N] [--repeat K] [--csv out.csv]
 
@@ -85,6 +86,16 @@ int main(int argc, char** argv) {
                         static_cast<unsigned long long>(best.stats.steps), best.stats.steps / wall, traced, eff);
             if (out) out << c.name << ',' << threads << ',' << wall << ',' << best.stats.field_evals << ','
                          << best.stats.steps << ',' << best.stats.steps / wall << ',' << traced << ',' << eff << '\n';
+            if (threads == max_threads) {
+                // Where the evaluations went, and the tracing's waste.
+                std::printf("%-11s stages:", "");
+                for (std::size_t s = 0; s < engine::kRunStages; ++s)
+                    std::printf(" %s %llu", std::string(engine::to_string(static_cast<engine::RunStage>(s))).c_str(),
+                                static_cast<unsigned long long>(best.stats.stages[s].field_evals));
+                std::printf("; points traced %llu, kept %llu\n",
+                            static_cast<unsigned long long>(best.stats.points_traced),
+                            static_cast<unsigned long long>(best.stats.points_kept));
+            }
             if (threads * 2 > max_threads && threads != max_threads) threads = max_threads / 2;  // end on max
         }
     }
