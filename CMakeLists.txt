@@ -14,8 +14,8 @@ option(SMARTICLES_BUILD_TESTS "Build the Catch2 test suite" ON)
 option(SMARTICLES_BUILD_BENCH "Build the Google Benchmark suites" ON)
 option(SMARTICLES_BUILD_EXAMPLES "Build the embedding examples" ON)
 set(SMARTICLES_SANITIZE "" CACHE STRING "Sanitizer build: empty, 'address' (ASan+UBSan) or 'thread' (TSan)")
-# Extra configuration string for rtcNewDevice, e.g. "threads=1" for the TSan
-# build, where Embree (not instrumented) must not build scenes on many threads.
+# Extra configuration string for rtcNewDevice (e.g. "verbose=1"). Not
+# "threads=N": Embree then limits the whole process's oneTBB to N threads.
 set(SMARTICLES_EMBREE_DEVICE_CONFIG "" CACHE STRING "Embree device configuration string")
 set(SMARTICLES_TEST_ENV "" CACHE STRING "ctest ENVIRONMENT entries (a ;-list) for every test")
 

@@ -34,8 +34,8 @@ class PrimitiveBvh;
 
 /// Options for compiling a field.
 struct FieldOptions {
-    /// Passed to rtcNewDevice; empty for Embree's defaults. The TSan build
-    /// sets "threads=1" (Embree is not instrumented).
+    /// Passed to rtcNewDevice; empty for Embree's defaults. "threads=N"
+    /// would limit the whole process's oneTBB to N threads.
     std::string embree_config;
     /// Edge of the cells of the evaluators' per-region candidate caches; 0
     /// picks half the median primitive radius.

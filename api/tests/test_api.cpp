@@ -327,8 +327,7 @@ TEST_CASE("Model::run") {
         RunOptions shared;
         shared.arena = &arena;
         const Result r2 = model.run(shared);
-        // What the process allows: Embree's device caps oneTBB's threads in
-        // the ThreadSanitizer build (threads=1).
+        // What the process allows (a host's global_control may cap it).
         const int allowed = static_cast<int>(
             tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism));
         CHECK(r2.stats.threads == std::min({2, tbb::this_task_arena::max_concurrency(), allowed}));

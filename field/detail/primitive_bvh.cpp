@@ -2,6 +2,7 @@
 
 #include <embree3/rtcore.h>
 #include <spdlog/spdlog.h>
+#include <tbb/task_arena.h>
 
 #include <cmath>
 #include <limits>
@@ -122,7 +123,13 @@ PrimitiveBvh::PrimitiveBvh(std::vector<Box> bounds, const std::string& device_co
         rtcCommitGeometry(geom);
         rtcAttachGeometry(scene_, geom);
         rtcReleaseGeometry(geom);
-        rtcCommitScene(scene_);
+        // On the calling thread alone: no worker of the caller's arenas runs
+        // a piece of the build. Embree is not instrumented, so the parts of
+        // oneTBB inlined into it (the build's wait) would hide from
+        // ThreadSanitizer how the caller waits for those workers; and the
+        // build of a few thousand boxes takes a millisecond anyway.
+        tbb::task_arena alone(1, 1);
+        alone.execute([&] { rtcCommitScene(scene_); });
         check(device_, "building the primitive BVH");
     } catch (...) {
         if (scene_) rtcReleaseScene(scene_);

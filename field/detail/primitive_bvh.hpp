@@ -8,9 +8,10 @@
 // configuration (Embree's advice: one device per application; creating a
 // device reconfigures Embree's process-wide tasking state), reference
 // counted; creating and releasing devices and scenes and committing scenes
-// (the BVH build, which runs on oneTBB) happen under one process-wide mutex.
-// Embree's own locks are invisible to ThreadSanitizer, and its device set-up
-// touches global state; the mutex orders all of it. Queries take no lock.
+// (the BVH build) happen under one process-wide mutex. The build runs on the
+// calling thread alone, in an arena of its own. Embree's own locks are
+// invisible to ThreadSanitizer, and its device set-up touches global state;
+// the mutex orders all of it. Queries take no lock.
 
 #include "field/box.hpp"
 
@@ -27,7 +28,7 @@ namespace smarticles::field::detail {
 class PrimitiveBvh {
 public:
     /// @param bounds world-space support of each primitive
-    /// @param device_config string for rtcNewDevice (e.g. "threads=1")
+    /// @param device_config string for rtcNewDevice (e.g. "verbose=1"; empty: Embree's defaults)
     /// @throw std::runtime_error when Embree reports an error at set-up
     PrimitiveBvh(std::vector<Box> bounds, const std::string& device_config);
     ~PrimitiveBvh();
