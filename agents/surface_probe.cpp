@@ -124,7 +124,11 @@ std::optional<Discontinuity> find_discontinuity(field::Evaluator& ev, const Surf
                                      : x->position + ((half - la) / lb) * (b.position - x->position);
                 }
             }
-        const SurfacePoint m = correct_to_surface(ev, mid, surface_steps);
+        // Which part the midpoint is on is all a step needs: it is corrected
+        // to within a thousandth of the bracket (the point found at the end
+        // is corrected fully).
+        const double tolerance = std::max(1e-12, 1e-3 * before * glm::length(a.gradient));
+        const SurfacePoint m = correct_to_surface(ev, mid, surface_steps, tolerance);
         (resembles(m.gradient, a.gradient, b.gradient) ? a : b) = m;
         // Over a smooth part the bracket's angle shrinks with it; once below
         // the confirmation angle no discontinuity can be inside.
