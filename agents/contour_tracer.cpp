@@ -24,6 +24,17 @@ bool ContourTracer::curved(field::Evaluator& ev, const SurfacePoint& p, const gl
     return (h1 < 0.0) != (h2 < 0.0) && std::min(std::abs(h1), std::abs(h2)) >= e;
 }
 
+ContourTracer::Contour ContourTracer::contour(field::Evaluator& ev, const glm::dvec3& x) const {
+    const field::Curvature c = ev.curvature(x);
+    Contour out;
+    out.point = {x, c.value, c.gradient};
+    // h = ∇f·w, w = x − eye (or the viewing direction): zero where n·V is.
+    const glm::dvec3 w = camera_.orthographic ? camera_.view_vector(x) : x - camera_.eye;
+    out.h = glm::dot(c.gradient, w);
+    out.h_gradient = c.hessian * w + (camera_.orthographic ? glm::dvec3(0.0) : c.gradient);
+    return out;
+}
+
 glm::dvec3 ContourTracer::predictor(field::Evaluator& ev, const SurfacePoint& p, const glm::dvec3& previous) const {
     glm::dvec3 d;
     if (set_ == ZeroSet::silhouette) {
@@ -45,7 +56,33 @@ glm::dvec3 ContourTracer::predictor(field::Evaluator& ev, const SurfacePoint& p,
     return d;
 }
 
-std::optional<SurfacePoint> ContourTracer::snap(field::Evaluator& ev, const glm::dvec3& x, glm::dvec3 dir) const {
+std::optional<SurfacePoint> ContourTracer::snap_silhouette(field::Evaluator& ev, glm::dvec3 x, glm::dvec3* tangent) const {
+    const double iso = ev.field().iso();
+    for (int it = 0; it <= s_.corrector_steps + s_.surface_steps; ++it) {
+        const Contour c = contour(ev, x);
+        const glm::dvec3 &g1 = c.point.gradient, &g2 = c.h_gradient;
+        const double r1 = c.point.value - iso, r2 = c.h;
+        const double aa = glm::dot(g1, g1), ab = glm::dot(g1, g2), bb = glm::dot(g2, g2);
+        const double det = aa * bb - ab * ab;
+        // The two normals parallel: the silhouette is not a regular curve
+        // here (or the gradient vanishes).
+        if (!(det > 1e-12 * aa * bb)) return std::nullopt;
+        if (std::abs(r1) < 1e-12 && std::abs(scalar(ev, c.point)) < s_.zero_tolerance) {
+            if (tangent) *tangent = unit_or_zero(glm::cross(g1, g2));
+            return c.point;
+        }
+        // The least step onto both linearised equations.
+        glm::dvec3 step = -(((bb * r1 - ab * r2) / det) * g1 + ((aa * r2 - ab * r1) / det) * g2);
+        const double length = glm::length(step);
+        if (length > s_.step) step *= s_.step / length;
+        x += step;
+    }
+    return std::nullopt;
+}
+
+std::optional<SurfacePoint> ContourTracer::snap(field::Evaluator& ev, const glm::dvec3& x, glm::dvec3 dir,
+                                                glm::dvec3* tangent) const {
+    if (set_ == ZeroSet::silhouette) return snap_silhouette(ev, x, tangent);
     SurfacePoint q = correct_to_surface(ev, x, s_.surface_steps);
     if (glm::dot(dir, dir) == 0.0) dir = predictor(ev, q, glm::dvec3(0.0));
     double s = scalar(ev, q);
@@ -80,32 +117,40 @@ public:
 
     std::optional<SurfacePoint> begin(Team& team, const glm::dvec3& seed) override {
         field::Evaluator& ev = team.evaluator();
-        const auto s0 = t_.snap(ev, seed, glm::dvec3(0.0));
+        glm::dvec3 tangent(0.0);
+        const auto s0 = t_.snap(ev, seed, glm::dvec3(0.0), &tangent);
         if (!s0) return std::nullopt;
         if (!t_.curved(ev, *s0, t_.predictor(ev, *s0, glm::dvec3(0.0)), 1.0))
             return std::nullopt;  // H = 0 on a flat part, not a sign change
         team[0].start(*s0);
         start_ = p_ = *s0;
-        d0_ = dir_ = t_.predictor(ev, *s0, glm::dvec3(0.0));
+        start_tangent_ = tangent_ = tangent;
+        d0_ = dir_ = direction(ev, glm::dvec3(0.0));
         return s0;
     }
     void turn(Team& team) override {
         team[0].jump(start_);
         p_ = start_;
+        tangent_ = start_tangent_;
         dir_ = -d0_;
     }
     Proposal propose(Team& team, std::size_t) override {
         field::Evaluator& ev = team.evaluator();
-        const glm::dvec3 d = t_.predictor(ev, p_, dir_);
+        const glm::dvec3 d = direction(ev, dir_);
         d_ = d;
         Proposal prop;
         // The step halves where the surface turns fast (smooth but with a
         // wide angle between the two gradients) or the correctors fail.
         for (double step = s_.step, tries = 0; tries < 4; step *= 0.5, ++tries) {
             std::optional<SurfacePoint> q;
-            if (glm::dot(d, d) > 0.0) q = t_.snap(ev, p_.position + step * d, d);
-            // A corrector that jumped far (to another part of the surface) lost the feature.
-            prop.converged = q && glm::length(q->position - p_.position) <= 3.0 * step;
+            if (glm::dot(d, d) > 0.0) q = t_.snap(ev, p_.position + step * d, d, &next_tangent_);
+            // A corrector that jumped far (to another part of the surface) lost
+            // the feature; a silhouette's Newton, from a prediction along the
+            // exact tangent, moves less than the step unless it went to
+            // another branch.
+            const glm::dvec3 predicted = p_.position + step * d;
+            prop.converged = q && glm::length(q->position - p_.position) <= 3.0 * step &&
+                             (t_.set() != ZeroSet::silhouette || glm::length(q->position - predicted) <= step);
             prop.crease = false;
             if (!prop.converged) continue;
             prop.point = *q;
@@ -129,13 +174,22 @@ public:
         const SurfacePoint& q = props[0].point;
         dir_ = t_.set() == ZeroSet::silhouette ? d_ : unit_or_zero(q.position - p_.position);
         p_ = q;
+        tangent_ = next_tangent_;
     }
 
 private:
+    // Where the next step goes: a silhouette's exact tangent at p_ (from
+    // its last snap), else the predictor's direction; oriented like `previous`.
+    glm::dvec3 direction(field::Evaluator& ev, const glm::dvec3& previous) const {
+        if (glm::dot(tangent_, tangent_) == 0.0) return t_.predictor(ev, p_, previous);
+        return glm::dot(tangent_, previous) < 0.0 ? -tangent_ : tangent_;
+    }
+
     const ContourTracer t_;
     const TraceSettings& s_;
     SurfacePoint start_, p_;
     glm::dvec3 d0_{0.0}, dir_{0.0}, d_{0.0};
+    glm::dvec3 start_tangent_{0.0}, tangent_{0.0}, next_tangent_{0.0};  // silhouettes' exact tangents
 };
 
 }  // namespace

@@ -34,8 +34,10 @@ public:
     double scalar(field::Evaluator& ev, const SurfacePoint& p) const;
 
     /// Moves p onto the surface and the zero set (`dir`: the feature's
-    /// direction, or zero to take the predictor's).
-    std::optional<SurfacePoint> snap(field::Evaluator& ev, const glm::dvec3& p, glm::dvec3 dir) const;
+    /// direction, or zero to take the predictor's). A silhouette also gives
+    /// its exact tangent there, if asked.
+    std::optional<SurfacePoint> snap(field::Evaluator& ev, const glm::dvec3& p, glm::dvec3 dir,
+                                     glm::dvec3* tangent = nullptr) const;
 
     /// Whether a point of a curvature line (running along `along`) lies on a
     /// real sign change of H: half a step to either side across it, H has
@@ -54,6 +56,21 @@ public:
     std::unique_ptr<Behaviour> behaviour() const;
 
 private:
+    /// The silhouette's two equations at x, f = iso and h = ∇f·w = 0 (w the
+    /// vector from the eye to x, or the viewing direction of an orthographic
+    /// camera; h is zero where n·V is), with their gradients ∇f and
+    /// ∇h = H w (+ ∇f for a perspective camera), from the closed-form
+    /// Hessian: one evaluation.
+    struct Contour {
+        SurfacePoint point;
+        double h = 0.0;
+        glm::dvec3 h_gradient{0.0};
+    };
+    Contour contour(field::Evaluator& ev, const glm::dvec3& x) const;
+    /// Newton's method on both equations at once (the least step onto both
+    /// linearisations, at most a step long): quadratic, one evaluation per
+    /// iteration. The tangent is ∇f × ∇h.
+    std::optional<SurfacePoint> snap_silhouette(field::Evaluator& ev, glm::dvec3 x, glm::dvec3* tangent) const;
 
     ZeroSet set_;
     const field::Camera& camera_;

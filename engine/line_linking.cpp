@@ -66,7 +66,8 @@ std::vector<FeatureLine> new_parts(const agents::TraceOutcome& o, FeatureKind ki
 // Joins open traced lines of one kind whose ends are close (§2.4.1: "link
 // the endpoints from any two silhouette chains that are within a certain
 // distance"), and closes lines whose own ends meet. Two ends are linked
-// when each line heads for the other end (within 60°), nearest pairs first,
+// when each line heads for the other end (within 60°; within 25° when the
+// gap is more than one and a half steps of the lines), nearest pairs first,
 // each end at most once: at a junction an end takes the line it continues,
 // not whichever came first.
 void link_end_points(std::vector<FeatureLine>& lines, double radius) {
@@ -80,6 +81,16 @@ void link_end_points(std::vector<FeatureLine>& lines, double radius) {
         const auto& p = lines[e.line].points;
         return e.back ? p.back() : p.front();
     };
+    // Each line's step (its longest: steps shorten where a line turns): a
+    // pair is linked within three steps of the coarser line (and `radius`),
+    // so that the lines of small features are not joined across gaps wider
+    // than the features; beyond one and a half steps both lines must head
+    // straight for the other end.
+    std::vector<double> spacing(n, 0.0);
+    for (std::size_t i = 0; i < n; ++i) {
+        const auto& p = lines[i].points;
+        for (std::size_t k = 1; k < p.size(); ++k) spacing[i] = std::max(spacing[i], glm::length(p[k] - p[k - 1]));
+    }
     auto outward = [&](const End& e) {
         const auto& p = lines[e.line].points;
         return e.back ? agents::unit_or_zero(p[p.size() - 1] - p[p.size() - 2]) : agents::unit_or_zero(p[0] - p[1]);
@@ -100,6 +111,7 @@ void link_end_points(std::vector<FeatureLine>& lines, double radius) {
     };
     std::vector<Pair> pairs;
     constexpr double kCos60 = 0.5;
+    constexpr double kCos25 = 0.90630778703665;
     for (std::size_t e = 0; e < ends.size(); ++e)
         for (int dk = -1; dk <= 1; ++dk)
             for (int dj = -1; dj <= 1; ++dj)
@@ -113,14 +125,17 @@ void link_end_points(std::vector<FeatureLine>& lines, double radius) {
                         if (x.line == y.line && lines[x.line].points.size() <= 3) continue;
                         const glm::dvec3 v = point(y) - point(x);
                         const double d = glm::length(v);
-                        if (d > radius) continue;
+                        const double step = std::max(spacing[x.line], spacing[y.line]);
+                        const double reach = std::min(radius, 3.0 * step);
+                        if (d > reach) continue;
+                        const double cos_heading = d <= 1.5 * step ? kCos60 : kCos25;
                         // Heading for each other; or overlapping by up to a
                         // third of the radius while running on opposite ways
                         // (two stretches of one line that met a little late).
-                        const bool heads = d <= 1e-3 * radius ||
-                                           (glm::dot(outward(x), v) >= kCos60 * d &&
-                                            glm::dot(outward(y), -v) >= kCos60 * d) ||
-                                           (d <= radius / 3.0 && glm::dot(outward(x), outward(y)) <= -kCos60);
+                        const bool heads = d <= 1e-3 * reach ||
+                                           (glm::dot(outward(x), v) >= cos_heading * d &&
+                                            glm::dot(outward(y), -v) >= cos_heading * d) ||
+                                           (d <= reach / 3.0 && glm::dot(outward(x), outward(y)) <= -kCos60);
                         if (heads) pairs.push_back({d, static_cast<std::uint32_t>(e), f});
                     }
                 }

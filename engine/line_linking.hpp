@@ -17,8 +17,10 @@ namespace smarticles::engine {
 std::vector<blackboard::FeatureLine> new_parts(const agents::TraceOutcome& outcome, blackboard::FeatureKind kind,
                                                const agents::TracedIndex& traced, double radius);
 
-/// Joins open lines of one kind whose ends are within `radius` and head for
-/// each other, nearest pairs first, and closes lines whose own ends meet.
+/// Joins open lines of one kind whose ends are within `radius`, and within
+/// three steps (longest point spacings) of the coarser of the two lines, and
+/// head for each other (within 60°, or 25° beyond one and a half steps),
+/// nearest pairs first, and closes lines whose own ends meet.
 void link_end_points(std::vector<blackboard::FeatureLine>& lines, double radius);
 
 /// The key of the grid cell `cell` wide that holds p, offset by (di, dj, dk).

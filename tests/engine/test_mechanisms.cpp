@@ -75,6 +75,25 @@ TEST_CASE("link_end_points joins lines whose ends meet and head for each other")
         engine::link_end_points(lines, 0.1);
         CHECK(lines.size() == 6);
     }
+    SECTION("the gap a join may span is three steps of the coarser line, beyond one and a half heading straight") {
+        auto run = [](double step, double gap, double turn_deg) {
+            // Two lines of `step` along x, the second `gap` beyond the
+            // first's end and turned by `turn_deg` about it.
+            const double t = turn_deg * M_PI / 180.0;
+            const glm::dvec3 dir(std::cos(t), std::sin(t), 0.0);
+            const glm::dvec3 start = glm::dvec3(2.0 * step, 0.0, 0.0) + gap * dir;
+            std::vector<FeatureLine> lines{line({{0, 0, 0}, {step, 0, 0}, {2.0 * step, 0, 0}}),
+                                           line({start, start + step * dir, start + 2.0 * step * dir})};
+            engine::link_end_points(lines, 1.0);  // the radius allows every gap here
+            return lines.size();
+        };
+        CHECK(run(0.01, 0.025, 0.0) == 1);  // 2.5 steps, straight on
+        CHECK(run(0.01, 0.025, 20.0) == 1); // ... or 20° off
+        CHECK(run(0.01, 0.035, 0.0) == 2);  // 3.5 steps: the features are smaller than the gap
+        CHECK(run(0.1, 0.25, 0.0) == 1);    // the same gap between coarser lines
+        CHECK(run(0.01, 0.012, 30.0) == 1); // within 1.5 steps an end may head 60° off the gap
+        CHECK(run(0.01, 0.025, 30.0) == 2); // beyond, within 25°
+    }
 }
 
 TEST_CASE("choose_batch skips candidates a committed line covers and keeps one task per neighbourhood") {

@@ -1,0 +1,123 @@
+// The silhouette tracer against a torus's contour generator, computed
+// directly from the torus's parametrisation: seen from above and to the
+// side, the generator's inner branch (on the saddle-shaped inside of the
+// ring) turns along the viewing direction at two points, the cusps of the
+// drawn outline. There eq 2.21's predictor (perpendicular to the view) is
+// perpendicular to the line; the tracer steps along the exact tangent
+// ∇f × ∇h of the line f = iso, h = ∇f·(x − eye) = 0 and corrects with
+// Newton's method on both equations, one closed-form Hessian per iteration.
+
+#include "agents/contour_tracer.hpp"
+#include "tests/util/trace_settings.hpp"
+#include "tests/util/tree_builder.hpp"
+
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+using namespace smarticles;
+using agents::SurfacePoint;
+
+namespace {
+
+constexpr double kRing = 1.0;
+const double kTube = std::sqrt(1.0 - std::cbrt(0.5)) * 0.9;  // the iso-surface of a circle primitive of radius 0.9
+const glm::dvec3 kEye(0.0, 3.0, 2.0);
+
+glm::dvec3 torus(double u, double v) {
+    return {(kRing + kTube * std::cos(v)) * std::cos(u), (kRing + kTube * std::cos(v)) * std::sin(u), kTube * std::sin(v)};
+}
+glm::dvec3 torus_normal(double u, double v) {
+    return {std::cos(v) * std::cos(u), std::cos(v) * std::sin(u), std::sin(v)};
+}
+double facing(double u, double v) { return glm::dot(torus_normal(u, v), torus(u, v) - kEye); }
+
+/// The contour generator's inner branch (cos v < 0): on each of `n`
+/// meridians, the root of n·(p − eye) found by scanning v and bisecting.
+std::vector<glm::dvec3> inner_branch(int n) {
+    std::vector<glm::dvec3> out;
+    constexpr int kScan = 720;
+    for (int i = 0; i < n; ++i) {
+        const double u = 2.0 * std::numbers::pi * i / n;
+        for (int k = 0; k < kScan; ++k) {
+            double a = 2.0 * std::numbers::pi * k / kScan, b = 2.0 * std::numbers::pi * (k + 1) / kScan;
+            if ((facing(u, a) < 0.0) == (facing(u, b) < 0.0)) continue;
+            for (int it = 0; it < 60; ++it) {
+                const double m = 0.5 * (a + b);
+                ((facing(u, a) < 0.0) == (facing(u, m) < 0.0) ? a : b) = m;
+            }
+            if (std::cos(a) < 0.0) out.push_back(torus(u, 0.5 * (a + b)));
+        }
+    }
+    return out;
+}
+
+double polyline_distance(const std::vector<SurfacePoint>& line, bool closed, const glm::dvec3& p) {
+    double best = 1e300;
+    const std::size_t n = line.size();
+    for (std::size_t i = 0; i + 1 < n + (closed ? 1 : 0); ++i) {
+        const glm::dvec3 a = line[i].position, b = line[(i + 1) % n].position;
+        const double t = std::clamp(glm::dot(p - a, b - a) / glm::dot(b - a, b - a), 0.0, 1.0);
+        best = std::min(best, glm::length(p - (a + t * (b - a))));
+    }
+    return best;
+}
+
+}  // namespace
+
+TEST_CASE("the silhouette tracer follows a torus's contour generator through its cusps") {
+    test::TreeBuilder b;
+    b.circle({0, 0, 0}, {0, 0, 1}, kRing, 0.9);
+    field::Model m = b.model();
+    m.camera.eye = kEye;
+    m.camera.target = {0, 0, 0};
+    const field::Field f(m);
+    const std::vector<glm::dvec3> truth = inner_branch(400);
+    REQUIRE(truth.size() == 400);  // one root on each meridian's inner half
+    // The branch turns along the viewing direction somewhere: a cusp.
+    double least = 1.0;
+    for (std::size_t i = 0; i < truth.size(); ++i) {
+        const glm::dvec3 t = glm::normalize(truth[(i + 1) % truth.size()] - truth[(i + truth.size() - 1) % truth.size()]);
+        least = std::min(least, 1.0 - std::abs(glm::dot(t, m.camera.view_vector(truth[i]))));
+    }
+    REQUIRE(least < 1e-3);
+
+    blackboard::Blackboard board(f.bounds(), {64, 20});
+    agents::TraceSettings ts = test::trace_settings(f, board);
+    ts.zero_tolerance = 1e-7;
+    ts.criteria.traced_radius = 0.0;
+    const agents::ContourTracer tracer(agents::ZeroSet::silhouette, m.camera, ts);
+    const double eps = 0.005 * f.bounds().diagonal();
+    for (const std::size_t start : {std::size_t{30}, std::size_t{170}, std::size_t{333}}) {
+        CAPTURE(start);
+        field::Evaluator ev(f, field::Restriction::full);
+        agents::TracedIndex traced(1.0);
+        agents::Smarticle sm(1, board, traced, ev);
+        sm.criteria = ts.criteria;
+        sm.kind = blackboard::FeatureKind::silhouette;
+        const glm::dvec3 seed = truth[start] + glm::dvec3(0.01, -0.01, 0.005);
+        const agents::TraceOutcome o = tracer.trace(sm, seed);
+        CHECK(o.closed);
+        REQUIRE(o.points.size() > 10);
+        double off_surface = 0.0, facing_error = 0.0;
+        for (const SurfacePoint& p : o.points) {
+            off_surface = std::max(off_surface, std::abs(p.value - f.iso()));
+            facing_error = std::max(facing_error,
+                                    std::abs(glm::dot(glm::normalize(p.gradient), m.camera.view_vector(p.position))));
+        }
+        CHECK(off_surface <= 1e-9);
+        CHECK(facing_error <= 1e-6);
+        std::size_t covered = 0;
+        for (const glm::dvec3& t : truth) covered += polyline_distance(o.points, o.closed, t) <= eps;
+        const double coverage = static_cast<double>(covered) / static_cast<double>(truth.size());
+        // One closed-form Hessian per Newton iteration: a handful of
+        // evaluations per point (eq 2.24's secant corrector took 5 per
+        // iteration and 20 to 60 per point).
+        const double per_point = static_cast<double>(ev.evaluations()) / static_cast<double>(o.points.size());
+        CAPTURE(coverage, o.points.size(), per_point, agents::to_string(o.forward), agents::to_string(o.backward));
+        CHECK(coverage >= 0.99);
+        CHECK(per_point <= 12.0);
+    }
+}
