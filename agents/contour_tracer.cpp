@@ -56,9 +56,12 @@ glm::dvec3 ContourTracer::predictor(field::Evaluator& ev, const SurfacePoint& p,
     return d;
 }
 
-std::optional<SurfacePoint> ContourTracer::snap_silhouette(field::Evaluator& ev, glm::dvec3 x, glm::dvec3* tangent) const {
+std::optional<SurfacePoint> ContourTracer::snap_silhouette(field::Evaluator& ev, glm::dvec3 x, glm::dvec3* tangent,
+                                                           double reach) const {
     const double iso = ev.field().iso();
+    const glm::dvec3 start = x;
     for (int it = 0; it <= s_.corrector_steps + s_.surface_steps; ++it) {
+        if (reach > 0.0 && glm::length(x - start) > reach) return std::nullopt;
         const Contour c = contour(ev, x);
         const glm::dvec3 &g1 = c.point.gradient, &g2 = c.h_gradient;
         const double r1 = c.point.value - iso, r2 = c.h;
@@ -81,8 +84,8 @@ std::optional<SurfacePoint> ContourTracer::snap_silhouette(field::Evaluator& ev,
 }
 
 std::optional<SurfacePoint> ContourTracer::snap(field::Evaluator& ev, const glm::dvec3& x, glm::dvec3 dir,
-                                                glm::dvec3* tangent) const {
-    if (set_ == ZeroSet::silhouette) return snap_silhouette(ev, x, tangent);
+                                                glm::dvec3* tangent, double reach) const {
+    if (set_ == ZeroSet::silhouette) return snap_silhouette(ev, x, tangent, reach);
     SurfacePoint q = correct_to_surface(ev, x, s_.surface_steps);
     if (glm::dot(dir, dir) == 0.0) dir = predictor(ev, q, glm::dvec3(0.0));
     double s = scalar(ev, q);
@@ -118,7 +121,7 @@ public:
     std::optional<SurfacePoint> begin(Team& team, const glm::dvec3& seed) override {
         field::Evaluator& ev = team.evaluator();
         glm::dvec3 tangent(0.0);
-        const auto s0 = t_.snap(ev, seed, glm::dvec3(0.0), &tangent);
+        const auto s0 = t_.snap(ev, seed, glm::dvec3(0.0), &tangent, s_.seed_reach);
         if (!s0) return std::nullopt;
         if (!t_.curved(ev, *s0, t_.predictor(ev, *s0, glm::dvec3(0.0)), 1.0))
             return std::nullopt;  // H = 0 on a flat part, not a sign change
@@ -143,7 +146,7 @@ public:
         // wide angle between the two gradients) or the correctors fail.
         for (double step = s_.step, tries = 0; tries < 4; step *= 0.5, ++tries) {
             std::optional<SurfacePoint> q;
-            if (glm::dot(d, d) > 0.0) q = t_.snap(ev, p_.position + step * d, d, &next_tangent_);
+            if (glm::dot(d, d) > 0.0) q = t_.snap(ev, p_.position + step * d, d, &next_tangent_, 3.0 * step);
             // A corrector that jumped far (to another part of the surface) lost
             // the feature; a silhouette's Newton, from a prediction along the
             // exact tangent, moves less than the step unless it went to

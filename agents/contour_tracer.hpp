@@ -35,9 +35,10 @@ public:
 
     /// Moves p onto the surface and the zero set (`dir`: the feature's
     /// direction, or zero to take the predictor's). A silhouette also gives
-    /// its exact tangent there, if asked.
+    /// its exact tangent there, if asked, and fails beyond `reach` from p
+    /// (if positive).
     std::optional<SurfacePoint> snap(field::Evaluator& ev, const glm::dvec3& p, glm::dvec3 dir,
-                                     glm::dvec3* tangent = nullptr) const;
+                                     glm::dvec3* tangent = nullptr, double reach = 0.0) const;
 
     /// Whether a point of a curvature line (running along `along`) lies on a
     /// real sign change of H: half a step to either side across it, H has
@@ -69,8 +70,10 @@ private:
     Contour contour(field::Evaluator& ev, const glm::dvec3& x) const;
     /// Newton's method on both equations at once (the least step onto both
     /// linearisations, at most a step long): quadratic, one evaluation per
-    /// iteration. The tangent is ∇f × ∇h.
-    std::optional<SurfacePoint> snap_silhouette(field::Evaluator& ev, glm::dvec3 x, glm::dvec3* tangent) const;
+    /// iteration. The tangent is ∇f × ∇h. Fails when it goes further than
+    /// `reach` (if positive) from x.
+    std::optional<SurfacePoint> snap_silhouette(field::Evaluator& ev, glm::dvec3 x, glm::dvec3* tangent,
+                                                double reach) const;
 
     ZeroSet set_;
     const field::Camera& camera_;

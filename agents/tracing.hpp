@@ -27,6 +27,10 @@ struct TraceSettings {
     int surface_steps = 12;        ///< cap on Newton steps per surface correction
     int corrector_steps = 16;      ///< cap on corrector iterations per step
     double explore_length = 0.1;   ///< how far an explorer walks each way
+    /// How far a silhouette's first snap may move from its seed (0: as far
+    /// as its iterations go). A seed is a rough point a voxel from its line
+    /// at most; a snap that goes further has found another line.
+    double seed_reach = 0.0;
     Criteria criteria;             ///< termination criteria (max steps, loop, traced, bounds)
 };
 

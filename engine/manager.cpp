@@ -60,6 +60,7 @@ agents::TraceSettings trace_settings(const EngineOptions& opt, double voxel, con
     ts.zero_tolerance = 1e-7;
     ts.flat_curvature = flat_curvature_scale / diag;  // as polygon processing
     ts.explore_length = 1.5 * voxel;
+    ts.seed_reach = std::min(voxel, 5.0 * ts.step);
     ts.criteria.max_steps = static_cast<std::size_t>(40.0 * diag / ts.step) + 100;
     ts.criteria.loop_radius = 1.5 * ts.step;
     ts.criteria.min_loop_length = 4.0 * ts.step;
