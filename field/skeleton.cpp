@@ -45,7 +45,8 @@ std::vector<Field::SkeletonSample> Field::skeleton_samples(std::uint32_t i, doub
     std::vector<SkeletonSample> local;
     switch (c.kind) {
     case NodeKind::point: local.push_back({c.p0, glm::dvec3(0.0)}); break;
-    case NodeKind::line: along_segment(c.p0, c.p1, count_for(glm::length(c.p1), 2), local); break;
+    // Its middle too: a segment's ends are often inside what it joins.
+    case NodeKind::line: along_segment(c.p0, c.p1, count_for(glm::length(c.p1), 3), local); break;
     case NodeKind::circle:
     case NodeKind::disc: {
         glm::dvec3 a, b;

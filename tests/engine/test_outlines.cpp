@@ -165,6 +165,55 @@ TEST_CASE("primitives thinner than a voxel are found from their skeletons") {
     }
 }
 
+TEST_CASE("a thin bar whose ends are inside what it joins is found from its middle") {
+    // Beside a big ball, three dumbbells: a bar (0.07 across, 0.5 long, less
+    // than the two voxels between skeleton samples) between two small balls
+    // that hold its ends. From the ends the skeleton search finds only the
+    // balls; the bar's silhouette, two segments at its surface radius beside
+    // the axis, is found from the middle of its skeleton.
+    const double R = 0.08, r = kIsoFactor * R, ball = 0.3;
+    test::TreeBuilder b;
+    std::vector<std::uint32_t> kids{b.point({0, 0, 0}, 2.0)};
+    struct Bar {
+        glm::dvec3 a, b;
+    };
+    std::vector<Bar> bars;
+    for (int k = 0; k < 3; ++k) {
+        const double y = -1.2 + 1.2 * k, tilt = 0.1 * (k - 1);
+        bars.push_back({{2.2, y, 0.0}, {2.2 + 0.5 * std::cos(tilt), y + 0.5 * std::sin(tilt), 0.0}});
+        kids.push_back(b.point(bars.back().a, ball));
+        kids.push_back(b.point(bars.back().b, ball));
+        kids.push_back(b.line(bars.back().a, bars.back().b, R));
+    }
+    b.op(field::NodeKind::union_, kids);
+    field::Model m = b.model();
+    m.camera.orthographic = true;
+    m.camera.ortho_height = 6.0;
+    m.camera.eye = {1.0, 0, 10};
+    m.camera.target = {1.0, 0, 0};
+    const field::Field f(m);
+    const double eps = 0.005 * f.bounds().diagonal();
+    // The bar's silhouette between the balls, away from the creases where
+    // it meets them (each ball's surface is kIsoFactor · 0.3 from its centre).
+    std::vector<glm::dvec3> truth;
+    for (const Bar& c : bars) {
+        const glm::dvec3 axis = glm::normalize(c.b - c.a);
+        const glm::dvec3 side = glm::normalize(glm::cross(axis, glm::dvec3(0, 0, 1)));
+        const double from = kIsoFactor * ball + 0.02, to = glm::length(c.b - c.a) - from;
+        for (int i = 0; i <= 50; ++i) {
+            const glm::dvec3 p = c.a + (from + (to - from) * i / 50.0) * axis;
+            truth.push_back(p + r * side);
+            truth.push_back(p - r * side);
+        }
+    }
+    const engine::RunResult run = engine::run(m, f);
+    CAPTURE(run.stats.voxels, eps);
+    REQUIRE(glm::length(bars[0].b - bars[0].a) < 2.0 * f.bounds().extent().x / 20.0);  // under two voxels
+    const double covered = coverage(truth, run, FeatureKind::silhouette, eps);
+    CAPTURE(covered);
+    CHECK(covered >= 0.95);
+}
+
 TEST_CASE("creases narrower than a voxel are found where a difference's or a union's operands meet") {
     // A ball of surface radius 1 with small balls cut from it (a difference)
     // and small balls added to it (a union), all facing a parallel camera
