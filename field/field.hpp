@@ -83,8 +83,9 @@ public:
     };
     /// Points along primitive i's skeleton, world space (through its warps
     /// and transforms), about `spacing` apart in its own frame: a point's
-    /// centre; a segment's ends and points between (its middle at least); a circle's ring; a
-    /// disc's centre and rim; a rect's centre, corners and edges. At most
+    /// centre; a segment's ends and points between (its middle at least); a
+    /// circle's ring; a disc's centre and rim; a rect's centre, corners and
+    /// edges. At most
     /// `max_samples` (≥ 1) of them. Defined in field/skeleton.cpp.
     [[nodiscard]] std::vector<SkeletonSample> skeleton_samples(std::uint32_t i, double spacing,
                                                                std::size_t max_samples = 64) const;
