@@ -201,4 +201,8 @@ void link_end_points(std::vector<FeatureLine>& lines, double radius) {
     lines = std::move(out);
 }
 
+void drop_stubs(std::vector<FeatureLine>& lines) {
+    std::erase_if(lines, [](const FeatureLine& l) { return !l.closed && l.points.size() < kMinLinePoints; });
+}
+
 }  // namespace smarticles::engine

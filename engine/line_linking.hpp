@@ -23,6 +23,12 @@ std::vector<blackboard::FeatureLine> new_parts(const agents::TraceOutcome& outco
 /// nearest pairs first, and closes lines whose own ends meet.
 void link_end_points(std::vector<blackboard::FeatureLine>& lines, double radius);
 
+/// Open lines shorter than this many points, once linked, are stubs: a task
+/// that started beside a line traced before and hit it after a step, or a
+/// sign change of H that faded at once. They are dropped.
+inline constexpr std::size_t kMinLinePoints = 3;
+void drop_stubs(std::vector<blackboard::FeatureLine>& lines);
+
 /// The key of the grid cell `cell` wide that holds p, offset by (di, dj, dk).
 std::uint64_t cell_key(const glm::dvec3& p, double cell, int di = 0, int dj = 0, int dk = 0);
 

@@ -97,6 +97,7 @@ public:
         }
         // §2.4.1; two stretches of a line end at most 2.25 steps apart.
         link_end_points(lines_, 3.0 * ts_.step);
+        drop_stubs(lines_);
         charge(RunStage::tracing);
         remove_hidden_lines();                    // §6.2.7
         illustrate();                             // chapter 6

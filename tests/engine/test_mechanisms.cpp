@@ -96,6 +96,16 @@ TEST_CASE("link_end_points joins lines whose ends meet and head for each other")
     }
 }
 
+TEST_CASE("drop_stubs drops open lines of fewer than three points") {
+    std::vector<FeatureLine> lines{line({{0, 0, 0}, {1, 0, 0}}), line({{0, 1, 0}, {1, 1, 0}, {2, 1, 0}}),
+                                   line({{5, 0, 0}}, FeatureKind::crease), line({{0, 2, 0}, {1, 2, 0}})};
+    lines[3].closed = true;  // a closed line is kept, however short
+    engine::drop_stubs(lines);
+    REQUIRE(lines.size() == 2);
+    CHECK(lines[0].points.size() == 3);
+    CHECK(lines[1].closed);
+}
+
 TEST_CASE("choose_batch skips candidates a committed line covers and keeps one task per neighbourhood") {
     const agents::BehaviourRegistry& reg = agents::builtin_behaviours();
     const agents::BehaviourInfo& sil = reg.at("silhouette");

@@ -129,6 +129,12 @@ class OutlineQuality(unittest.TestCase):
         self.assertAlmostEqual(ref["loose_ends_per_line"], 2.0, places=12)
         self.assertEqual(ref["loose_ends_visible"], 5)
         self.assertEqual(ref["points_per_line"]["lines"], 3)  # the rough line is not counted
+        # The outline alone: the two-point crease no longer ends on the
+        # curvature line along y = 5 (another kind), the curvature lines'
+        # ends are not counted.
+        self.assertEqual((run["outline_lines"], run["outline_loose_ends"], run["outline_loose_ends_visible"]), (5, 7, 6))
+        self.assertAlmostEqual(run["outline_loose_ends_per_line"], 7 / 5, places=12)
+        self.assertEqual((ref["outline_lines"], ref["outline_loose_ends"], ref["outline_loose_ends_visible"]), (2, 4, 4))
 
     def test_own_line_ends_count_beyond_steps(self):
         # With --steps 40 the circle's end no longer sees its own far end.
