@@ -91,6 +91,51 @@ std::optional<DualTracker::Sides> DualTracker::first_straddle(field::Evaluator& 
     return std::nullopt;
 }
 
+std::optional<Discontinuity> DualTracker::locate(field::Evaluator& ev, const SurfacePoint& left,
+                                                const SurfacePoint& right, Junction junction) const {
+    constexpr int kIterations = 8;
+    const double iso = ev.field().iso();
+    const double bracket = glm::length(right.position - left.position);
+    if (!(bracket > 0.0)) return std::nullopt;
+    const glm::dvec3 mid = 0.5 * (left.position + right.position);
+    SurfacePoint a = left, b = right;
+    glm::dvec3 x = mid;
+    double moved = bracket;
+    for (int it = 0; it < kIterations; ++it) {
+        const glm::dvec3 &ga = a.gradient, &gb = b.gradient;
+        const double aa = glm::dot(ga, ga), ab = glm::dot(ga, gb), bb = glm::dot(gb, gb);
+        const double det = aa * bb - ab * ab;
+        if (!(det > 1e-12 * aa * bb)) return std::nullopt;  // the parts' planes parallel: no crease to find
+        const double ra = iso - a.value - glm::dot(ga, x - a.position);
+        const double rb = iso - b.value - glm::dot(gb, x - b.position);
+        const glm::dvec3 step = ((bb * ra - ab * rb) / det) * ga + ((aa * rb - ab * ra) / det) * gb;
+        x += step;
+        moved = glm::length(step);
+        // Left the bracket (in a deep groove the crease is further from the
+        // sides' chord than they are from each other, but not further than
+        // the sides keep from it): another crease, or none.
+        if (glm::length(x - mid) > std::max(bracket, 2.0 * straddle_distance())) return std::nullopt;
+        if (moved <= 0.1 * s_.precision) break;
+        // Fresh samples of both parts as far beside x as x may still be
+        // from the crease, so that each part's plane is its own there.
+        const double h = std::max(std::min(2.0 * moved, 0.25 * bracket), s_.precision);
+        const SurfacePoint na = step_off(ev, x, ga, gb, h, s_.surface_steps, junction);
+        const SurfacePoint nb = step_off(ev, x, gb, ga, h, s_.surface_steps, junction);
+        // Still the two parts the sides are on (near a corner a third one
+        // takes over a little further on).
+        if (gradient_angle(na.gradient, left.gradient) > kMaxSideTurn ||
+            gradient_angle(nb.gradient, right.gradient) > kMaxSideTurn)
+            return std::nullopt;
+        a = na;
+        b = nb;
+    }
+    if (moved > 0.1 * s_.precision) return std::nullopt;
+    if (gradient_angle(a.gradient, b.gradient) < s_.confirm_angle) return std::nullopt;  // smooth after all
+    const field::Sample at = ev.sample(x);
+    if (std::abs(at.value - iso) > 1e-8) return std::nullopt;
+    return Discontinuity{{x, at.value, at.gradient}, a, b};
+}
+
 void DualTracker::identify_silhouette(Smarticle& sm, const SurfacePoint& a, const SurfacePoint& b) const {
     const double sa = glm::dot(unit_or_zero(a.gradient), camera_.view_vector(a.position));
     const double sb = glm::dot(unit_or_zero(b.gradient), camera_.view_vector(b.position));
@@ -153,7 +198,8 @@ public:
             t_.cross_back(ev, sides_.left, sides_.right, next.left, next.right);
             // Racetrack correction: right into the plane through left ⟂ D.
             next.right = surface(team, next.right.position - glm::dot(next.right.position - next.left.position, d_) * d_);
-            auto f = find_discontinuity(ev, next.left, next.right, s_.confirm_angle, s_.precision, s_.surface_steps);
+            auto f = t_.locate(ev, next.left, next.right, sides_.junction);
+            if (!f) f = find_discontinuity(ev, next.left, next.right, s_.confirm_angle, s_.precision, s_.surface_steps);
             if (!f) {
                 // The sides fell onto one part (a groove): place them again
                 // around the predicted feature point.
@@ -180,7 +226,10 @@ public:
                 // follow the crease it shares with that part.
                 const bool same_parts = gradient_angle(f->left.gradient, sides_.left.gradient) <= kMaxSideTurn &&
                                         gradient_angle(f->right.gradient, sides_.right.gradient) <= kMaxSideTurn;
-                converged = same_parts && glm::length(next.feature.position - sides_.feature.position) <= 3.0 * step;
+                // ... and the feature point went forward (at a corner, the
+                // crease found between the sides may be the one behind).
+                const glm::dvec3 advance = next.feature.position - sides_.feature.position;
+                converged = same_parts && glm::length(advance) <= 3.0 * step && glm::dot(advance, d_) > 0.25 * step;
             }
         }
         if (converged) {

@@ -9,7 +9,8 @@
 //        feature is moved back by ±(p_left − p_right)), the racetrack
 //        correction (the right point into the plane through the left one
 //        perpendicular to D), surface correction
-//   p_f by bisection between the straddle points (§5.6.2)
+//   p_f between the straddle points: Newton's method for the crease line,
+//        with bisection (§5.6.2) where it does not settle
 //   W  = (p_f − p)/|p_f − p| · (|p_f − p| − κ_dist), p ← p + W (eqs 5.15–5.16)
 // The line is the chain of p_f. The team stops when the points no longer
 // straddle (the feature ended), when it loops, when it meets a crease traced
@@ -62,6 +63,18 @@ public:
     /// points, at most twice.
     void cross_back(field::Evaluator& ev, const SurfacePoint& from_left, const SurfacePoint& from_right,
                     SurfacePoint& left, SurfacePoint& right) const;
+    /// The feature point between two straddle points, one on each part:
+    /// Newton's method for the crease line where both parts meet (the least
+    /// step onto both parts' tangent planes), each iteration with fresh
+    /// samples of both parts beside the estimate (step_off, at the last
+    /// step's length, the junction telling which side each part is on):
+    /// quadratic, about four surface corrections per iteration, where
+    /// bisection (find_discontinuity) takes one per halving. Nothing when it
+    /// does not settle on the surface within the bracket with both parts
+    /// still there and still meeting at the confirmation angle; the caller
+    /// then bisects.
+    std::optional<Discontinuity> locate(field::Evaluator& ev, const SurfacePoint& left, const SurfacePoint& right,
+                                        Junction junction) const;
     void identify_silhouette(Smarticle& sm, const SurfacePoint& a, const SurfacePoint& b) const;
     /// Crease points on a ring one step around a point where a crease
     /// ended: the creases that branch there.

@@ -37,9 +37,8 @@ field::Model groove() {
     return m;
 }
 
-double circle_distance(const glm::dvec3& p) {
-    return std::hypot(p.x, std::hypot(p.y, p.z) - kRho);
-}
+double circle_distance_of(const glm::dvec3& p, double rho) { return std::hypot(p.x, std::hypot(p.y, p.z) - rho); }
+double circle_distance(const glm::dvec3& p) { return circle_distance_of(p, kRho); }
 
 double polyline_distance(const std::vector<SurfacePoint>& line, bool closed, const glm::dvec3& p) {
     double best = 1e300;
@@ -115,6 +114,56 @@ TEST_CASE("find_discontinuity locates a deep groove's crease") {
     const SurfacePoint q = agents::correct_to_surface(ev, glm::dvec3(-kHalf - 0.45, 0.0, 0.45), 12);
     REQUIRE(agents::gradient_angle(p.gradient, q.gradient) > 0.5);
     CHECK_FALSE(agents::find_discontinuity(ev, p, q, 0.0524, 1e-7, 12));
+}
+
+TEST_CASE("the dual tracker's Newton locates a crease point as bisection does, in a fraction of the evaluations") {
+    // Two grooves: the deep one (normals 160° apart) and a wide one (balls
+    // further in: the normals 90° apart), sides at 0.3 to 1.5 times the
+    // distance the tracker's sides keep from the crease circle x = 0,
+    // y² + z² = ρ².
+    for (const double half : {kHalf, 0.33}) {
+        test::TreeBuilder b;
+        b.op(field::NodeKind::union_, {b.point({-half, 0, 0}, 1.0), b.point({half, 0, 0}, 1.0)});
+        field::Model m = b.model();
+        const field::Field f(m);
+        const double rho = std::sqrt(kIsoRadius * kIsoRadius - half * half);
+        blackboard::Blackboard board(f.bounds(), {64, 20});
+        agents::TraceSettings ts = test::trace_settings(f, board);
+        const agents::DualTracker tracker(m.camera, ts);
+        for (const double d : {0.3 * tracker.straddle_distance(), 0.7 * tracker.straddle_distance(),
+                               1.5 * tracker.straddle_distance()}) {
+            for (const double angle : {0.3, 2.0, 4.4}) {
+                CAPTURE(half, d, angle);
+                field::Evaluator ev(f, field::Restriction::full);
+                const glm::dvec3 c(0.0, rho * std::cos(angle), rho * std::sin(angle));
+                const glm::dvec3 radial = glm::normalize(glm::dvec3(0.0, c.y, c.z));
+                // Each ball's tangent direction away from the other at c.
+                auto side = [&](double s) {
+                    const glm::dvec3 n = glm::normalize(c - glm::dvec3(s * half, 0, 0));
+                    glm::dvec3 t = glm::normalize(glm::cross(glm::cross(n, radial), n));
+                    if (glm::dot(t, glm::dvec3(s, 0, 0)) < 0.0) t = -t;
+                    return agents::correct_to_surface(ev, c + d * t, 12);
+                };
+                const SurfacePoint left = side(-1.0), right = side(1.0);
+                REQUIRE(left.gradient.x < 0.0);  // on the left ball: its field grows towards its centre
+                REQUIRE(right.gradient.x > 0.0);
+                const std::uint64_t e0 = ev.evaluations();
+                const auto fast = tracker.locate(ev, left, right, agents::Junction::groove);
+                const std::uint64_t newton = ev.evaluations() - e0;
+                const auto slow = agents::find_discontinuity(ev, left, right, ts.confirm_angle, ts.precision, ts.surface_steps);
+                const std::uint64_t bisection = ev.evaluations() - e0 - newton;
+                REQUIRE(fast);
+                REQUIRE(slow);
+                CAPTURE(newton, bisection);
+                CHECK(circle_distance_of(fast->point.position, rho) < 1e-7);
+                CHECK(std::abs(fast->point.value - f.iso()) < 1e-8);
+                // At least as close to the circle as bisection's point.
+                CHECK(circle_distance_of(fast->point.position, rho) <= circle_distance_of(slow->point.position, rho) + 1e-9);
+                CHECK(agents::gradient_angle(fast->left.gradient, fast->right.gradient) > ts.confirm_angle);
+                CHECK(2 * newton < bisection);
+            }
+        }
+    }
 }
 
 TEST_CASE("the dual tracker closes the small crease circle of a deep groove") {
