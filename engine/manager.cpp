@@ -370,7 +370,15 @@ private:
         if (!t.behaviour->keeps_line) return;
         // Nothing to follow here: the candidates right around the seed would
         // fail the same way.
-        if (r.outcome.points.size() < 2) tasks_.mark_around(t.behaviour, t.seed, t.scale > 0.0 ? std::min(t.scale, voxel_) : voxel_);
+        if (r.outcome.points.size() < 2) {
+            double around = t.scale > 0.0 ? std::min(t.scale, voxel_) : voxel_;
+            // A first snap that landed on a line traced before: the
+            // candidates around the seed, as far as the snap went, would
+            // land there too.
+            if (r.outcome.points.size() == 1)
+                around = std::max(around, 1.0 * glm::length(r.outcome.points[0].position - t.seed));
+            tasks_.mark_around(t.behaviour, t.seed, around);
+        }
         if (opt_.automatic) continue_met_ends(t, r.outcome);
         // Against the lines traced so far, at this task's own step: two
         // small features closer than the run's step are both kept.

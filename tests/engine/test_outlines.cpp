@@ -11,6 +11,7 @@
 #include "engine/crease_seeds.hpp"
 #include "engine/features_json.hpp"
 #include "engine/manager.hpp"
+#include "field/loader.hpp"
 #include "tests/util/random_models.hpp"
 #include "tests/util/tree_builder.hpp"
 
@@ -107,6 +108,20 @@ TEST_CASE("the tasks of an iteration share their lines: each stretch is traced o
         CHECK(loops == 1);
         CHECK(open == 0);
     }
+}
+
+TEST_CASE("on the spiral shell, with its thousand small parts, each silhouette is traced about once") {
+    // Every spike's and whorl's skeleton gives seeds and refines the rough
+    // candidates around it, and many lie within a snap of a line another
+    // task traced. A task whose first snap landed on such a line marks the
+    // candidates as far around its seed as the snap went (they would land
+    // there too): without that, 1.29 points are traced per point kept.
+    const field::LoadResult loaded = field::load_model_file(SMARTICLES_SOURCE_DIR "/models/shell.json");
+    const field::Field f(loaded.model);
+    const engine::RunStats s = engine::run(loaded.model, f).stats;
+    CAPTURE(s.points_traced, s.points_kept, s.tasks);
+    REQUIRE(s.points_kept > 5000);
+    CHECK(static_cast<double>(s.points_traced) <= 1.2 * static_cast<double>(s.points_kept));
 }
 
 TEST_CASE("primitives thinner than a voxel are found from their skeletons") {

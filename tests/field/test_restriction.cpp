@@ -105,14 +105,15 @@ TEST_CASE("Field::evaluations counts every evaluation") {
 
     SECTION("concurrently, one evaluator per thread") {
         tbb::enumerable_thread_specific<std::unique_ptr<field::Evaluator>> evaluators;
-        std::atomic<std::uint64_t> reads{0};
+        std::atomic<std::uint64_t> reads{0}, wrong{0};
         tbb::parallel_for(0, 4000, [&](int i) {
             auto& ev = evaluators.local();
             if (!ev) ev = std::make_unique<field::Evaluator>(f);
             const field::Sample s = ev->sample(pts[i % pts.size()]);
-            REQUIRE(s.value == out[i % pts.size()].value);
+            wrong += s.value != out[i % pts.size()].value;  // Catch's assertions are not for worker threads
             if (i % 100 == 0) reads += f.evaluations() > 0;  // summing while others count
         });
+        CHECK(wrong == 0);
         CHECK(reads == 40);
         CHECK(f.evaluations() == 509 + 4000);
     }
