@@ -3,13 +3,17 @@
 // walk: silhouettes (n·V = 0; §2.4.1 eqs 2.20–2.25, §5.7.2) and curvature
 // sign changes (mean curvature H = 0).
 //
-// Predictor: a step of κ_step along the feature's direction, for
-// silhouettes U = ∇f × V (eq 2.21), for curvature lines the direction of
-// the last step (the first from the tangential gradient of H).
-// Correctors: the surface corrector (SPEC §2.4: Newton steps
-// p ← p − (f − iso)∇f/|∇f|²) and the feature corrector of eq 2.24, which
-// moves along U × ∇f; its length comes from a secant on the scalar, so its
-// sign always pulls towards the zero set (the sign SPEC §2.4 asks to check).
+// Silhouettes: the curve where f = iso meets h = ∇f·(x − eye) = 0 (zero
+// where n·V is). Predictor: a step of κ_step along its exact tangent
+// ∇f × ∇h (∇h from the closed-form Hessian; eq 2.21's U = ∇f × V only
+// where no tangent is known); corrector: Newton's method on both equations (the
+// least step onto both linearisations), one evaluation per iteration. Eq
+// 2.21's U is perpendicular to the curve at the cusps of a drawn outline.
+// Curvature lines: predictor the direction of the last step (the first from
+// the tangential gradient of H); correctors the surface corrector (Newton
+// steps p ← p − (f − iso)∇f/|∇f|²) and the feature corrector of eq 2.24,
+// which moves along U × ∇f; its length comes from a secant on the scalar,
+// so its sign always pulls towards the zero set.
 // The walk stops at a crease (the straddle function between two steps),
 // when it closes a loop (back at its start), when it meets a line traced
 // before (the fine spatial grid), when the correctors lose the feature, or
