@@ -68,7 +68,7 @@ public:
     /// step onto both parts' tangent planes), each iteration with fresh
     /// samples of both parts beside the estimate (step_off, at the last
     /// step's length, the junction telling which side each part is on):
-    /// quadratic, about four surface corrections per iteration, where
+    /// quadratic, two surface corrections per iteration, where
     /// bisection (find_discontinuity) takes one per halving. Nothing when it
     /// does not settle on the surface within the bracket with both parts
     /// still there and still meeting at the confirmation angle; the caller
