@@ -64,21 +64,19 @@ std::optional<SurfacePoint> ContourTracer::snap_silhouette(field::Evaluator& ev,
         if (reach > 0.0 && glm::length(x - start) > reach) return std::nullopt;
         const Contour c = contour(ev, x);
         const glm::dvec3 &g1 = c.point.gradient, &g2 = c.h_gradient;
-        const double r1 = c.point.value - iso, r2 = c.h;
-        const double aa = glm::dot(g1, g1), ab = glm::dot(g1, g2), bb = glm::dot(g2, g2);
-        const double det = aa * bb - ab * ab;
-        // The two normals parallel: the silhouette is not a regular curve
-        // here (or the gradient vanishes).
-        if (!(det > 1e-12 * aa * bb)) return std::nullopt;
+        const double r1 = c.point.value - iso;
+        // The least step onto both linearised equations; none where the two
+        // normals are parallel: the silhouette is not a regular curve here
+        // (or the gradient vanishes).
+        auto step = least_step(g1, -r1, g2, -c.h);
+        if (!step) return std::nullopt;
         if (std::abs(r1) < 1e-12 && std::abs(scalar(ev, c.point)) < s_.zero_tolerance) {
             if (tangent) *tangent = unit_or_zero(glm::cross(g1, g2));
             return c.point;
         }
-        // The least step onto both linearised equations.
-        glm::dvec3 step = -(((bb * r1 - ab * r2) / det) * g1 + ((aa * r2 - ab * r1) / det) * g2);
-        const double length = glm::length(step);
-        if (length > s_.step) step *= s_.step / length;
-        x += step;
+        const double length = glm::length(*step);
+        if (length > s_.step) *step *= s_.step / length;
+        x += *step;
     }
     return std::nullopt;
 }

@@ -103,14 +103,11 @@ std::optional<Discontinuity> DualTracker::locate(field::Evaluator& ev, const Sur
     double moved = bracket;
     for (int it = 0; it < kIterations; ++it) {
         const glm::dvec3 &ga = a.gradient, &gb = b.gradient;
-        const double aa = glm::dot(ga, ga), ab = glm::dot(ga, gb), bb = glm::dot(gb, gb);
-        const double det = aa * bb - ab * ab;
-        if (!(det > 1e-12 * aa * bb)) return std::nullopt;  // the parts' planes parallel: no crease to find
-        const double ra = iso - a.value - glm::dot(ga, x - a.position);
-        const double rb = iso - b.value - glm::dot(gb, x - b.position);
-        const glm::dvec3 step = ((bb * ra - ab * rb) / det) * ga + ((aa * rb - ab * ra) / det) * gb;
-        x += step;
-        moved = glm::length(step);
+        const auto step = least_step(ga, iso - a.value - glm::dot(ga, x - a.position), gb,
+                                     iso - b.value - glm::dot(gb, x - b.position));
+        if (!step) return std::nullopt;  // the parts' planes parallel: no crease to find
+        x += *step;
+        moved = glm::length(*step);
         // Left the bracket (in a deep groove the crease is further from the
         // sides' chord than they are from each other, but not further than
         // the sides keep from it): another crease, or none.

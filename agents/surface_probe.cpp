@@ -24,17 +24,13 @@ std::optional<SurfacePoint> crease_newton(field::Evaluator& ev, glm::dvec3 p, Su
     const double iso = ev.field().iso();
     std::optional<SurfacePoint> last;
     for (int i = 0; i < steps; ++i) {
-        const glm::dvec3 &ga = a.gradient, &gb = b.gradient;
-        const double aa = glm::dot(ga, ga), ab = glm::dot(ga, gb), bb = glm::dot(gb, gb);
-        const double det = aa * bb - ab * ab;
-        if (!(det > 1e-12 * aa * bb)) break;
-        const double ra = iso - a.value - glm::dot(ga, p - a.position);
-        const double rb = iso - b.value - glm::dot(gb, p - b.position);
-        const glm::dvec3 step = ((bb * ra - ab * rb) / det) * ga + ((aa * rb - ab * ra) / det) * gb;
-        p += step;
+        const auto step = least_step(a.gradient, iso - a.value - glm::dot(a.gradient, p - a.position), b.gradient,
+                                     iso - b.value - glm::dot(b.gradient, p - b.position));
+        if (!step) break;
+        p += *step;
         const field::Sample s = ev.sample(p);
         last = SurfacePoint{p, s.value, s.gradient};
-        if (glm::length(step) <= length) break;
+        if (glm::length(*step) <= length) break;
         (resembles(s.gradient, a.gradient, b.gradient) ? a : b) = *last;
     }
     return last;

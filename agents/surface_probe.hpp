@@ -26,6 +26,16 @@ struct SurfacePoint {
 /// Newton steps for the crease line itself, onto both parts at once.
 SurfacePoint correct_to_surface(field::Evaluator& ev, glm::dvec3 p, int steps, double tolerance = 1e-12);
 
+/// The least step s onto two planes at once, g1·s = r1 and g2·s = r2 (a
+/// Newton step for two equations in three unknowns); nothing where the
+/// planes are parallel (their normals within 1e-12 of it, relatively).
+inline std::optional<glm::dvec3> least_step(const glm::dvec3& g1, double r1, const glm::dvec3& g2, double r2) {
+    const double aa = glm::dot(g1, g1), ab = glm::dot(g1, g2), bb = glm::dot(g2, g2);
+    const double det = aa * bb - ab * ab;
+    if (!(det > 1e-12 * aa * bb)) return std::nullopt;
+    return ((bb * r1 - ab * r2) / det) * g1 + ((aa * r2 - ab * r1) / det) * g2;
+}
+
 /// v / |v|, or zero for a vanishing v.
 inline glm::dvec3 unit_or_zero(const glm::dvec3& v) {
     const double l = glm::length(v);
