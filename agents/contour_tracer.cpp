@@ -25,13 +25,14 @@ bool ContourTracer::curved(field::Evaluator& ev, const SurfacePoint& p, const gl
 }
 
 ContourTracer::Contour ContourTracer::contour(field::Evaluator& ev, const glm::dvec3& x) const {
-    const field::Curvature c = ev.curvature(x);
+    glm::dmat3 hessian;
+    const field::Sample s = ev.sample(x, hessian);
     Contour out;
-    out.point = {x, c.value, c.gradient};
+    out.point = {x, s.value, s.gradient};
     // h = ∇f·w, w = x − eye (or the viewing direction): zero where n·V is.
     const glm::dvec3 w = camera_.orthographic ? camera_.view_vector(x) : x - camera_.eye;
-    out.h = glm::dot(c.gradient, w);
-    out.h_gradient = c.hessian * w + (camera_.orthographic ? glm::dvec3(0.0) : c.gradient);
+    out.h = glm::dot(s.gradient, w);
+    out.h_gradient = hessian * w + (camera_.orthographic ? glm::dvec3(0.0) : s.gradient);
     return out;
 }
 

@@ -388,6 +388,12 @@ Curvature Evaluator::curvature(const glm::dvec3& p) {
 
 Curvature Evaluator::curvature(const glm::dvec3& p, const Sample& /*at_p*/) { return curvature(p); }
 
+Sample Evaluator::sample(const glm::dvec3& p, glm::dmat3& hessian) {
+    const Sample s = walk<true>(tape_for(p), p, nullptr, &hessian);
+    count(1);
+    return s;
+}
+
 void Evaluator::curvatures(std::span<const glm::dvec3> points, std::span<Curvature> out) {
     assert(out.size() >= points.size());
     for (std::size_t i = 0; i < points.size(); ++i) {

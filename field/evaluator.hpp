@@ -112,6 +112,9 @@ public:
     void evaluate(const Region& region, std::span<const glm::dvec3> points, std::span<Sample> out);
 
     Sample sample(const glm::dvec3& p);
+    /// @brief Value and gradient at p, and the closed-form Hessian into
+    /// `hessian` (1 evaluation: curvature() without the shape operator).
+    Sample sample(const glm::dvec3& p, glm::dmat3& hessian);
     double value(const glm::dvec3& p) { return sample(p).value; }
     /// @brief Value and gradient at p of another tape of this evaluator's
     /// field (one evaluation): a subtree's, from Field::prune_subtree.

@@ -94,14 +94,20 @@ TEST_CASE("Field::evaluations counts every evaluation") {
         field::Evaluator ev(f);
         ev.evaluate(pts, out);
         CHECK(ev.evaluations() == 500);
-        ev.curvature(pts[0]);  // one walk with the closed-form Hessian
+        const field::Curvature c = ev.curvature(pts[0]);  // one walk with the closed-form Hessian
         CHECK(ev.evaluations() == 501);
         ev.curvature_numerical(pts[0]);  // the sample and 6 gradients
         CHECK(ev.evaluations() == 508);
         ev.attribute(pts[1]);
         CHECK(ev.evaluations() == 509);
+        glm::dmat3 h;  // the same walk as curvature's, without the shape operator
+        const field::Sample s = ev.sample(pts[0], h);
+        CHECK(ev.evaluations() == 510);
+        CHECK(s.value == c.value);
+        CHECK(s.gradient == c.gradient);
+        CHECK(h == c.hessian);
     }
-    CHECK(f.evaluations() == 509);  // kept after the evaluator is gone
+    CHECK(f.evaluations() == 510);  // kept after the evaluator is gone
 
     SECTION("concurrently, one evaluator per thread") {
         tbb::enumerable_thread_specific<std::unique_ptr<field::Evaluator>> evaluators;
@@ -115,7 +121,7 @@ TEST_CASE("Field::evaluations counts every evaluation") {
         });
         CHECK(wrong == 0);
         CHECK(reads == 40);
-        CHECK(f.evaluations() == 509 + 4000);
+        CHECK(f.evaluations() == 510 + 4000);
     }
 }
 
