@@ -8,6 +8,7 @@
 // Newton's method on both equations, one closed-form Hessian per iteration.
 
 #include "agents/contour_tracer.hpp"
+#include "tests/util/polyline.hpp"
 #include "tests/util/trace_settings.hpp"
 #include "tests/util/tree_builder.hpp"
 
@@ -54,16 +55,6 @@ std::vector<glm::dvec3> inner_branch(int n) {
     return out;
 }
 
-double polyline_distance(const std::vector<SurfacePoint>& line, bool closed, const glm::dvec3& p) {
-    double best = 1e300;
-    const std::size_t n = line.size();
-    for (std::size_t i = 0; i + 1 < n + (closed ? 1 : 0); ++i) {
-        const glm::dvec3 a = line[i].position, b = line[(i + 1) % n].position;
-        const double t = std::clamp(glm::dot(p - a, b - a) / glm::dot(b - a, b - a), 0.0, 1.0);
-        best = std::min(best, glm::length(p - (a + t * (b - a))));
-    }
-    return best;
-}
 
 }  // namespace
 
@@ -110,7 +101,7 @@ TEST_CASE("the silhouette tracer follows a torus's contour generator through its
         CHECK(off_surface <= 1e-9);
         CHECK(facing_error <= 1e-6);
         std::size_t covered = 0;
-        for (const glm::dvec3& t : truth) covered += polyline_distance(o.points, o.closed, t) <= eps;
+        for (const glm::dvec3& t : truth) covered += test::polyline_distance(o.points, o.closed, t) <= eps;
         const double coverage = static_cast<double>(covered) / static_cast<double>(truth.size());
         // One closed-form Hessian per Newton iteration: a handful of
         // evaluations per point (eq 2.24's secant corrector took 5 per

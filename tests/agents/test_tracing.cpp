@@ -5,6 +5,7 @@
 
 #include "agents/dual_tracker.hpp"
 #include "agents/surface_probe.hpp"
+#include "tests/util/polyline.hpp"
 #include "tests/util/trace_settings.hpp"
 #include "tests/util/tree_builder.hpp"
 
@@ -40,16 +41,6 @@ field::Model groove() {
 double circle_distance_of(const glm::dvec3& p, double rho) { return std::hypot(p.x, std::hypot(p.y, p.z) - rho); }
 double circle_distance(const glm::dvec3& p) { return circle_distance_of(p, kRho); }
 
-double polyline_distance(const std::vector<SurfacePoint>& line, bool closed, const glm::dvec3& p) {
-    double best = 1e300;
-    const std::size_t n = line.size();
-    for (std::size_t i = 0; i + 1 < n + (closed ? 1 : 0); ++i) {
-        const glm::dvec3 a = line[i].position, b = line[(i + 1) % n].position;
-        const double t = std::clamp(glm::dot(p - a, b - a) / glm::dot(b - a, b - a), 0.0, 1.0);
-        best = std::min(best, glm::length(p - (a + t * (b - a))));
-    }
-    return best;
-}
 
 // Sphere A's side of the crease point (0, ρ, 0), `d` from it in A's tangent
 // plane, and the point `d` past the crease in that plane (inside B).
@@ -192,7 +183,7 @@ TEST_CASE("the dual tracker closes the small crease circle of a deep groove") {
         double gap = 0.0;
         for (int k = 0; k < 360; ++k) {
             const double t = 2.0 * std::numbers::pi * k / 360.0;
-            gap = std::max(gap, polyline_distance(o.points, o.closed, {0.0, kRho * std::cos(t), kRho * std::sin(t)}));
+            gap = std::max(gap, test::polyline_distance(o.points, o.closed, {0.0, kRho * std::cos(t), kRho * std::sin(t)}));
         }
         CHECK(gap < 0.1 * kRho);
     }

@@ -32,6 +32,33 @@ namespace {
 
 const double kIsoFactor = std::sqrt(1.0 - std::cbrt(0.5));  // surface radius / influence radius at iso 0.5
 
+struct Segment {
+    glm::dvec3 a, b;
+};
+
+/// The model, seen along -z by a parallel camera centred on x.
+field::Model seen_along_z(const test::TreeBuilder& b, double x) {
+    field::Model m = b.model();
+    m.camera.orthographic = true;
+    m.camera.ortho_height = 6.0;
+    m.camera.eye = {x, 0, 10};
+    m.camera.target = {x, 0, 0};
+    return m;
+}
+
+/// The silhouette of a tube of surface radius r round a segment lying in
+/// the view plane z = const, seen along z: `count` + 1 points at ±r beside
+/// the axis, from `from` to `to` along it.
+void beside_axis(const Segment& s, double r, double from, double to, int count, std::vector<glm::dvec3>& truth) {
+    const glm::dvec3 axis = glm::normalize(s.b - s.a);
+    const glm::dvec3 side = glm::normalize(glm::cross(axis, glm::dvec3(0, 0, 1)));
+    for (int i = 0; i <= count; ++i) {
+        const glm::dvec3 p = s.a + (from + (to - from) * i / count) * axis;
+        truth.push_back(p + r * side);
+        truth.push_back(p - r * side);
+    }
+}
+
 std::vector<glm::dvec3> traced_points(const engine::RunResult& r, FeatureKind kind, bool visible_only = false) {
     std::vector<glm::dvec3> out;
     for (const engine::OutputLine& l : r.lines)
@@ -132,35 +159,22 @@ TEST_CASE("primitives thinner than a voxel are found from their skeletons") {
     const double R = 0.12, r = kIsoFactor * R;
     test::TreeBuilder b;
     std::vector<std::uint32_t> kids{b.point({0, 0, 0}, 2.0)};
-    struct Capsule {
-        glm::dvec3 a, b;
-    };
-    std::vector<Capsule> capsules;
+    std::vector<Segment> capsules;
     for (int k = 0; k < 4; ++k) {
         const double y = -1.8 + 1.2 * k;
         capsules.push_back({{1.5, y, 0.1 * k}, {3.0, y + 0.3 * k, 0.1 * k}});
         kids.push_back(b.line(capsules.back().a, capsules.back().b, R));
     }
     b.op(field::NodeKind::union_, kids);
-    field::Model m = b.model();
-    m.camera.orthographic = true;
-    m.camera.ortho_height = 6.0;
-    m.camera.eye = {0.8, 0, 10};
-    m.camera.target = {0.8, 0, 0};
+    const field::Model m = seen_along_z(b, 0.8);
     const field::Field f(m);
     const double eps = 0.005 * f.bounds().diagonal();
     // Ground truth: the segments at ±r beside each axis, in the view
     // plane, away from the caps.
     std::vector<glm::dvec3> truth;
-    for (const Capsule& c : capsules) {
-        const glm::dvec3 axis = glm::normalize(c.b - c.a);
-        const glm::dvec3 side = glm::normalize(glm::cross(axis, glm::dvec3(0, 0, 1)));
+    for (const Segment& c : capsules) {
         const double len = glm::length(c.b - c.a);
-        for (int i = 0; i <= 100; ++i) {
-            const glm::dvec3 p = c.a + (0.05 * len + 0.9 * len * i / 100.0) * axis;
-            truth.push_back(p + r * side);
-            truth.push_back(p - r * side);
-        }
+        beside_axis(c, r, 0.05 * len, 0.95 * len, 100, truth);
     }
     const engine::RunResult with = engine::run(m, f);
     engine::EngineOptions off;
@@ -189,10 +203,7 @@ TEST_CASE("a thin bar whose ends are inside what it joins is found from its midd
     const double R = 0.08, r = kIsoFactor * R, ball = 0.3;
     test::TreeBuilder b;
     std::vector<std::uint32_t> kids{b.point({0, 0, 0}, 2.0)};
-    struct Bar {
-        glm::dvec3 a, b;
-    };
-    std::vector<Bar> bars;
+    std::vector<Segment> bars;
     for (int k = 0; k < 3; ++k) {
         const double y = -1.2 + 1.2 * k, tilt = 0.1 * (k - 1);
         bars.push_back({{2.2, y, 0.0}, {2.2 + 0.5 * std::cos(tilt), y + 0.5 * std::sin(tilt), 0.0}});
@@ -201,25 +212,15 @@ TEST_CASE("a thin bar whose ends are inside what it joins is found from its midd
         kids.push_back(b.line(bars.back().a, bars.back().b, R));
     }
     b.op(field::NodeKind::union_, kids);
-    field::Model m = b.model();
-    m.camera.orthographic = true;
-    m.camera.ortho_height = 6.0;
-    m.camera.eye = {1.0, 0, 10};
-    m.camera.target = {1.0, 0, 0};
+    const field::Model m = seen_along_z(b, 1.0);
     const field::Field f(m);
     const double eps = 0.005 * f.bounds().diagonal();
     // The bar's silhouette between the balls, away from the creases where
     // it meets them (each ball's surface is kIsoFactor · 0.3 from its centre).
     std::vector<glm::dvec3> truth;
-    for (const Bar& c : bars) {
-        const glm::dvec3 axis = glm::normalize(c.b - c.a);
-        const glm::dvec3 side = glm::normalize(glm::cross(axis, glm::dvec3(0, 0, 1)));
-        const double from = kIsoFactor * ball + 0.02, to = glm::length(c.b - c.a) - from;
-        for (int i = 0; i <= 50; ++i) {
-            const glm::dvec3 p = c.a + (from + (to - from) * i / 50.0) * axis;
-            truth.push_back(p + r * side);
-            truth.push_back(p - r * side);
-        }
+    for (const Segment& c : bars) {
+        const double from = kIsoFactor * ball + 0.02;
+        beside_axis(c, r, from, glm::length(c.b - c.a) - from, 50, truth);
     }
     const engine::RunResult run = engine::run(m, f);
     CAPTURE(run.stats.voxels, eps);
