@@ -180,24 +180,48 @@ public:
         const double step = scale_ * s_.step * std::ldexp(1.0, -tries_);
         const SurfacePoint& from = member == 0 ? sides_.left : sides_.right;
         Proposal p;
+        if (junction_) {  // the path ends: nowhere to go
+            p.point = from;
+            return p;
+        }
         p.point = surface(team, from.position + step * d_);
         return p;
     }
     Settled settle(Team& team, std::span<Proposal> props) override {
         field::Evaluator& ev = team.evaluator();
+        if (junction_) {
+            // The last step reached the junction: the crease ends there.
+            props[0].ended = Termination::feature_ended;
+            return Settled::lost;
+        }
         const double kappa = scale_ * t_.straddle_distance();
         const double step = scale_ * s_.step * std::ldexp(1.0, -tries_);
         bool converged = false;
         DualTracker::Sides next = sides_;
+        // A side that landed on a third part (its gradient far from both
+        // sides'): the crease ends ahead, where the three parts meet.
+        std::optional<SurfacePoint> third;
+        auto on_third = [&](const SurfacePoint& moved) {
+            return gradient_angle(moved.gradient, sides_.left.gradient) > kMaxSideTurn &&
+                   gradient_angle(moved.gradient, sides_.right.gradient) > kMaxSideTurn;
+        };
         if (glm::dot(d_, d_) > 0.0) {
             next.left = props[0].point;
             next.right = props[1].point;
             t_.cross_back(ev, sides_.left, sides_.right, next.left, next.right);
             // Racetrack correction: right into the plane through left ⟂ D.
             next.right = surface(team, next.right.position - glm::dot(next.right.position - next.left.position, d_) * d_);
-            auto f = t_.locate(ev, next.left, next.right, sides_.junction);
-            if (!f) f = find_discontinuity(ev, next.left, next.right, s_.confirm_angle, s_.precision, s_.surface_steps);
-            if (!f) {
+            if (on_third(next.left)) third = next.left;
+            else if (on_third(next.right)) third = next.right;
+            // Sides that still straddle the crease locate it between them
+            // (sides on one part would only locate the intersection of two
+            // of its tangent planes, or bisect nothing).
+            std::optional<Discontinuity> f;
+            if (!third && straddles(next.left.gradient, next.right.gradient, s_.confirm_angle)) {
+                f = t_.locate(ev, next.left, next.right, sides_.junction);
+                if (!f) f = find_discontinuity(ev, next.left, next.right, s_.confirm_angle, s_.precision, s_.surface_steps);
+            }
+            if (!f && !third) {
                 // The sides fell onto one part (a groove): place them again
                 // around the predicted feature point.
                 next = t_.place(ev, sides_.feature.position + step * d_, sides_.left.gradient, sides_.right.gradient, kappa,
@@ -221,6 +245,8 @@ public:
                 // The same two parts still meet there: where a third part
                 // comes close, a side may land on it and the team would
                 // follow the crease it shares with that part.
+                if (on_third(f->left)) third = f->left;
+                else if (on_third(f->right)) third = f->right;
                 const bool same_parts = gradient_angle(f->left.gradient, sides_.left.gradient) <= kMaxSideTurn &&
                                         gradient_angle(f->right.gradient, sides_.right.gradient) <= kMaxSideTurn;
                 // ... and the feature point went forward (at a corner, the
@@ -236,6 +262,9 @@ public:
             next_ = next;
             return Settled::ok;
         }
+        // A side met a third part: the crease ends where the three meet, if
+        // that is within reach ahead; else the team closes in as below.
+        if (third && end_at_junction(ev, *third, props)) return Settled::ok;
         // The step halves where the feature turns fast (the straddle points
         // would leave it on the outside of the bend) or is lost.
         if (++tries_ < 5 && glm::dot(d_, d_) > 0.0) return Settled::retry;
@@ -267,16 +296,42 @@ public:
     void finish(Team& team, Termination why) override {
         // Where the crease ended (a junction, most often), the creases that
         // meet it there are feature points for other teams.
-        if (why == Termination::feature_ended) t_.identify_branches(team[0], end_);
+        if (why == Termination::feature_ended) {
+            if (junction_) t_.notice_branches(team[0], end_, junction_->parts, sides_.junction);
+            else t_.identify_branches(team[0], end_);
+        }
     }
 
 private:
+    // Where a side met a third part: the junction of the three within reach
+    // ahead (triple_junction) is the crease's last point, and the members
+    // move beside it; the next settle() ends the path. The creases the third
+    // part shares with the two are noticed in finish().
+    bool end_at_junction(field::Evaluator& ev, const SurfacePoint& third, std::span<Proposal> props) {
+        const SurfacePoint parts[3] = {sides_.left, sides_.right, third};
+        const double reach = 2.0 * scale_ * s_.step;
+        const auto j = triple_junction(ev, parts, sides_.junction, reach, scale_ * t_.straddle_distance(), s_.precision,
+                                       kMaxSideTurn, s_.confirm_angle, s_.surface_steps);
+        if (!j) return false;
+        const glm::dvec3 ahead = j->point.position - sides_.feature.position;
+        if (glm::dot(ahead, d_) <= 0.0 || glm::length(ahead) > reach) return false;
+        // The members move beside the junction (silhouettes that cross
+        // either side on the way are noticed in moved()).
+        props[0].point = j->parts[0];
+        props[1].point = j->parts[1];
+        props[0].line_point = props[1].line_point = j->point;
+        next_ = {j->parts[0], j->parts[1], j->point, sides_.junction};
+        junction_ = Junction3{{j->parts[0], j->parts[1], j->parts[2]}};
+        return true;
+    }
+
     void reset(const glm::dvec3& dir) {
         sides_ = start_;
         dir_ = dir;
         scale_ = 1.0;
         tries_ = 0;
         end_ = start_.feature;
+        junction_.reset();
     }
     SurfacePoint surface(Team& team, const glm::dvec3& p) const {
         return correct_to_surface(team.evaluator(), p, s_.surface_steps);
@@ -290,6 +345,11 @@ private:
     glm::dvec3 d0_{0.0}, dir_{0.0}, d_{0.0};
     double scale_ = 1.0;
     int tries_ = 0;
+    /// The three parts' samples beside the junction where the crease ended.
+    struct Junction3 {
+        SurfacePoint parts[3];
+    };
+    std::optional<Junction3> junction_;
 };
 
 }  // namespace
@@ -315,6 +375,20 @@ void DualTracker::cross_back(field::Evaluator& ev, const SurfacePoint& from_left
         left = correct_to_surface(ev, left.position + across, s_.surface_steps);
     for (int k = 0; k < 2 && crossed(right, from_right, from_left); ++k)
         right = correct_to_surface(ev, right.position - across, s_.surface_steps);
+}
+
+void DualTracker::notice_branches(Smarticle& sm, const SurfacePoint& junction, const SurfacePoint (&parts)[3],
+                                  Junction kind) const {
+    // The crease of parts k and 2 leaves the junction along g_k × g_2, on
+    // the side where the remaining part o is not the surface: outside it in
+    // a groove (∇f_o·dir < 0), inside it at an edge.
+    for (int k = 0; k < 2; ++k) {
+        glm::dvec3 dir = unit_or_zero(glm::cross(parts[k].gradient, parts[2].gradient));
+        const bool into_other = glm::dot(dir, parts[1 - k].gradient) > 0.0;
+        if (into_other == (kind == Junction::groove)) dir = -dir;
+        if (glm::dot(dir, dir) > 0.0)
+            sm.notice({junction.position + 0.5 * s_.step * dir, FeatureKind::crease});
+    }
 }
 
 void DualTracker::identify_branches(Smarticle& sm, const SurfacePoint& end) const {

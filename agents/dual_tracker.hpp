@@ -22,8 +22,15 @@
 // are placed again, each in its own part's tangent plane perpendicular to D,
 // κ from the predicted feature point. A step whose sides' gradients turn by
 // more than 30° is refused (a third part close by took a side), so that the
-// team halves its step and closes in rather than follow another crease.
-// Where the crease ended, the creases branching off on a ring one step
+// team does not follow another crease. Where a side landed on a third part
+// (its gradient more than 30° from both sides'), the crease ends where the
+// three parts meet: that junction is found by Newton's method for the three
+// surfaces (triple_junction) and is the line's last point, so that the
+// creases meeting there all end on one point; the two creases the third
+// part shares with the sides leave it along the cross products of the
+// parts' gradients, and a point on each is noticed for other teams. Where
+// no junction is in reach, the team halves its step and closes in, and
+// where the crease ended the creases branching off on a ring one step
 // around the end are identified for other teams.
 
 #include "agents/behaviour.hpp"
@@ -79,6 +86,13 @@ public:
     /// Crease points on a ring one step around a point where a crease
     /// ended: the creases that branch there.
     void identify_branches(Smarticle& sm, const SurfacePoint& end) const;
+    /// The same where the crease ended at the junction of its two parts
+    /// (parts[0], parts[1]) with a third (parts[2]): the creases the third
+    /// shares with each of them leave the junction along the cross products
+    /// of their gradients, and a point on each, half a step out, is noticed
+    /// without a probe.
+    void notice_branches(Smarticle& sm, const SurfacePoint& junction, const SurfacePoint (&parts)[3],
+                         Junction kind) const;
     const TraceSettings& settings() const { return s_; }
 
 private:

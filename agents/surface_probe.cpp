@@ -96,6 +96,50 @@ SurfacePoint step_off(field::Evaluator& ev, const glm::dvec3& at, const glm::dve
     return correct_to_surface(ev, at + distance * t, steps);
 }
 
+std::optional<TripleJunction> triple_junction(field::Evaluator& ev, const SurfacePoint (&parts)[3], Junction junction,
+                                            double reach, double beside, double precision, double max_turn,
+                                            double distinct, int steps) {
+    constexpr int kIterations = 8;
+    const double iso = ev.field().iso();
+    SurfacePoint s[3] = {parts[0], parts[1], parts[2]};
+    const glm::dvec3 start = (parts[0].position + parts[1].position + parts[2].position) / 3.0;
+    glm::dvec3 x = start;
+    double moved = reach;
+    for (int it = 0; it < kIterations; ++it) {
+        // The three tangent planes g_k·(y − p_k) = iso − f_k meet at y.
+        const glm::dmat3 rows = glm::transpose(glm::dmat3(s[0].gradient, s[1].gradient, s[2].gradient));
+        const double scale = glm::length(s[0].gradient) * glm::length(s[1].gradient) * glm::length(s[2].gradient);
+        if (!(std::abs(glm::determinant(rows)) > 1e-6 * scale)) return std::nullopt;
+        glm::dvec3 r;
+        for (int k = 0; k < 3; ++k) r[k] = iso - s[k].value + glm::dot(s[k].gradient, s[k].position);
+        const glm::dvec3 y = glm::inverse(rows) * r;
+        moved = glm::length(y - x);
+        x = y;
+        if (glm::length(x - start) > reach) return std::nullopt;
+        if (moved <= 0.1 * precision) break;
+        const double h = std::max(std::min(moved, beside), precision);
+        SurfacePoint fresh[3];
+        for (int k = 0; k < 3; ++k) {
+            const glm::dvec3 n = unit_or_zero(s[k].gradient);
+            auto in_plane = [&](const glm::dvec3& g) { return unit_or_zero(g - glm::dot(g, n) * n); };
+            // The other parts' gradients point into them.
+            glm::dvec3 t = in_plane(s[(k + 1) % 3].gradient) + in_plane(s[(k + 2) % 3].gradient);
+            if (junction == Junction::groove) t = -t;
+            fresh[k] = correct_to_surface(ev, x + h * unit_or_zero(t), steps);
+            if (gradient_angle(fresh[k].gradient, parts[k].gradient) > max_turn) return std::nullopt;
+        }
+        for (int k = 0; k < 3; ++k) s[k] = fresh[k];
+    }
+    if (moved > 0.1 * precision) return std::nullopt;
+    // Three parts: no two of the last samples on one (a fast-turning
+    // crease's own parts, far apart, look like three).
+    for (int k = 0; k < 3; ++k)
+        if (gradient_angle(s[k].gradient, s[(k + 1) % 3].gradient) < distinct) return std::nullopt;
+    const field::Sample at = ev.sample(x);
+    if (std::abs(at.value - iso) > 1e-8) return std::nullopt;
+    return TripleJunction{{x, at.value, at.gradient}, {s[0], s[1], s[2]}};
+}
+
 std::optional<Discontinuity> find_discontinuity(field::Evaluator& ev, const SurfacePoint& a0, const SurfacePoint& b0,
                                                 double confirm_angle, double precision, int surface_steps,
                                                 int max_steps) {

@@ -65,6 +65,26 @@ Junction junction_at(field::Evaluator& ev, const glm::dvec3& p, const glm::dvec3
 SurfacePoint step_off(field::Evaluator& ev, const glm::dvec3& at, const glm::dvec3& own, const glm::dvec3& other,
                       double distance, int steps, Junction junction = Junction::groove);
 
+/// Where three parts meet (a triple junction, f_a = f_b = f_c = iso):
+/// Newton's method from the parts' samples `parts` (one point and gradient
+/// each, near the junction). Each iteration takes the point where the three
+/// linearised surfaces meet and samples every part afresh beside it, in the
+/// part's own tangent plane on the side where it is the surface (away from
+/// the other two in a groove, towards them at an edge), as far as the last
+/// step was long but at most `beside`. Nothing when the planes are (nearly) dependent, when a
+/// fresh sample lands on another part (its gradient turns by more than
+/// `max_turn` from the part's), when the estimate leaves `reach` of where it
+/// started, when it does not settle to `precision` on the surface, or when
+/// two of the last samples' gradients are within `distinct` (two of the
+/// "three" are one part).
+struct TripleJunction {
+    SurfacePoint point;     ///< on the surface, where the three meet
+    SurfacePoint parts[3];  ///< the last samples of the parts beside it
+};
+std::optional<TripleJunction> triple_junction(field::Evaluator& ev, const SurfacePoint (&parts)[3], Junction junction,
+                                            double reach, double beside, double precision, double max_turn,
+                                            double distinct, int steps);
+
 /// Angle between two gradients (0 when either vanishes).
 double gradient_angle(const glm::dvec3& a, const glm::dvec3& b);
 

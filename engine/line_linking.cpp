@@ -129,10 +129,12 @@ void link_end_points(std::vector<FeatureLine>& lines, double radius) {
                         const double reach = std::min(radius, 3.0 * step);
                         if (d > reach) continue;
                         const double cos_heading = d <= 1.5 * step ? kCos60 : kCos25;
-                        // Heading for each other; or overlapping by up to a
+                        // Ends at one point that continue each other (not
+                        // two of the three lines that end at a junction);
+                        // heading for each other; or overlapping by up to a
                         // third of the radius while running on opposite ways
                         // (two stretches of one line that met a little late).
-                        const bool heads = d <= 1e-3 * reach ||
+                        const bool heads = (d <= 1e-3 * reach && glm::dot(outward(x), outward(y)) <= -kCos25) ||
                                            (glm::dot(outward(x), v) >= cos_heading * d &&
                                             glm::dot(outward(y), -v) >= cos_heading * d) ||
                                            (d <= reach / 3.0 && glm::dot(outward(x), outward(y)) <= -kCos60);
