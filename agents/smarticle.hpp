@@ -193,6 +193,8 @@ public:
     /// A feature point it perceived (sense); it identifies it when it decides to.
     void notice(const blackboard::FeaturePoint& p) { noticed_.push_back(p); }
     [[nodiscard]] std::size_t noticed() const { return noticed_.size(); }
+    /// What it noticed and has not identified yet.
+    [[nodiscard]] const std::vector<blackboard::FeaturePoint>& noticed_points() const { return noticed_; }
 
     /// Sit: its view of the blackboard, the traced lines and its team around a proposal.
     Situation sense(const Proposal& proposal) const;

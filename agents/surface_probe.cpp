@@ -98,7 +98,7 @@ SurfacePoint step_off(field::Evaluator& ev, const glm::dvec3& at, const glm::dve
 
 std::optional<TripleJunction> triple_junction(field::Evaluator& ev, const SurfacePoint (&parts)[3], Junction junction,
                                             double reach, double beside, double precision, double max_turn,
-                                            double distinct, int steps) {
+                                            int steps) {
     constexpr int kIterations = 8;
     const double iso = ev.field().iso();
     SurfacePoint s[3] = {parts[0], parts[1], parts[2]};
@@ -131,10 +131,6 @@ std::optional<TripleJunction> triple_junction(field::Evaluator& ev, const Surfac
         for (int k = 0; k < 3; ++k) s[k] = fresh[k];
     }
     if (moved > 0.1 * precision) return std::nullopt;
-    // Three parts: no two of the last samples on one (a fast-turning
-    // crease's own parts, far apart, look like three).
-    for (int k = 0; k < 3; ++k)
-        if (gradient_angle(s[k].gradient, s[(k + 1) % 3].gradient) < distinct) return std::nullopt;
     const field::Sample at = ev.sample(x);
     if (std::abs(at.value - iso) > 1e-8) return std::nullopt;
     return TripleJunction{{x, at.value, at.gradient}, {s[0], s[1], s[2]}};

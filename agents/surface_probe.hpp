@@ -74,16 +74,14 @@ SurfacePoint step_off(field::Evaluator& ev, const glm::dvec3& at, const glm::dve
 /// step was long but at most `beside`. Nothing when the planes are (nearly) dependent, when a
 /// fresh sample lands on another part (its gradient turns by more than
 /// `max_turn` from the part's), when the estimate leaves `reach` of where it
-/// started, when it does not settle to `precision` on the surface, or when
-/// two of the last samples' gradients are within `distinct` (two of the
-/// "three" are one part).
+/// started, or when it does not settle to `precision` on the surface.
 struct TripleJunction {
     SurfacePoint point;     ///< on the surface, where the three meet
     SurfacePoint parts[3];  ///< the last samples of the parts beside it
 };
 std::optional<TripleJunction> triple_junction(field::Evaluator& ev, const SurfacePoint (&parts)[3], Junction junction,
                                             double reach, double beside, double precision, double max_turn,
-                                            double distinct, int steps);
+                                            int steps);
 
 /// Angle between two gradients (0 when either vanishes).
 double gradient_angle(const glm::dvec3& a, const glm::dvec3& b);

@@ -134,10 +134,11 @@ void link_end_points(std::vector<FeatureLine>& lines, double radius) {
                         // heading for each other; or overlapping by up to a
                         // third of the radius while running on opposite ways
                         // (two stretches of one line that met a little late).
-                        const bool heads = (d <= 1e-3 * reach && glm::dot(outward(x), outward(y)) <= -kCos25) ||
-                                           (glm::dot(outward(x), v) >= cos_heading * d &&
-                                            glm::dot(outward(y), -v) >= cos_heading * d) ||
-                                           (d <= reach / 3.0 && glm::dot(outward(x), outward(y)) <= -kCos60);
+                        const bool heads = d <= 1e-3 * reach
+                                               ? glm::dot(outward(x), outward(y)) <= -kCos25
+                                               : (glm::dot(outward(x), v) >= cos_heading * d &&
+                                                  glm::dot(outward(y), -v) >= cos_heading * d) ||
+                                                     (d <= reach / 3.0 && glm::dot(outward(x), outward(y)) <= -kCos60);
                         if (heads) pairs.push_back({d, static_cast<std::uint32_t>(e), f});
                     }
                 }

@@ -251,3 +251,114 @@ TEST_CASE("the dual tracker follows an edge of a box from three slabs to its cor
         CHECK(hi <= h + 1e-6);
     }
 }
+
+namespace {
+
+/// Three balls of support radius 1 (surface radius kIsoRadius) on a
+/// triangle of circumradius 0.6 of that radius, in the plane z = 0: two
+/// triple points (0, 0, ±h) where the three surfaces meet.
+struct Triple {
+    std::vector<glm::dvec3> centres;
+    double h;
+};
+Triple triple(int balls) {
+    Triple t;
+    const double q = 0.6 * kIsoRadius;
+    for (int k = 0; k < balls; ++k) {
+        const double a = 0.3 + 2.0 * std::numbers::pi * k / 3.0;
+        t.centres.push_back({q * std::cos(a), q * std::sin(a), 0.0});
+    }
+    t.h = std::sqrt(kIsoRadius * kIsoRadius - q * q);
+    return t;
+}
+
+field::Model union_of(const std::vector<glm::dvec3>& centres) {
+    test::TreeBuilder b;
+    std::vector<std::uint32_t> kids;
+    for (const glm::dvec3& c : centres) kids.push_back(b.point(c, 1.0));
+    b.op(field::NodeKind::union_, kids);
+    field::Model m = b.model();
+    m.camera.eye = {0.3, 0.4, 5.0};
+    m.camera.target = {0, 0, 0};
+    return m;
+}
+
+/// Distance from p to the circle where the balls at a and b meet.
+double crease_distance(const glm::dvec3& p, const glm::dvec3& a, const glm::dvec3& b) {
+    const glm::dvec3 m = 0.5 * (a + b), u = glm::normalize(b - a);
+    const double rho = std::sqrt(kIsoRadius * kIsoRadius - 0.25 * glm::dot(b - a, b - a));
+    const glm::dvec3 w = p - m;
+    const double along = glm::dot(w, u);
+    return std::hypot(along, glm::length(w - along * u) - rho);
+}
+
+}  // namespace
+
+TEST_CASE("triple_junction finds where three balls meet, and the creases that leave it") {
+    const Triple t = triple(3);
+    const field::Model m = union_of(t.centres);
+    const field::Field f(m);
+    blackboard::Blackboard board(f.bounds(), {64, 20});
+    agents::TracedIndex traced(1.0);
+    const agents::TraceSettings ts = test::trace_settings(f, board);
+    const agents::DualTracker tracker(m.camera, ts);
+    for (const double z : {t.h, -t.h}) {
+        for (const double d : {0.3 * ts.step, ts.step}) {
+            CAPTURE(z, d);
+            field::Evaluator ev(f, field::Restriction::full);
+            const glm::dvec3 junction(0.0, 0.0, z);
+            // Each ball's sample d from the junction, away from the others.
+            SurfacePoint parts[3];
+            for (int k = 0; k < 3; ++k) {
+                const glm::dvec3 out = glm::normalize(glm::dvec3(t.centres[k].x, t.centres[k].y, 0.0));
+                parts[k] = agents::correct_to_surface(ev, junction + d * out, 12);
+                REQUIRE(agents::gradient_angle(parts[k].gradient, t.centres[k] - parts[k].position) < 1e-6);
+            }
+            const std::uint64_t e0 = ev.evaluations();
+            const auto j = agents::triple_junction(ev, parts, agents::Junction::groove, 2.0 * ts.step,
+                                                   tracker.straddle_distance(), ts.precision, std::numbers::pi / 6.0,
+                                                   ts.surface_steps);
+            const std::uint64_t evals = ev.evaluations() - e0;
+            REQUIRE(j);
+            CAPTURE(evals);
+            CHECK(glm::length(j->point.position - junction) < 1e-9);
+            CHECK(std::abs(j->point.value - f.iso()) < 1e-8);
+            CHECK(evals <= 60);
+            for (int k = 0; k < 3; ++k)
+                CHECK(agents::gradient_angle(j->parts[k].gradient, t.centres[k] - j->parts[k].position) < 1e-6);
+
+            // The creases ball 2 shares with balls 0 and 1 leave the junction
+            // on the arcs outside the remaining ball.
+            agents::Smarticle sm(1, board, traced, ev);
+            tracker.notice_branches(sm, j->point, j->parts, agents::Junction::groove);
+            REQUIRE(sm.noticed_points().size() == 2);
+            for (int k = 0; k < 2; ++k) {
+                const glm::dvec3 p = sm.noticed_points()[k].position;
+                CAPTURE(k, p.x, p.y, p.z);
+                CHECK(sm.noticed_points()[k].kind == blackboard::FeatureKind::crease);
+                CHECK(crease_distance(p, t.centres[k], t.centres[2]) < 0.05 * ts.step);
+                CHECK(glm::length(p - t.centres[1 - k]) > kIsoRadius);
+                CHECK(glm::length(p - junction) == Approx(0.5 * ts.step).epsilon(0.01));
+            }
+        }
+    }
+    SECTION("two balls are not three") {
+        // Two samples either side of the crease of balls 0 and 1, and a
+        // third on ball 0 a quarter of the crease circle further on.
+        const Triple two = triple(2);
+        const field::Model m2 = union_of(two.centres);
+        const field::Field f2(m2);
+        field::Evaluator ev(f2, field::Restriction::full);
+        const glm::dvec3 a = two.centres[0], b = two.centres[1];
+        const glm::dvec3 u = glm::normalize(b - a), mid = 0.5 * (a + b);
+        const double rho = std::sqrt(kIsoRadius * kIsoRadius - 0.25 * glm::dot(b - a, b - a));
+        const glm::dvec3 v1(0.0, 0.0, 1.0), v2 = glm::cross(u, v1);
+        const glm::dvec3 x = mid + rho * v1, y = mid + rho * v2;
+        const SurfacePoint parts[3] = {agents::correct_to_surface(ev, x - 0.5 * ts.step * u, 12),
+                                       agents::correct_to_surface(ev, x + 0.5 * ts.step * u, 12),
+                                       agents::correct_to_surface(ev, y - 0.5 * ts.step * u, 12)};
+        CHECK_FALSE(agents::triple_junction(ev, parts, agents::Junction::groove, 2.0 * ts.step,
+                                            tracker.straddle_distance(), ts.precision, std::numbers::pi / 6.0,
+                                            ts.surface_steps));
+    }
+}

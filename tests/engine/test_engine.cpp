@@ -12,6 +12,7 @@
 #include <tbb/global_control.h>
 #include <tbb/task_arena.h>
 
+#include <numbers>
 #include <random>
 
 using namespace smarticles;
@@ -223,4 +224,46 @@ TEST_CASE("engine::run gives the same features.json for 1, 2 and 8 threads") {
     REQUIRE(one.size() > 1000);
     CHECK(without_stats(2) == one);
     CHECK(without_stats(8) == one);
+}
+
+TEST_CASE("engine::run ends the three creases of three spheres on their two triple points") {
+    // Three spheres on a triangle whose circumradius q is less than their
+    // radius R: three crease arcs, each from one triple point (0, 0, ±√(R² − q²))
+    // to the other. A crease ends where it meets the third sphere, on the
+    // point where the three surfaces meet, and the three lines that end on
+    // a triple point stay three lines.
+    const double R = kIsoRadius, q = 0.6 * R;
+    std::vector<glm::dvec3> centres;
+    for (int k = 0; k < 3; ++k) {
+        const double a = 0.3 + 2.0 * std::numbers::pi * k / 3.0;
+        centres.push_back({q * std::cos(a), q * std::sin(a), 0.0});
+    }
+    for (const glm::dvec3 eye : {glm::dvec3(0.3, 0.4, 4.0), glm::dvec3(2.5, -1.0, 0.7)}) {
+        CAPTURE(eye.x, eye.y, eye.z);
+        const SphereModel s = spheres_union(centres, 1.0, eye);
+        const double h = std::sqrt(R * R - q * q);
+        const glm::dvec3 top(0.0, 0.0, h), bottom(0.0, 0.0, -h);
+        const field::Field f(s.model);
+        const engine::RunResult r = engine::run(s.model, f);
+        field::Evaluator ev(f, field::Restriction::full);
+        const Quality crease = measure(s, r, FeatureKind::crease, false, ev);
+        CAPTURE(crease.coverage, crease.precision);
+        CHECK(crease.coverage >= 0.99);
+        CHECK(crease.precision >= 0.99);
+        std::size_t lines = 0, ends = 0;
+        double worst_end = 0.0;
+        for (const auto& l : r.lines) {
+            if (l.line.stage != Stage::traced || l.line.kind != FeatureKind::crease) continue;
+            ++lines;
+            if (l.line.closed) continue;
+            for (const glm::dvec3& e : {l.line.points.front(), l.line.points.back()}) {
+                worst_end = std::max(worst_end, std::min(glm::length(e - top), glm::length(e - bottom)));
+                ++ends;
+            }
+        }
+        CAPTURE(lines, ends, worst_end);
+        CHECK(lines == 3);
+        CHECK(ends == 6);
+        CHECK(worst_end < 1e-6);
+    }
 }

@@ -94,6 +94,27 @@ TEST_CASE("link_end_points joins lines whose ends meet and head for each other")
         CHECK(run(0.01, 0.012, 30.0) == 1); // within 1.5 steps an end may head 60° off the gap
         CHECK(run(0.01, 0.025, 30.0) == 2); // beyond, within 25°
     }
+    SECTION("of the three lines ending on one junction point, only two that continue each other are joined") {
+        // Three creases meeting at a triple junction end on the same point:
+        // joined there, a line would turn by 120° and the join would leave
+        // out the next line's points behind the turn.
+        const glm::dvec3 j(0.0, 0.0, 0.0);
+        auto arm = [&](double deg) {
+            const double t = deg * M_PI / 180.0;
+            const glm::dvec3 d(std::cos(t), std::sin(t), 0.0);
+            return line({j, 0.1 * d, 0.2 * d, 0.3 * d}, FeatureKind::crease);
+        };
+        std::vector<FeatureLine> y{arm(0.0), arm(120.0), arm(240.0)};
+        engine::link_end_points(y, 0.1);
+        CHECK(y.size() == 3);
+        std::size_t points = 0;
+        for (const FeatureLine& l : y) points += l.points.size();
+        CHECK(points == 12);
+        // Two arms straight through the point are one line.
+        std::vector<FeatureLine> t{arm(0.0), arm(180.0), arm(90.0)};
+        engine::link_end_points(t, 0.1);
+        CHECK(t.size() == 2);
+    }
 }
 
 TEST_CASE("drop_stubs drops open lines of fewer than three points") {
