@@ -356,9 +356,13 @@ TEST_CASE("exploration finds creases the rough polygonisation missed") {
 
 TEST_CASE("a run links the traced pieces that continue each other") {
     // Two open lines of one kind whose ends lie within 1e-3 of the diagonal
-    // and head away from each other along one curve are one line cut in
-    // two; after linking hardly any are left (measured over these three
-    // clusters: 1, against 12 without linking).
+    // and head away from each other along one curve (within 25° of straight
+    // on) are one line cut in two; after linking hardly any are left. Ends
+    // that meet at a wider angle are different lines meeting at a junction
+    // (three creases end on each triple point of a union) and stay apart.
+    // Measured over these three clusters: 1 such pair, with or without
+    // linking, since tasks stitch their stretches of a line themselves; the
+    // joins themselves are tested on link_end_points above.
     std::size_t continuing = 0;
     for (const unsigned seed : {1u, 2u, 3u}) {
         const field::Model m = test::sphere_cluster(40, seed);
@@ -379,7 +383,7 @@ TEST_CASE("a run links the traced pieces that continue each other") {
         for (std::size_t i = 0; i < ends.size(); ++i)
             for (std::size_t j = i + 1; j < ends.size(); ++j)
                 continuing += (i ^ 1) != j && ends[i].kind == ends[j].kind && glm::length(ends[i].p - ends[j].p) < eps &&
-                              glm::dot(ends[i].out, ends[j].out) < -0.5;
+                              glm::dot(ends[i].out, ends[j].out) < -std::cos(25.0 * M_PI / 180.0);
     }
     CHECK(continuing <= 2);
 }
