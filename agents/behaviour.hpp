@@ -79,6 +79,8 @@ public:
     virtual void finish(Team& team, Termination why) {}
 };
 
+class EdgeDiscontinuities;  // agents/polygon_processor.cpp
+
 /// What a polygon-processing role needs (§5.3).
 struct PolygonRoleContext {
     const field::Camera& camera;
@@ -87,6 +89,17 @@ struct PolygonRoleContext {
     double flat_curvature = 0.0;    ///< |H| (and √|K|) below this is flat: no sign to change (1/length)
     int surface_steps = 8;
     int crease_steps = 24;
+    /// The discontinuities found on mesh edges so far in this scan, shared
+    /// by every role and voxel (null: each search is made where asked).
+    EdgeDiscontinuities* discontinuities = nullptr;
+
+    /// Whether the gradient jumps between an edge's end points, and where
+    /// (§5.6.2: bisection to a thousandth of the edge). Each edge is
+    /// searched once per scan, whichever role or voxel asks first: an edge
+    /// on a voxel face belongs to both voxels, and the silhouette and
+    /// curvature roles ask about every crease edge their sign changes on.
+    std::optional<glm::dvec3> discontinuity(field::Evaluator& ev, const blackboard::SamplePoint& p,
+                                            const blackboard::SamplePoint& q) const;
 };
 
 /// A polygon-processing role (§3.6.4, §5.3): the smarticle of the first team

@@ -213,11 +213,14 @@ public:
             next.right = surface(team, next.right.position - glm::dot(next.right.position - next.left.position, d_) * d_);
             if (on_third(next.left)) third = next.left;
             else if (on_third(next.right)) third = next.right;
-            // Sides that still straddle the crease locate it between them
-            // (sides on one part would only locate the intersection of two
-            // of its tangent planes, or bisect nothing).
+            // Sides that still straddle the crease, each on its own part,
+            // locate it between them (sides on one part would only locate
+            // the intersection of two of its tangent planes, or bisect
+            // nothing).
             std::optional<Discontinuity> f;
-            if (!third && straddles(next.left.gradient, next.right.gradient, s_.confirm_angle)) {
+            const bool own_parts = resembles(next.left.gradient, sides_.left.gradient, sides_.right.gradient) &&
+                                   resembles(next.right.gradient, sides_.right.gradient, sides_.left.gradient);
+            if (!third && own_parts && straddles(next.left.gradient, next.right.gradient, s_.confirm_angle)) {
                 f = t_.locate(ev, next.left, next.right, sides_.junction);
                 if (!f) f = find_discontinuity(ev, next.left, next.right, s_.confirm_angle, s_.precision, s_.surface_steps);
             }

@@ -3,6 +3,7 @@
 #include "blackboard/update_by_voxel.hpp"
 
 #include <tbb/blocked_range.h>
+#include <tbb/concurrent_hash_map.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_invoke.h>
@@ -10,6 +11,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstring>
 #include <map>
 #include <memory>
 #include <numbers>
@@ -25,6 +27,57 @@ using blackboard::GridEdge;
 using blackboard::SamplePoint;
 using blackboard::Voxel;
 using blackboard::VoxelKey;
+
+/// The discontinuity search of each mesh edge of one scan, keyed by its end
+/// points' positions (bit for bit: the same edge in two voxels has the same
+/// vertices). A search holds its entry's lock: a second asker of the same
+/// edge waits for it rather than repeat it, so every edge is searched once
+/// and the evaluations counted are the same for any thread count.
+class EdgeDiscontinuities {
+public:
+    std::optional<glm::dvec3> find(field::Evaluator& ev, const SamplePoint& p, const SamplePoint& q,
+                                   const PolygonRoleContext& c) {
+        Map::accessor at;
+        if (map_.insert(at, Key{p.position, q.position})) at->second = search(ev, p, q, c);
+        return at->second;
+    }
+
+    static std::optional<glm::dvec3> search(field::Evaluator& ev, const SamplePoint& p, const SamplePoint& q,
+                                            const PolygonRoleContext& c) {
+        const double precision = 1e-3 * glm::length(q.position - p.position);
+        const auto d = find_discontinuity(ev, {p.position, p.value, p.gradient}, {q.position, q.value, q.gradient},
+                                          c.confirm_angle, precision, c.surface_steps, c.crease_steps);
+        if (!d) return std::nullopt;
+        return d->point.position;
+    }
+
+private:
+    struct Key {
+        glm::dvec3 p, q;
+    };
+    struct KeyHash {
+        static std::size_t hash(const Key& k) {
+            std::size_t h = 0xcbf29ce484222325ull;
+            for (const glm::dvec3* v : {&k.p, &k.q})
+                for (int i = 0; i < 3; ++i) {
+                    const double d = (*v)[i];
+                    std::uint64_t bits;
+                    std::memcpy(&bits, &d, sizeof bits);
+                    h = (h ^ bits) * 0x100000001b3ull;
+                }
+            return h;
+        }
+        static bool equal(const Key& a, const Key& b) { return a.p == b.p && a.q == b.q; }
+    };
+    using Map = tbb::concurrent_hash_map<Key, std::optional<glm::dvec3>, KeyHash>;
+    Map map_;
+};
+
+std::optional<glm::dvec3> PolygonRoleContext::discontinuity(field::Evaluator& ev, const SamplePoint& p,
+                                                            const SamplePoint& q) const {
+    if (discontinuities) return discontinuities->find(ev, p, q, *this);
+    return EdgeDiscontinuities::search(ev, p, q, *this);
+}
 
 namespace {
 
@@ -230,6 +283,8 @@ RoughFeatures process_polygons(const field::Field& field, Blackboard& board, con
     context.flat_curvature = options.flat_curvature_scale / field.bounds().diagonal();
     context.surface_steps = options.surface_steps;
     context.crease_steps = options.crease_steps;
+    EdgeDiscontinuities discontinuities;
+    context.discontinuities = &discontinuities;
     // The first team: one smarticle per registered role, all scanning at once.
     std::vector<std::unique_ptr<Role>> roles;
     for (const BehaviourInfo* info : registry.polygon_roles())

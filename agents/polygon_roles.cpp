@@ -21,14 +21,8 @@ public:
     explicit EdgeRole(const PolygonRoleContext& c) : c_(c) {}
 
 protected:
-    // Whether the gradient jumps between the edge's end points, and where
-    // (§5.6.2), to a thousandth of the edge.
     std::optional<glm::dvec3> discontinuity(field::Evaluator& ev, const SamplePoint& p, const SamplePoint& q) const {
-        const double precision = 1e-3 * glm::length(q.position - p.position);
-        const auto d = find_discontinuity(ev, {p.position, p.value, p.gradient}, {q.position, q.value, q.gradient},
-                                          c_.confirm_angle, precision, c_.surface_steps, c_.crease_steps);
-        if (!d) return std::nullopt;
-        return d->point.position;
+        return c_.discontinuity(ev, p, q);
     }
     bool wide(const SamplePoint& p, const SamplePoint& q) const {
         return gradient_angle(p.gradient, q.gradient) > c_.crease_angle;

@@ -148,3 +148,34 @@ TEST_CASE("process_polygons: the same rough lines for 1, 2 and 8 threads") {
     CHECK(flatten(two_spheres(20, 2)->rough) == one);
     CHECK(flatten(two_spheres(20, 8)->rough) == one);
 }
+
+TEST_CASE("process_polygons searches each mesh edge for a discontinuity once") {
+    // The crease role registered a second time under another name asks
+    // about every edge the first one asked about: its answers come from the
+    // first search (the same points), at no evaluation. Edges on voxel
+    // faces are asked by both their voxels, and the silhouette role asks
+    // about the crease edges its sign changes on: each is searched once.
+    auto run = [](bool twice) {
+        auto s = two_spheres(20);
+        agents::BehaviourRegistry r;
+        const agents::BehaviourInfo& crease = agents::builtin_behaviours().at("polygon_crease");
+        r.add(crease);
+        r.add(agents::builtin_behaviours().at("polygon_silhouette"));
+        if (twice) {
+            agents::BehaviourInfo again = crease;
+            again.name = "polygon_crease_again";
+            r.add(again);
+        }
+        field::EvaluationCounter counter;
+        agents::PolygonProcessingOptions o;
+        o.behaviours = &r;
+        o.counter = &counter;
+        const agents::RoughFeatures rough = agents::process_polygons(*s->field, *s->board, s->model.camera, o);
+        return std::pair{counter.total(), rough.crease_points};
+    };
+    const auto [once, points] = run(false);
+    const auto [both, points_both] = run(true);
+    REQUIRE(points > 10);
+    CHECK(points_both == 2 * points);
+    CHECK(both == once);
+}

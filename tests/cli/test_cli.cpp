@@ -628,7 +628,9 @@ TEST_CASE("render: budgets stop the run and write what was done, marked partial"
     const std::uint64_t evals = whole["stats"]["field_evals"];
 
     SECTION("--max-evals") {
-        const std::uint64_t budget = evals / 2;
+        // A third of the run: reached while tracing, before the last
+        // stages (visibility runs on whatever was traced).
+        const std::uint64_t budget = evals / 3;
         const CliResult r = cli({"render", kPear, "--features", json.string(), "-o", svg.string(), "--max-evals",
                                  std::to_string(budget)});
         CHECK(r.status == 0);
