@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 
 namespace smarticles::engine {
 
@@ -22,18 +23,25 @@ bool Visibility::visible(field::Evaluator& ev, const glm::dvec3& p) const {
         else if (d[a] < 0.0) t_exit = std::min(t_exit, (box.lo[a] - p[a]) / d[a]);
     }
     const double iso = field_.iso();
-    for (double t = offset_; t < t_exit; t += step_) {
+    // Samples at t = offset + i·step; fine samples at offset + j·step/8.
+    constexpr int kFine = 8;
+    auto at = [&](std::int64_t j) { return offset_ + step_ * (static_cast<double>(j) / kFine); };
+    std::int64_t fine_done = 0;  // fine samples up to this j are taken (or are coarse ones)
+    for (std::int64_t i = 0;; ++i) {
+        const double t = at(kFine * i);
+        if (!(t < t_exit)) break;
         const field::Sample s = ev.sample(p + t * d);
         if (s.value > iso) return false;
         // Within a step of the surface (a grazing ray, near an occluding
         // contour) an occluder thinner than the step could fall between two
-        // samples: the step around this sample is marched an eighth as long.
+        // samples: the step either side of this sample is marched an eighth
+        // as long (where the last sample's fine march has not been already).
         if (iso - s.value < glm::length(s.gradient) * step_) {
-            constexpr int kFine = 8;
-            for (int k = 1 - kFine; k < kFine; ++k) {
-                const double u = t + step_ * k / kFine;
-                if (k != 0 && u > offset_ && u < t_exit && ev.value(p + u * d) > iso) return false;
+            for (std::int64_t j = std::max(kFine * i - (kFine - 1), fine_done + 1); j < kFine * (i + 1); ++j) {
+                const double u = at(j);
+                if (j % kFine != 0 && j > 0 && u < t_exit && ev.value(p + u * d) > iso) return false;
             }
+            fine_done = kFine * (i + 1) - 1;
         }
     }
     return true;
