@@ -1,5 +1,5 @@
 // End-to-end `render` work (everything but writing files) on sphere
-// clusters of 12, 40, 150 and 500 spheres and on the pear: wall time, field
+// clusters of 12, 40, 150, 500 and 2000 spheres and on the pear: wall time, field
 // evaluations, smarticle steps per second, and thread scaling 1..N with the
 // parallel efficiency T1 / (N · TN). Each configuration runs `--repeat`
 // times (default 3) and the fastest run counts. At the most threads, the
@@ -53,7 +53,7 @@ int main(int argc, char** argv) {
         }
     }
     std::vector<Case> cases;
-    for (int n : {12, 40, 150, 500}) cases.push_back({"cluster" + std::to_string(n), cluster(n)});
+    for (int n : {12, 40, 150, 500, 2000}) cases.push_back({"cluster" + std::to_string(n), cluster(n)});
     cases.push_back({"pear", field::load_model_file(SMARTICLES_SOURCE_DIR "/models/pear.json").model});
 
     tbb::global_control allow(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(max_threads));
