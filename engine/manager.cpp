@@ -141,10 +141,18 @@ private:
         if (const char* why = stop_requested()) stop_for(why);
         return result_.partial;
     }
-    bool within_exploration_budget() {
+    /// How many explorers the exploration budget still pays for: what is
+    /// left of it over what an explorer has cost so far (before the first,
+    /// kExplorerCost); 0 once it is spent.
+    std::size_t explorers_affordable() {
+        constexpr double kExplorerCost = 64.0;  // evaluations; measured 40–60 on balls and the bundled models
         const std::uint64_t explored = stats().stage(RunStage::exploration).field_evals;
-        return static_cast<double>(explored) <
-               opt_.explore_budget * static_cast<double>(evaluations_.total() - explored);
+        const double left = opt_.explore_budget * static_cast<double>(evaluations_.total() - explored) -
+                            static_cast<double>(explored);
+        if (!(left > 0.0)) return 0;
+        const double cost = explorers_sent_ > 0 ? static_cast<double>(explored) / static_cast<double>(explorers_sent_)
+                                                : kExplorerCost;
+        return std::max<std::size_t>(1, static_cast<std::size_t>(left / std::max(cost, 1.0)));
     }
     /// Charges the evaluations and time since the last charge to a stage.
     void charge(RunStage stage) {
@@ -248,9 +256,11 @@ private:
                                [this](FeatureKind k) { return covered_radius(k); }};
         const std::size_t left = opt_.max_tasks - stats().tasks;
         std::vector<Task> batch = choose_batch(tasks_, traced_, rules, left);
-        exploring_ = batch.empty() && explorer_ && within_exploration_budget();
+        const std::size_t affordable = batch.empty() && explorer_ ? explorers_affordable() : 0;
+        exploring_ = affordable > 0;
         if (exploring_)
-            for (const VoxelKey& k : under_sampled(board_, keys_, explored_, std::min(opt_.batch, left))) {
+            for (const VoxelKey& k : under_sampled(board_, keys_, explored_, std::min({opt_.batch, left, affordable}))) {
+                ++explorers_sent_;
                 explored_[key_index_.at(k)] = 1;
                 board_.read(k, [&](const blackboard::Voxel& v) {
                     batch.push_back({explorer_, v.vertices.front().position, v.priority.phi, v.priority.phi, 0, 0.0, nullptr, {}});
@@ -537,6 +547,7 @@ private:
     SmarticlePool pool_;
     const BehaviourInfo* explorer_ = nullptr;
     std::vector<char> explored_;
+    std::size_t explorers_sent_ = 0;
     std::unordered_map<VoxelKey, std::size_t, blackboard::VoxelKeyHash> key_index_;
     std::vector<FeatureLine> lines_;
     std::vector<std::vector<agents::Decision>> decisions_;

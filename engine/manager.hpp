@@ -50,9 +50,10 @@ struct EngineOptions {
     std::size_t batch = 128;       ///< tasks per system iteration
     std::size_t max_tasks = 20000; ///< budget: tasks over the whole run
     bool explore = true;           ///< explore under-sampled voxels after the outlines
-    /// Exploration's budget: its evaluations stop growing past this fraction
-    /// of what the run spent on everything else (checked between
-    /// iterations), so that a model with nothing left to find pays little.
+    /// Exploration's budget: a fraction of what the run spent on everything
+    /// else; each batch of explorers is as large as what is left of it pays
+    /// for (at least one explorer), so that a model with nothing left to
+    /// find pays little.
     double explore_budget = 0.25;
     /// Tasks of an iteration that trace one kind share its lines: each stops
     /// where it reaches another's stretch, so every stretch is traced once

@@ -473,7 +473,20 @@ TEST_CASE("the run's cost by stage adds up to the run's, in features.json too") 
     const auto explored = [](const engine::RunStats& s) { return s.stage(engine::RunStage::exploration).field_evals; };
     CAPTURE(explored(t), explored(l), t.field_evals, l.field_evals);
     CHECK(explored(t) < explored(l));
-    CHECK(explored(t) > 0);  // the first batch of explorers is always sent
+    CHECK(explored(t) > 0);  // at least one explorer is always sent
+    // The batch is sized to what is left of the budget: exploration spends
+    // about its fraction of what was spent before it (visibility comes
+    // after), not a whole batch of 128 explorers whatever the budget. The
+    // first batch is sized by a guess of an explorer's cost, the others by
+    // what explorers cost so far: a first guess half too low is allowed.
+    for (const engine::RunStats* st : {&t, &r.stats}) {
+        const double before = static_cast<double>(st->stage(engine::RunStage::polygonise).field_evals +
+                                                  st->stage(engine::RunStage::polygon_processing).field_evals +
+                                                  st->stage(engine::RunStage::tracing).field_evals);
+        const double budget = (st == &t ? 0.05 : engine::EngineOptions{}.explore_budget) * before;
+        CAPTURE(explored(*st), budget);
+        CHECK(static_cast<double>(explored(*st)) <= 1.5 * budget + 100.0);
+    }
 
     const nlohmann::json doc = nlohmann::json::parse(engine::features_json(m, r));
     const nlohmann::json& st = doc.at("stats");
