@@ -362,3 +362,47 @@ TEST_CASE("triple_junction finds where three balls meet, and the creases that le
                                             ts.surface_steps));
     }
 }
+
+TEST_CASE("the dual tracker ends a crease of three balls on both triple points, at a bounded cost") {
+    // The crease of balls 0 and 1 runs from one triple point to the other.
+    // The team ends it on each: its sides meet ball 2 within a step of the
+    // junction, which Newton's method for the three surfaces then finds; a
+    // side on a third part (or both on one part) runs no search for the
+    // crease between them first.
+    const Triple t = triple(3);
+    const field::Model m = union_of(t.centres);
+    const field::Field f(m);
+    blackboard::Blackboard board(f.bounds(), {64, 20});
+    agents::TracedIndex traced(1.0);
+    const agents::TraceSettings ts = test::trace_settings(f, board);
+    const agents::DualTracker tracker(m.camera, ts);
+    const glm::dvec3 a = t.centres[0], b = t.centres[1];
+    const glm::dvec3 mid = 0.5 * (a + b), u = glm::normalize(b - a);
+    const double rho = std::sqrt(kIsoRadius * kIsoRadius - 0.25 * glm::dot(b - a, b - a));
+    // The crease circle's arc outside ball 2: away from it in the plane z = 0.
+    const glm::dvec3 out = glm::normalize(mid - glm::dot(mid, u) * u);
+    std::uint64_t evals = 0;
+    std::size_t points = 0;
+    for (const double tilt : {-0.6, 0.0, 0.5}) {
+        CAPTURE(tilt);
+        field::Evaluator ev(f, field::Restriction::full);
+        const glm::dvec3 seed = mid + rho * (std::cos(tilt) * out + std::sin(tilt) * glm::dvec3(0, 0, 1)) + 0.002 * u;
+        agents::Smarticle left(1, board, traced, ev), right(2, board, traced, ev);
+        left.criteria = right.criteria = ts.criteria;
+        left.kind = right.kind = blackboard::FeatureKind::crease;
+        std::mt19937_64 rng(11);
+        const agents::TraceOutcome o = tracker.trace(left, right, seed, rng);
+        REQUIRE(o.points.size() >= 4);
+        CHECK(o.forward == agents::Termination::feature_ended);
+        CHECK(o.backward == agents::Termination::feature_ended);
+        for (const SurfacePoint* end : {&o.points.front(), &o.points.back()})
+            CHECK(std::min(glm::length(end->position - glm::dvec3(0, 0, t.h)),
+                           glm::length(end->position - glm::dvec3(0, 0, -t.h))) < 1e-9);
+        for (const SurfacePoint& p : o.points) CHECK(crease_distance(p.position, a, b) < 1e-6);
+        evals += ev.evaluations();
+        points += o.points.size();
+    }
+    const double per_point = static_cast<double>(evals) / static_cast<double>(points);
+    CAPTURE(evals, points, per_point);
+    CHECK(per_point <= 60.0);
+}

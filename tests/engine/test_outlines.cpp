@@ -501,3 +501,27 @@ TEST_CASE("the run's cost by stage adds up to the run's, in features.json too") 
     }
     CHECK(json_evals == st.at("field_evals").get<std::uint64_t>());
 }
+
+TEST_CASE("tracing a union of 150 balls costs a bounded number of evaluations per kept point") {
+    // Most of a dense union's cost is in its creases, which end where third
+    // balls meet them. A side that lands on a third ball, or both sides on
+    // one ball, runs no crease search between them (Newton there settles
+    // nowhere and bisection finds nothing), and the crease ends at the
+    // junction. Measured: 55 and 50 evaluations per kept point, against 72
+    // and 61 with those searches.
+    for (const unsigned seed : {1150u, 7u}) {
+        CAPTURE(seed);
+        field::Model m = test::sphere_cluster(150, seed, std::cbrt(150.0), 1.0);
+        {
+            const field::Field f0(m);
+            m.camera = field::default_camera(f0.bounds());
+        }
+        const field::Field f(m);
+        const engine::RunResult r = engine::run(m, f);
+        const double per_point = static_cast<double>(r.stats.stage(engine::RunStage::tracing).field_evals) /
+                                 static_cast<double>(r.stats.points_kept);
+        CAPTURE(per_point, r.stats.points_kept);
+        CHECK(r.stats.points_kept > 4000);
+        CHECK(per_point <= 58.0);
+    }
+}
