@@ -387,3 +387,29 @@ TEST_CASE("a run links the traced pieces that continue each other") {
     }
     CHECK(continuing <= 2);
 }
+
+TEST_CASE("the visibility march takes each fine sample once") {
+    // A ray that grazes a ball from a point on its silhouette stays within a
+    // step of the surface for several steps: each of those samples marches
+    // the step either side of it an eighth as long, and where two of them
+    // are neighbours the fine samples between them are taken once.
+    test::TreeBuilder b;
+    b.point({0, 0, 0}, 2.0);
+    field::Model m = b.model();
+    m.camera.eye = {0, 0, 10};
+    m.camera.target = {0, 0, 0};
+    const field::Field f(m);
+    const double step = 0.05, r = kIsoRadius * 2.0;
+    const engine::Visibility vis(f, m.camera, step);
+    std::uint64_t evals = 0;
+    for (const double a : {0.3, 1.4, 2.9}) {
+        field::Evaluator ev(f, field::Restriction::full);
+        // On the silhouette circle seen from the eye: n·(p − eye) = 0.
+        const double z = r * r / 10.0, rho = std::sqrt(r * r - z * z);
+        const glm::dvec3 p(rho * std::cos(a), rho * std::sin(a), z);
+        CHECK(vis.visible(ev, p));
+        evals += ev.evaluations();
+    }
+    CAPTURE(evals);
+    CHECK(evals <= 300);  // measured 264; 390 when each sample marched its own steps
+}
