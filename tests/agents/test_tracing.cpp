@@ -292,16 +292,22 @@ double crease_distance(const glm::dvec3& p, const glm::dvec3& a, const glm::dvec
     return std::hypot(along, glm::length(w - along * u) - rho);
 }
 
+/// The three balls' union with what a team on it needs.
+struct ThreeBalls {
+    Triple t = triple(3);
+    field::Model m = union_of(t.centres);
+    field::Field f{m};
+    blackboard::Blackboard board{f.bounds(), {64, 20}};
+    agents::TracedIndex traced{1.0};
+    agents::TraceSettings ts = test::trace_settings(f, board);
+    agents::DualTracker tracker{m.camera, ts};
+};
+
 }  // namespace
 
 TEST_CASE("triple_junction finds where three balls meet, and the creases that leave it") {
-    const Triple t = triple(3);
-    const field::Model m = union_of(t.centres);
-    const field::Field f(m);
-    blackboard::Blackboard board(f.bounds(), {64, 20});
-    agents::TracedIndex traced(1.0);
-    const agents::TraceSettings ts = test::trace_settings(f, board);
-    const agents::DualTracker tracker(m.camera, ts);
+    ThreeBalls scene;
+    auto& [t, m, f, board, traced, ts, tracker] = scene;
     for (const double z : {t.h, -t.h}) {
         for (const double d : {0.3 * ts.step, ts.step}) {
             CAPTURE(z, d);
@@ -369,13 +375,8 @@ TEST_CASE("the dual tracker ends a crease of three balls on both triple points, 
     // junction, which Newton's method for the three surfaces then finds; a
     // side on a third part (or both on one part) runs no search for the
     // crease between them first.
-    const Triple t = triple(3);
-    const field::Model m = union_of(t.centres);
-    const field::Field f(m);
-    blackboard::Blackboard board(f.bounds(), {64, 20});
-    agents::TracedIndex traced(1.0);
-    const agents::TraceSettings ts = test::trace_settings(f, board);
-    const agents::DualTracker tracker(m.camera, ts);
+    ThreeBalls scene;
+    auto& [t, m, f, board, traced, ts, tracker] = scene;
     const glm::dvec3 a = t.centres[0], b = t.centres[1];
     const glm::dvec3 mid = 0.5 * (a + b), u = glm::normalize(b - a);
     const double rho = std::sqrt(kIsoRadius * kIsoRadius - 0.25 * glm::dot(b - a, b - a));
