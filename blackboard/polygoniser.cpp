@@ -135,18 +135,48 @@ private:
     SamplePoint crossing(field::Evaluator& ev, const GridEdge& e) const {
         const Corner& ca = corners_.at(e.a);
         const Corner& cb = corners_.at(e.b);
-        const glm::dvec3 pa = point_of(e.a), pb = point_of(e.b);
+        const glm::dvec3 pa = point_of(e.a), pb = point_of(e.b), edge = pb - pa;
         const double iso = field_.iso();
-        double ta = 0.0, tb = 1.0, ga = ca.value - iso, gb = cb.value - iso;
+        double ga = ca.value - iso, gb = cb.value - iso;
         double t = ga / (ga - gb);
-        if (opt_.refine) {
-            // Illinois regula falsi: the bracket keeps the crossing, halving
-            // the stale end's value avoids one-sided convergence.
+        SamplePoint s;
+        // Every evaluation takes the gradient (and the Hessian, for the
+        // curvature) with the value: the last one is the vertex's sample.
+        glm::dmat3 hessian(0.0);
+        auto take = [&](double at) {
+            const field::Sample f = opt_.curvature ? ev.sample(pa + at * edge, hessian) : ev.sample(pa + at * edge);
+            s.position = pa + at * edge;
+            s.value = f.value;
+            s.gradient = f.gradient;
+            return f.value - iso;
+        };
+        if (!opt_.refine) {
+            take(t);
+        } else {
+            // First guess: the root of the cubic through the corner values
+            // with the corners' slopes along the edge (no evaluation), found
+            // by Newton's method from the linear guess, kept in (0, 1).
+            const double da = glm::dot(ca.gradient, edge), db = glm::dot(cb.gradient, edge);
+            for (int it = 0; it < 8; ++it) {
+                const double t2 = t * t, t3 = t2 * t;
+                const double h = (2 * t3 - 3 * t2 + 1) * ga + (t3 - 2 * t2 + t) * da + (-2 * t3 + 3 * t2) * gb +
+                                 (t3 - t2) * db;
+                const double dh = (6 * t2 - 6 * t) * ga + (3 * t2 - 4 * t + 1) * da + (-6 * t2 + 6 * t) * gb +
+                                  (3 * t2 - 2 * t) * db;
+                if (!(std::abs(dh) > 0.0)) break;
+                const double next = t - h / dh;
+                if (!(next > 0.0 && next < 1.0)) break;
+                t = next;
+            }
+            // Then Newton's method on the field, safeguarded: the bracket
+            // [ta, tb] keeps the crossing; a step leaving it is replaced by
+            // the bracket's regula falsi point (Illinois: halving a stale
+            // end's value avoids one-sided convergence).
+            double ta = 0.0, tb = 1.0;
             int side = 0;
-            for (int it = 0; it < opt_.refine_steps; ++it) {
-                t = (ta * gb - tb * ga) / (gb - ga);
-                const double g = ev.value(pa + t * (pb - pa)) - iso;
-                if (std::abs(g) < opt_.refine_tolerance) break;
+            for (int it = 0;; ++it) {
+                const double g = take(t);
+                if (std::abs(g) < opt_.refine_tolerance || it + 1 >= opt_.refine_steps) break;
                 if ((g > 0.0) == (ga > 0.0)) {
                     ta = t;
                     ga = g;
@@ -158,20 +188,15 @@ private:
                     if (side == 1) ga *= 0.5;
                     side = 1;
                 }
+                const double slope = glm::dot(s.gradient, edge);
+                const double newton = slope != 0.0 ? t - g / slope : -1.0;
+                t = newton > ta && newton < tb ? newton : (ta * gb - tb * ga) / (gb - ga);
             }
         }
-        SamplePoint s;
-        s.position = pa + t * (pb - pa);
         if (opt_.curvature) {
-            const field::Curvature k = ev.curvature(s.position);
-            s.value = k.value;
-            s.gradient = k.gradient;
+            const field::Curvature k = field::curvature_from(s.value, s.gradient, hessian);
             s.mean_curvature = k.mean;
             s.gaussian_curvature = k.gaussian;
-        } else {
-            const field::Sample f = ev.sample(s.position);
-            s.value = f.value;
-            s.gradient = f.gradient;
         }
         return s;
     }

@@ -26,12 +26,14 @@
 namespace smarticles::blackboard {
 
 struct PolygoniserOptions {
-    /// Refine edge crossings on the field (Illinois regula falsi); false:
-    /// plain linear interpolation of the corner values (§2.2.3 discusses both).
+    /// Refine edge crossings on the field (safeguarded Newton's method from
+    /// the root of the edge's cubic through the corner values and slopes,
+    /// about 3 evaluations per crossing); false: plain linear interpolation
+    /// of the corner values (§2.2.3 discusses both).
     bool refine = true;
     int refine_steps = 30;          ///< cap on refinement iterations per edge
     double refine_tolerance = 1e-12; ///< stop when |f − iso| falls below this
-    bool curvature = true;          ///< mean and Gaussian curvature at vertices (one evaluation each)
+    bool curvature = true;          ///< mean and Gaussian curvature at vertices (from the crossing's last evaluation)
     std::size_t max_voxels = 4'000'000;  ///< explicit limit; exceeding it throws
     /// A run's own evaluation counter (null: only the Field's).
     field::EvaluationCounter* counter = nullptr;

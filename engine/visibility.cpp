@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <iterator>
+#include <utility>
 
 namespace smarticles::engine {
 
@@ -23,13 +25,47 @@ bool Visibility::visible(field::Evaluator& ev, const glm::dvec3& p) const {
         else if (d[a] < 0.0) t_exit = std::min(t_exit, (box.lo[a] - p[a]) / d[a]);
     }
     const double iso = field_.iso();
+    // Only where the ray is inside some primitive's support can it meet the
+    // surface: elsewhere the field is zero. The stretches come from one
+    // Embree query, sorted and merged; samples outside them are not taken.
+    std::vector<std::pair<double, double>> spans;
+    field_.ray_supports(p, d, t_exit, spans);
+    std::sort(spans.begin(), spans.end());
+    std::size_t merged = 0;
+    for (const auto& s : spans) {
+        if (merged > 0 && s.first <= spans[merged - 1].second)
+            spans[merged - 1].second = std::max(spans[merged - 1].second, s.second);
+        else
+            spans[merged++] = s;
+    }
+    spans.resize(merged);
     // Samples at t = offset + i·step; fine samples at offset + j·step/8.
     constexpr int kFine = 8;
     auto at = [&](std::int64_t j) { return offset_ + step_ * (static_cast<double>(j) / kFine); };
+    // Whether t is in a support, for increasing t: `span` only moves on.
+    std::size_t span = 0;
+    auto in_support = [&](double t) {
+        while (span < spans.size() && spans[span].second < t) ++span;
+        return span < spans.size() && spans[span].first <= t;
+    };
+    // The same for any t (the fine samples go back a step).
+    auto any_support = [&](double t) {
+        const auto it = std::upper_bound(spans.begin(), spans.end(), t,
+                                         [](double v, const std::pair<double, double>& s) { return v < s.first; });
+        return it != spans.begin() && std::prev(it)->second >= t;
+    };
     std::int64_t fine_done = 0;  // fine samples up to this j are taken (or are coarse ones)
     for (std::int64_t i = 0;; ++i) {
-        const double t = at(kFine * i);
+        double t = at(kFine * i);
         if (!(t < t_exit)) break;
+        if (!in_support(t)) {
+            if (span == spans.size()) break;  // past the last support
+            // On to the first sample in the next support.
+            i = std::max(i, static_cast<std::int64_t>(std::ceil((spans[span].first - offset_) / step_)));
+            t = at(kFine * i);
+            if (!(t < t_exit)) break;
+            if (!in_support(t)) continue;
+        }
         const field::Sample s = ev.sample(p + t * d);
         if (s.value > iso) return false;
         // Within a step of the surface (a grazing ray, near an occluding
@@ -39,7 +75,8 @@ bool Visibility::visible(field::Evaluator& ev, const glm::dvec3& p) const {
         if (iso - s.value < glm::length(s.gradient) * step_) {
             for (std::int64_t j = std::max(kFine * i - (kFine - 1), fine_done + 1); j < kFine * (i + 1); ++j) {
                 const double u = at(j);
-                if (j % kFine != 0 && j > 0 && u < t_exit && ev.value(p + u * d) > iso) return false;
+                if (j % kFine != 0 && j > 0 && u < t_exit && any_support(u) && ev.value(p + u * d) > iso)
+                    return false;
             }
             fine_done = kFine * (i + 1) - 1;
         }

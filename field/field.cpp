@@ -200,6 +200,10 @@ void Field::primitives_overlapping(const Box& box, std::vector<std::uint32_t>& o
 void Field::primitives_containing(const glm::dvec3& p, std::vector<std::uint32_t>& out) const {
     bvh_->containing(p, out);
 }
+void Field::ray_supports(const glm::dvec3& p, const glm::dvec3& d, double t_max,
+                         std::vector<std::pair<double, double>>& out) const {
+    bvh_->ray_intervals(p, d, t_max, out);
+}
 
 Tape Field::compile(std::span<const std::uint32_t> active) const {
     // `active` holds preorder indices, sorted, closed under taking parents.

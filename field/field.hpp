@@ -22,6 +22,7 @@
 #include <memory>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace smarticles::field {
@@ -112,6 +113,12 @@ public:
     /// Primitives whose support overlaps a box / contains a point (one Embree query).
     void primitives_overlapping(const Box& box, std::vector<std::uint32_t>& out) const;
     void primitives_containing(const glm::dvec3& p, std::vector<std::uint32_t>& out) const;
+    /// Appends the stretches [t0, t1] ⊆ [0, t_max] of the ray p + t·d (one
+    /// Embree ray query) that lie inside a primitive's support, one per
+    /// support met, unsorted. Outside them every primitive is zero, so is
+    /// the field (which is below iso).
+    void ray_supports(const glm::dvec3& p, const glm::dvec3& d, double t_max,
+                      std::vector<std::pair<double, double>>& out) const;
 
     [[nodiscard]] double region_size() const { return region_size_; }
     /// Step of the central differences that give the Hessian from the analytic gradient.

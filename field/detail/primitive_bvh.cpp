@@ -35,14 +35,17 @@ float up(double v) {
 
 void bounds_callback(const RTCBoundsFunctionArguments* args) {
     const auto& boxes = *static_cast<const std::vector<Box>*>(args->geometryUserPtr);
+    // A little wider still (the queries test the double boxes again), so
+    // that a ray rounded to float meets every box the double ray touches.
     const Box& b = boxes[args->primID];
+    auto pad = [](double v) { return 1e-6 * (1.0 + std::abs(v)); };
     RTCBounds* o = args->bounds_o;
-    o->lower_x = down(b.lo.x);
-    o->lower_y = down(b.lo.y);
-    o->lower_z = down(b.lo.z);
-    o->upper_x = up(b.hi.x);
-    o->upper_y = up(b.hi.y);
-    o->upper_z = up(b.hi.z);
+    o->lower_x = down(b.lo.x - pad(b.lo.x));
+    o->lower_y = down(b.lo.y - pad(b.lo.y));
+    o->lower_z = down(b.lo.z - pad(b.lo.z));
+    o->upper_x = up(b.hi.x + pad(b.hi.x));
+    o->upper_y = up(b.hi.y + pad(b.hi.y));
+    o->upper_z = up(b.hi.z + pad(b.hi.z));
 }
 
 struct Query {
@@ -55,6 +58,41 @@ bool query_callback(RTCPointQueryFunctionArguments* args) {
     auto* q = static_cast<Query*>(args->userPtr);
     if ((*q->bounds)[args->primID].overlaps(q->box)) q->out->push_back(args->primID);
     return false;  // the query domain is unchanged
+}
+
+// The slab test of a ray against one double box, clipped to [0, t_max].
+bool ray_box(const Box& b, const glm::dvec3& o, const glm::dvec3& d, double t_max, double& t0, double& t1) {
+    t0 = 0.0;
+    t1 = t_max;
+    for (int a = 0; a < 3; ++a) {
+        if (d[a] == 0.0) {
+            if (o[a] < b.lo[a] || o[a] > b.hi[a]) return false;
+            continue;
+        }
+        double u = (b.lo[a] - o[a]) / d[a], v = (b.hi[a] - o[a]) / d[a];
+        if (u > v) std::swap(u, v);
+        t0 = std::max(t0, u);
+        t1 = std::min(t1, v);
+    }
+    return t0 <= t1;
+}
+
+// rtcOccluded1's context: the ray in double and where its stretches go.
+struct RayContext {
+    RTCIntersectContext base;  // first: Embree hands back a pointer to it
+    const std::vector<Box>* bounds;
+    glm::dvec3 o, d;
+    double t_max;
+    std::vector<std::pair<double, double>>* out;
+};
+
+// Records the ray's stretch inside one support and reports no hit, so that
+// traversal goes on to every support the ray meets.
+void occluded_callback(const RTCOccludedFunctionNArguments* args) {
+    if (args->N != 1 || !args->valid[0]) return;
+    const auto* c = reinterpret_cast<const RayContext*>(args->context);
+    double t0, t1;
+    if (ray_box((*c->bounds)[args->primID], c->o, c->d, c->t_max, t0, t1)) c->out->push_back({t0, t1});
 }
 
 // Every call that creates, commits or releases an Embree object holds this
@@ -120,6 +158,7 @@ PrimitiveBvh::PrimitiveBvh(std::vector<Box> bounds, const std::string& device_co
         rtcSetGeometryUserPrimitiveCount(geom, static_cast<unsigned>(bounds_.size()));
         rtcSetGeometryUserData(geom, &bounds_);
         rtcSetGeometryBoundsFunction(geom, bounds_callback, &bounds_);
+        rtcSetGeometryOccludedFunction(geom, occluded_callback);
         rtcCommitGeometry(geom);
         rtcAttachGeometry(scene_, geom);
         rtcReleaseGeometry(geom);
@@ -172,6 +211,28 @@ void PrimitiveBvh::containing(const glm::dvec3& p, std::vector<std::uint32_t>& o
     RTCPointQueryContext ctx;
     rtcInitPointQueryContext(&ctx);
     rtcPointQuery(scene_, &pq, &ctx, query_callback, &q);
+}
+
+
+void PrimitiveBvh::ray_intervals(const glm::dvec3& o, const glm::dvec3& d, double t_max,
+                                 std::vector<std::pair<double, double>>& out) const {
+    if (bounds_.empty() || !(t_max >= 0.0)) return;
+    RayContext c{{}, &bounds_, o, d, t_max, &out};
+    rtcInitIntersectContext(&c.base);
+    RTCRay ray{};
+    ray.org_x = static_cast<float>(o.x);
+    ray.org_y = static_cast<float>(o.y);
+    ray.org_z = static_cast<float>(o.z);
+    ray.dir_x = static_cast<float>(d.x);
+    ray.dir_y = static_cast<float>(d.y);
+    ray.dir_z = static_cast<float>(d.z);
+    ray.tnear = 0.0f;
+    // Rounded up, and a little more for the float origin and direction:
+    // the double test above clips to t_max exactly.
+    ray.tfar = t_max > 1e30 ? std::numeric_limits<float>::infinity() : up(t_max * (1.0 + 1e-5) + 1e-5);
+    ray.mask = 0xffffffffu;
+    ray.flags = 0;
+    rtcOccluded1(scene_, &c.base, &ray);
 }
 
 }  // namespace smarticles::field::detail

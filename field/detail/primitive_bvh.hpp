@@ -18,6 +18,7 @@
 #include <cstdint>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 typedef struct RTCDeviceTy* RTCDevice;
@@ -39,6 +40,14 @@ public:
     void overlapping(const Box& box, std::vector<std::uint32_t>& out) const;
     /// Appends to `out` the primitives whose support contains `p` (unsorted).
     void containing(const glm::dvec3& p, std::vector<std::uint32_t>& out) const;
+
+    /// Appends to `out` the parameter interval [t0, t1] ⊆ [0, t_max] of the
+    /// ray o + t·d inside each primitive's support that the ray meets
+    /// (unsorted, one per support; computed in double against the double
+    /// boxes; the BVH's float boxes are padded so that
+    /// grazing rays still reach them).
+    void ray_intervals(const glm::dvec3& o, const glm::dvec3& d, double t_max,
+                       std::vector<std::pair<double, double>>& out) const;
 
     [[nodiscard]] const std::vector<Box>& bounds() const { return bounds_; }
 

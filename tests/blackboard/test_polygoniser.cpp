@@ -147,6 +147,33 @@ TEST_CASE("polygonise: linear interpolation is the cheaper, rougher option") {
     check_closed_manifold(collect_mesh(linear));
 }
 
+TEST_CASE("polygonise: a refined crossing costs about two evaluations more than a linear one") {
+    // Newton's method on the field from the root of the edge's cubic (corner
+    // values and slopes), the last evaluation giving the vertex's gradient
+    // and curvature; the crossing lands on iso to 1e-12.
+    for (const unsigned seed : {3u, 4u, 5u}) {
+        const field::Model model = test::sphere_cluster(6, seed, 2.0, 1.5);
+        const field::Field f(model);
+        Blackboard refined(f.bounds(), {64, 20}), linear(f.bounds(), {64, 20});
+        const auto a = polygonise(f, refined);
+        PolygoniserOptions o;
+        o.refine = false;
+        const auto b = polygonise(f, linear, o);
+        REQUIRE(a.vertices == b.vertices);
+        const double extra = double(a.field_evaluations - b.field_evaluations) / double(a.vertices);
+        CAPTURE(seed, a.vertices, a.field_evaluations, b.field_evaluations, extra);
+        // Measured 2.09–2.10; 2.94–2.96 by Newton from the linear guess, 5.9–6.0
+        // by regula falsi from it.
+        CHECK(extra <= 2.5);
+        double worst = 0.0;
+        for (const VoxelKey& k : refined.keys())
+            refined.read(k, [&](const Voxel& v) {
+                for (const SamplePoint& p : v.vertices) worst = std::max(worst, std::abs(p.value - f.iso()));
+            });
+        CHECK(worst <= 1e-12);
+    }
+}
+
 TEST_CASE("polygonise: every connected component is found") {
     // Two disjoint spheres and a third blob, far apart.
     const Spheres s{{{-3, 0, 0}, {3, 0.5, 0}, {0, 4, 1}}, 1.5};

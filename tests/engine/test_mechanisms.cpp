@@ -413,3 +413,35 @@ TEST_CASE("the visibility march takes each fine sample once") {
     CAPTURE(evals);
     CHECK(evals <= 300);  // measured 264; 390 when each sample marched its own steps
 }
+
+TEST_CASE("the visibility march samples a ray only inside the primitives' supports") {
+    // Two balls 12 apart along x; the ray from the first ball's side toward
+    // an eye far along x runs 12 units inside the model's support box. Where
+    // the second ball lies on the ray the point is hidden, where it lies
+    // beside the ray it is seen: the answers of a brute-force march. Seen,
+    // only the ray's stretch inside the first ball's support is sampled.
+    const double step = 0.05, r = kIsoRadius * 2.0;
+    for (const auto& [y, seen] : {std::pair{0.0, false}, std::pair{5.0, true}}) {
+        test::TreeBuilder b;
+        b.op(field::NodeKind::union_, {b.point({0, 0, 0}, 2.0), b.point({12, y, 0}, 2.0)});
+        field::Model m = b.model();
+        m.camera.eye = {100, 0, 0};
+        m.camera.target = {0, 0, 0};
+        const field::Field f(m);
+        const engine::Visibility vis(f, m.camera, step);
+        field::Evaluator ev(f, field::Restriction::full);
+        const glm::dvec3 p(r, 0, 0);
+        REQUIRE(std::abs(ev.value(p) - f.iso()) < 1e-9);
+        bool brute = true;
+        for (double t = 1e-3; t < 16.0; t += 1e-3) brute = brute && ev.value(p + glm::dvec3(t, 0, 0)) <= f.iso();
+        REQUIRE(brute == seen);
+        const std::uint64_t before = ev.evaluations();
+        CAPTURE(y);
+        CHECK(vis.visible(ev, p) == seen);
+        const std::uint64_t evals = ev.evaluations() - before;
+        CAPTURE(evals);
+        // In the first ball's support: (2 − r) / step coarse samples and the
+        // first step's fine ones. Without the supports: (14 − r) / step.
+        if (seen) CHECK(evals <= static_cast<std::uint64_t>((2.0 - r) / step) + 10);
+    }
+}

@@ -260,3 +260,50 @@ TEST_CASE("a subtree's tape is that subtree's field alone, through the warps abo
             REQUIRE(ev.sample(point_tape, x).value == Approx(ref_point.value(x)).margin(1e-12));
         }
 }
+
+TEST_CASE("Field::ray_supports gives the stretches of a ray inside the supports, grazing rays too") {
+    // Against the slab test of every support box, on rays from random points
+    // (some outside the supports) in random directions, and on rays along a
+    // box's face and through its corner.
+    for (const unsigned seed : {11u, 12u, 13u}) {
+        const field::Model m = test::sphere_cluster(60, seed, 6.0, 1.0);
+        const field::Field f(m);
+        const std::vector<glm::dvec3> from = random_points(f.support(), 300, seed);
+        std::mt19937 rng(seed + 100);
+        std::normal_distribution<double> g(0.0, 1.0);
+        std::vector<std::pair<glm::dvec3, glm::dvec3>> rays;
+        for (const glm::dvec3& p : from) rays.push_back({p, glm::normalize(glm::dvec3(g(rng), g(rng), g(rng)))});
+        const field::Box& b0 = f.primitive_support(0);
+        rays.push_back({glm::dvec3(b0.lo.x - 1.0, b0.hi.y, b0.lo.z), {1, 0, 0}});     // along a face's edge
+        rays.push_back({b0.lo - 1.0, glm::normalize(b0.hi - b0.lo)});                  // through two corners
+        rays.push_back({glm::dvec3(b0.lo.x - 1.0, b0.lo.y, b0.hi.z), {1, 0, 0}});
+        std::size_t differ = 0, met = 0;
+        for (const auto& [p, d] : rays) {
+            const double t_max = 20.0;
+            std::vector<std::pair<double, double>> got;
+            f.ray_supports(p, d, t_max, got);
+            std::vector<std::pair<double, double>> want;
+            for (std::uint32_t i = 0; i < f.primitive_count(); ++i) {
+                const field::Box& b = f.primitive_support(i);
+                double t0 = 0.0, t1 = t_max;
+                for (int a = 0; a < 3; ++a) {
+                    if (d[a] == 0.0) {
+                        if (p[a] < b.lo[a] || p[a] > b.hi[a]) t1 = -1.0;
+                        continue;
+                    }
+                    const double u = (b.lo[a] - p[a]) / d[a], v = (b.hi[a] - p[a]) / d[a];
+                    t0 = std::max(t0, std::min(u, v));
+                    t1 = std::min(t1, std::max(u, v));
+                }
+                if (t0 <= t1) want.push_back({t0, t1});
+            }
+            std::sort(got.begin(), got.end());
+            std::sort(want.begin(), want.end());
+            met += !want.empty();
+            differ += got != want;
+        }
+        CAPTURE(seed, met);
+        CHECK(met > 100);
+        CHECK(differ == 0);
+    }
+}
