@@ -25,9 +25,9 @@ bool ContourTracer::curved(field::Evaluator& ev, const SurfacePoint& p, const gl
 }
 
 ContourTracer::Contour ContourTracer::contour(field::Evaluator& ev, const glm::dvec3& x) const {
-    glm::dmat3 hessian;
-    const field::Sample s = ev.sample(x, hessian);
     Contour out;
+    glm::dmat3& hessian = out.hessian;
+    const field::Sample s = ev.sample(x, hessian);
     out.point = {x, s.value, s.gradient};
     // h = ∇f·w, w = x − eye (or the viewing direction): zero where n·V is.
     const glm::dvec3 w = camera_.orthographic ? camera_.view_vector(x) : x - camera_.eye;
@@ -58,7 +58,7 @@ glm::dvec3 ContourTracer::predictor(field::Evaluator& ev, const SurfacePoint& p,
 }
 
 std::optional<SurfacePoint> ContourTracer::snap_silhouette(field::Evaluator& ev, glm::dvec3 x, glm::dvec3* tangent,
-                                                           double reach) const {
+                                                           double reach, glm::dmat3* hessian) const {
     const double iso = ev.field().iso();
     const glm::dvec3 start = x;
     for (int it = 0; it <= s_.corrector_steps + s_.surface_steps; ++it) {
@@ -73,6 +73,7 @@ std::optional<SurfacePoint> ContourTracer::snap_silhouette(field::Evaluator& ev,
         if (!step) return std::nullopt;
         if (std::abs(r1) < 1e-12 && std::abs(scalar(ev, c.point)) < s_.zero_tolerance) {
             if (tangent) *tangent = unit_or_zero(glm::cross(g1, g2));
+            if (hessian) *hessian = c.hessian;
             return c.point;
         }
         const double length = glm::length(*step);
@@ -83,8 +84,8 @@ std::optional<SurfacePoint> ContourTracer::snap_silhouette(field::Evaluator& ev,
 }
 
 std::optional<SurfacePoint> ContourTracer::snap(field::Evaluator& ev, const glm::dvec3& x, glm::dvec3 dir,
-                                                glm::dvec3* tangent, double reach) const {
-    if (set_ == ZeroSet::silhouette) return snap_silhouette(ev, x, tangent, reach);
+                                                glm::dvec3* tangent, double reach, glm::dmat3* hessian) const {
+    if (set_ == ZeroSet::silhouette) return snap_silhouette(ev, x, tangent, reach, hessian);
     SurfacePoint q = correct_to_surface(ev, x, s_.surface_steps);
     if (glm::dot(dir, dir) == 0.0) dir = predictor(ev, q, glm::dvec3(0.0));
     double s = scalar(ev, q);
@@ -120,13 +121,14 @@ public:
     std::optional<SurfacePoint> begin(Team& team, const glm::dvec3& seed) override {
         field::Evaluator& ev = team.evaluator();
         glm::dvec3 tangent(0.0);
-        const auto s0 = t_.snap(ev, seed, glm::dvec3(0.0), &tangent, s_.seed_reach);
+        const auto s0 = t_.snap(ev, seed, glm::dvec3(0.0), &tangent, s_.seed_reach, &start_hessian_);
         if (!s0) return std::nullopt;
         if (!t_.curved(ev, *s0, t_.predictor(ev, *s0, glm::dvec3(0.0)), 1.0))
             return std::nullopt;  // H = 0 on a flat part, not a sign change
         team[0].start(*s0);
         start_ = p_ = *s0;
         start_tangent_ = tangent_ = tangent;
+        hessian_ = start_hessian_;
         d0_ = dir_ = direction(ev, glm::dvec3(0.0));
         return s0;
     }
@@ -134,6 +136,7 @@ public:
         team[0].jump(start_);
         p_ = start_;
         tangent_ = start_tangent_;
+        hessian_ = start_hessian_;
         dir_ = -d0_;
     }
     Proposal propose(Team& team, std::size_t) override {
@@ -141,11 +144,15 @@ public:
         const glm::dvec3 d = direction(ev, dir_);
         d_ = d;
         Proposal prop;
+        // The discontinuity a longer try met, located once: a shorter step
+        // whose end resembles its far side crosses it too.
+        std::optional<Discontinuity> met;
         // The step halves where the surface turns fast (smooth but with a
         // wide angle between the two gradients) or the correctors fail.
         for (double step = s_.step, tries = 0; tries < 4; step *= 0.5, ++tries) {
             std::optional<SurfacePoint> q;
-            if (glm::dot(d, d) > 0.0) q = t_.snap(ev, p_.position + step * d, d, &next_tangent_, 3.0 * step);
+            if (glm::dot(d, d) > 0.0)
+                q = t_.snap(ev, p_.position + step * d, d, &next_tangent_, 3.0 * step, &next_hessian_);
             // A corrector that jumped far (to another part of the surface) lost
             // the feature; a silhouette's Newton, from a prediction along the
             // exact tangent, moves less than the step unless it went to
@@ -156,11 +163,22 @@ public:
             prop.crease = false;
             if (!prop.converged) continue;
             prop.point = *q;
-            if (straddles(p_.gradient, q->gradient, s_.step_straddle_angle)) {
+            // A silhouette's snaps give the Hessian at both ends: where the
+            // normal at q is what the curvature between them predicts, the
+            // surface bends smoothly and no discontinuity is looked for.
+            if (straddles(p_.gradient, q->gradient, s_.step_straddle_angle) &&
+                !(t_.set() == ZeroSet::silhouette &&
+                  turns_smoothly(p_, hessian_, *q, next_hessian_, 0.5 * s_.confirm_angle))) {
                 // Where the path meets a discontinuity, if it is one, the
                 // smarticle notices a crease point.
-                if (auto c = find_discontinuity(ev, p_, *q, s_.confirm_angle, s_.precision, s_.surface_steps)) {
-                    if (tries == 0) team[0].notice({c->point.position, FeatureKind::crease});
+                bool crossed = met && resembles(q->gradient, met->right.gradient, met->left.gradient);
+                if (!crossed)
+                    if (auto c = find_discontinuity(ev, p_, *q, s_.confirm_angle, s_.precision, s_.surface_steps)) {
+                        if (tries == 0) team[0].notice({c->point.position, FeatureKind::crease});
+                        met = c;
+                        crossed = true;
+                    }
+                if (crossed) {
                     prop.crease = true;
                     continue;  // a shorter step may still reach closer to the crease
                 }
@@ -177,6 +195,7 @@ public:
         dir_ = t_.set() == ZeroSet::silhouette ? d_ : unit_or_zero(q.position - p_.position);
         p_ = q;
         tangent_ = next_tangent_;
+        hessian_ = next_hessian_;
     }
 
 private:
@@ -192,6 +211,7 @@ private:
     SurfacePoint start_, p_;
     glm::dvec3 d0_{0.0}, dir_{0.0}, d_{0.0};
     glm::dvec3 start_tangent_{0.0}, tangent_{0.0}, next_tangent_{0.0};  // silhouettes' exact tangents
+    glm::dmat3 start_hessian_{0.0}, hessian_{0.0}, next_hessian_{0.0};  // silhouettes' Hessians there
 };
 
 }  // namespace

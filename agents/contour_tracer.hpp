@@ -40,9 +40,11 @@ public:
     /// Moves p onto the surface and the zero set (`dir`: the feature's
     /// direction, or zero to take the predictor's). A silhouette also gives
     /// its exact tangent there, if asked, and fails beyond `reach` from p
-    /// (if positive).
+    /// (if positive), and the field's Hessian there (from its last
+    /// evaluation), if asked; other zero sets leave `hessian` alone.
     std::optional<SurfacePoint> snap(field::Evaluator& ev, const glm::dvec3& p, glm::dvec3 dir,
-                                     glm::dvec3* tangent = nullptr, double reach = 0.0) const;
+                                     glm::dvec3* tangent = nullptr, double reach = 0.0,
+                                     glm::dmat3* hessian = nullptr) const;
 
     /// Whether a point of a curvature line (running along `along`) lies on a
     /// real sign change of H: half a step to either side across it, H has
@@ -70,6 +72,7 @@ private:
         SurfacePoint point;
         double h = 0.0;
         glm::dvec3 h_gradient{0.0};
+        glm::dmat3 hessian{0.0};
     };
     Contour contour(field::Evaluator& ev, const glm::dvec3& x) const;
     /// Newton's method on both equations at once (the least step onto both
@@ -77,7 +80,7 @@ private:
     /// iteration. The tangent is ∇f × ∇h. Fails when it goes further than
     /// `reach` (if positive) from x.
     std::optional<SurfacePoint> snap_silhouette(field::Evaluator& ev, glm::dvec3 x, glm::dvec3* tangent,
-                                                double reach) const;
+                                                double reach, glm::dmat3* hessian) const;
 
     ZeroSet set_;
     const field::Camera& camera_;

@@ -136,6 +136,20 @@ std::optional<TripleJunction> triple_junction(field::Evaluator& ev, const Surfac
     return TripleJunction{{x, at.value, at.gradient}, {s[0], s[1], s[2]}};
 }
 
+bool turns_smoothly(const SurfacePoint& p, const glm::dmat3& hp, const SurfacePoint& q, const glm::dmat3& hq,
+                    double tolerance) {
+    const glm::dvec3 chord = q.position - p.position;
+    const double gp = glm::length(p.gradient), gq = glm::length(q.gradient);
+    if (!(gp > 0.0 && gq > 0.0)) return false;
+    const glm::dvec3 np = p.gradient / gp, nq = q.gradient / gq;
+    auto turn = [&](const glm::dvec3& n, const glm::dmat3& h, double g) {
+        const glm::dvec3 v = h * chord;
+        return (v - glm::dot(v, n) * n) / g;
+    };
+    const glm::dvec3 predicted = np + 0.5 * (turn(np, hp, gp) + turn(nq, hq, gq));
+    return gradient_cosine(predicted, nq) > std::cos(tolerance);
+}
+
 std::optional<Discontinuity> find_discontinuity(field::Evaluator& ev, const SurfacePoint& a0, const SurfacePoint& b0,
                                                 double confirm_angle, double precision, int surface_steps,
                                                 int max_steps) {

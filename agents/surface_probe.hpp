@@ -98,6 +98,15 @@ inline bool resembles(const glm::dvec3& m, const glm::dvec3& a, const glm::dvec3
     return gradient_cosine(m, a) > gradient_cosine(m, b);
 }
 
+/// Whether the unit normal at q is, within `tolerance` radians, what the
+/// surface's curvature at p and q predicts along the chord from p: the
+/// normal's derivative along a unit tangent t is P H t / |∇f| (P the
+/// projection onto the tangent plane, H the Hessian), integrated by the
+/// trapezoid rule (error of third order in the chord). A discontinuity
+/// between them turns the normal by its dihedral angle more.
+bool turns_smoothly(const SurfacePoint& p, const glm::dmat3& hp, const SurfacePoint& q, const glm::dmat3& hq,
+                    double tolerance);
+
 /// The straddle function t(p, q) of §5.6.2: the gradients differ by more
 /// than the threshold angle.
 inline bool straddles(const glm::dvec3& ga, const glm::dvec3& gb, double threshold) {

@@ -105,10 +105,13 @@ TEST_CASE("the silhouette tracer follows a torus's contour generator through its
         const double coverage = static_cast<double>(covered) / static_cast<double>(truth.size());
         // One closed-form Hessian per Newton iteration: a handful of
         // evaluations per point (eq 2.24's secant corrector took 5 per
-        // iteration and 20 to 60 per point).
+        // iteration and 20 to 60 per point). Steps across the tube's tight
+        // bend straddle 7.5°; the Hessians at both ends show the bend is
+        // smooth, so no crease is looked for: 4.90–4.94 per point measured,
+        // 6.3–6.4 when every straddling step bisects for one.
         const double per_point = static_cast<double>(ev.evaluations()) / static_cast<double>(o.points.size());
         CAPTURE(coverage, o.points.size(), per_point, agents::to_string(o.forward), agents::to_string(o.backward));
         CHECK(coverage >= 0.99);
-        CHECK(per_point <= 12.0);
+        CHECK(per_point <= 5.5);
     }
 }

@@ -407,3 +407,56 @@ TEST_CASE("the dual tracker ends a crease of three balls on both triple points, 
     CAPTURE(evals, points, per_point);
     CHECK(per_point <= 60.0);
 }
+
+TEST_CASE("turns_smoothly tells a smooth bend from a crease between two surface points") {
+    // Two balls' union, their centres 2·half apart: each ball's own surface
+    // bends smoothly (the normals of two points an angle apart on a great
+    // circle are that angle apart, as the curvature predicts), and the
+    // normals either side of the crease are its dihedral angle apart more.
+    const double tolerance = 0.5 * 0.0524;  // what the silhouette tracer asks
+    for (const double half : {0.447, 0.1, 0.02}) {
+        CAPTURE(half);
+        test::TreeBuilder b;
+        b.op(field::NodeKind::union_, {b.point({-half, 0, 0}, 1.0), b.point({half, 0, 0}, 1.0)});
+        const field::Model m = b.model();
+        const field::Field f(m);
+        field::Evaluator ev(f, field::Restriction::full);
+        const glm::dvec3 ca(-half, 0, 0), cb(half, 0, 0);
+        auto at = [&](const glm::dvec3& x, glm::dmat3& h) {
+            const field::Sample s = ev.sample(x, h);
+            REQUIRE(std::abs(s.value - f.iso()) < 1e-9);
+            return SurfacePoint{x, s.value, s.gradient};
+        };
+        // On ball A's far side (x < −half), arcs of 3°–25° in random planes.
+        std::mt19937 rng(static_cast<unsigned>(half * 1000));
+        std::normal_distribution<double> g(0.0, 1.0);
+        std::uniform_real_distribution<double> angle(3.0, 25.0);
+        int smooth = 0;
+        for (int i = 0; i < 50; ++i) {
+            const glm::dvec3 u = glm::normalize(glm::dvec3(-3.0 - std::abs(g(rng)), g(rng), g(rng)));
+            glm::dvec3 t = glm::normalize(glm::cross(u, glm::dvec3(g(rng), g(rng), g(rng))));
+            const double a = angle(rng) * std::numbers::pi / 180.0;
+            const glm::dvec3 v = std::cos(a) * u + std::sin(a) * t;
+            glm::dmat3 hp, hq;
+            const SurfacePoint p = at(ca + kIsoRadius * u, hp), q = at(ca + kIsoRadius * v, hq);
+            smooth += agents::turns_smoothly(p, hp, q, hq, tolerance);
+        }
+        CHECK(smooth == 50);
+        // Across the crease circle x = 0, ρ² = r² − half²: each side a
+        // small angle from it, on either ball.
+        const double rho = std::sqrt(kIsoRadius * kIsoRadius - half * half);
+        const double dihedral = 2.0 * std::asin(half / kIsoRadius);
+        CAPTURE(dihedral);
+        int crease = 0;
+        for (const double s : {0.01, 0.03, 0.1}) {
+            const glm::dvec3 c(0.0, rho, 0.0);
+            const glm::dvec3 ua = glm::normalize(c - ca), ub = glm::normalize(c - cb);
+            const glm::dvec3 off(0, 0, 1);
+            glm::dmat3 hp, hq;
+            const SurfacePoint p = at(ca + kIsoRadius * glm::normalize(ua - s * glm::dvec3(1, 0, 0) + 0.1 * s * off), hp);
+            const SurfacePoint q = at(cb + kIsoRadius * glm::normalize(ub + s * glm::dvec3(1, 0, 0)), hq);
+            crease += !agents::turns_smoothly(p, hp, q, hq, tolerance);
+        }
+        CHECK(crease == 3);
+    }
+}
