@@ -68,6 +68,19 @@ void check_closed_manifold(const Mesh& m) {
     CHECK(chi == 2);
 }
 
+// One field polygonised at resolution 20 twice: refined crossings (a) and
+// linear ones (b).
+struct Both {
+    Blackboard refined, linear;
+    PolygonisationStats a, b;
+    explicit Both(const field::Field& f) : refined(f.bounds(), {64, 20}), linear(f.bounds(), {64, 20}) {
+        a = polygonise(f, refined);
+        PolygoniserOptions o;
+        o.refine = false;
+        b = polygonise(f, linear, o);
+    }
+};
+
 }  // namespace
 
 TEST_CASE("polygonise: two overlapping spheres by union") {
@@ -132,11 +145,9 @@ TEST_CASE("polygonise: linear interpolation is the cheaper, rougher option") {
     const Spheres s{{{-0.5, 0, 0}, {0.5, 0, 0}}, 2.0};
     const field::Model model = s.model();
     const field::Field f(model);
-    Blackboard refined(f.bounds(), {64, 20}), linear(f.bounds(), {64, 20});
-    const auto a = polygonise(f, refined);
-    PolygoniserOptions o;
-    o.refine = false;
-    const auto b = polygonise(f, linear, o);
+    Both both(f);
+    const auto &a = both.a, &b = both.b;
+    const Blackboard &refined = both.refined, &linear = both.linear;
     CHECK(a.voxels == b.voxels);
     CHECK(b.field_evaluations < a.field_evaluations);
     double worst_refined = 0.0, worst_linear = 0.0;
@@ -154,11 +165,9 @@ TEST_CASE("polygonise: a refined crossing costs about two evaluations more than 
     for (const unsigned seed : {3u, 4u, 5u}) {
         const field::Model model = test::sphere_cluster(6, seed, 2.0, 1.5);
         const field::Field f(model);
-        Blackboard refined(f.bounds(), {64, 20}), linear(f.bounds(), {64, 20});
-        const auto a = polygonise(f, refined);
-        PolygoniserOptions o;
-        o.refine = false;
-        const auto b = polygonise(f, linear, o);
+        Both both(f);
+        const auto &a = both.a, &b = both.b;
+        const Blackboard& refined = both.refined;
         REQUIRE(a.vertices == b.vertices);
         const double extra = double(a.field_evaluations - b.field_evaluations) / double(a.vertices);
         CAPTURE(seed, a.vertices, a.field_evaluations, b.field_evaluations, extra);
