@@ -4,7 +4,9 @@
 // surface. The segment is marched on the field (f > iso anywhere on it means
 // hidden), from just off the point to where it leaves the field's support,
 // with steps of a fraction of a voxel, an eighth as long within a step of
-// the surface (grazing rays). The rough mesh is not consulted: it
+// the surface (grazing rays), and only on the stretches of the ray inside
+// some primitive's support (one Embree ray query; the field is zero
+// elsewhere). The rough mesh is not consulted: it
 // mis-classifies points near silhouettes, which is where lines are.
 
 #include "blackboard/feature.hpp"
