@@ -116,8 +116,10 @@ std::optional<Discontinuity> DualTracker::locate(field::Evaluator& ev, const Sur
         // Fresh samples of both parts as far beside x as x may still be
         // from the crease, so that each part's plane is its own there.
         const double h = std::max(std::min(2.0 * moved, 0.25 * bracket), s_.precision);
-        const SurfacePoint na = step_off(ev, x, ga, gb, h, s_.surface_steps, junction);
-        const SurfacePoint nb = step_off(ev, x, gb, ga, h, s_.surface_steps, junction);
+        // Not corrected to the surface (0 steps): the linearisation of a
+        // part's own field is what the next iteration needs.
+        const SurfacePoint na = step_off(ev, x, ga, gb, h, 0, junction);
+        const SurfacePoint nb = step_off(ev, x, gb, ga, h, 0, junction);
         // Still the two parts the sides are on (near a corner a third one
         // takes over a little further on).
         if (gradient_angle(na.gradient, left.gradient) > kMaxSideTurn ||

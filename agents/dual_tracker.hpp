@@ -74,12 +74,16 @@ public:
     /// Newton's method for the crease line where both parts meet (the least
     /// step onto both parts' tangent planes), each iteration with fresh
     /// samples of both parts beside the estimate (step_off, at the last
-    /// step's length, the junction telling which side each part is on):
-    /// quadratic, two surface corrections per iteration, where
-    /// bisection (find_discontinuity) takes one per halving. Nothing when it
+    /// step's length, the junction telling which side each part is on, not
+    /// corrected to the surface: a part's field is its own off the surface
+    /// too, and its linearisation is what Newton needs): quadratic, two
+    /// evaluations per iteration, where bisection (find_discontinuity)
+    /// takes a surface correction per halving. Nothing when it
     /// does not settle on the surface within the bracket with both parts
     /// still there and still meeting at the confirmation angle; the caller
     /// then bisects.
+    /// The result's left and right are the last samples of the two parts
+    /// (beside the point, not on the surface).
     std::optional<Discontinuity> locate(field::Evaluator& ev, const SurfacePoint& left, const SurfacePoint& right,
                                         Junction junction) const;
     void identify_silhouette(Smarticle& sm, const SurfacePoint& a, const SurfacePoint& b) const;

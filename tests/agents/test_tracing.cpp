@@ -152,6 +152,10 @@ TEST_CASE("the dual tracker's Newton locates a crease point as bisection does, i
                 CHECK(circle_distance_of(fast->point.position, rho) <= circle_distance_of(slow->point.position, rho) + 1e-9);
                 CHECK(agents::gradient_angle(fast->left.gradient, fast->right.gradient) > ts.confirm_angle);
                 CHECK(2 * newton < bisection);
+                // Two samples an iteration, taken as they fall (a part's
+                // linearisation holds off the surface too): 7–13 measured,
+                // 15–31 with each sample corrected to the surface.
+                CHECK(newton <= 13);
             }
         }
     }
