@@ -11,6 +11,11 @@
 
 namespace smarticles::engine {
 
+namespace {
+/// How far ahead of a sample its slope bound looks, in steps.
+constexpr double kSkipWindow = 16.0;
+}  // namespace
+
 Visibility::Visibility(const field::Field& field, const field::Camera& camera, double step)
     : field_(field), camera_(camera), step_(step), offset_(1e-3 * step) {}
 
@@ -27,18 +32,15 @@ bool Visibility::visible(field::Evaluator& ev, const glm::dvec3& p) const {
     const double iso = field_.iso();
     // Only where the ray is inside some primitive's support can it meet the
     // surface: elsewhere the field is zero. The stretches come from one
-    // Embree query, sorted and merged; samples outside them are not taken.
+    // Embree query; merged, samples outside them are not taken.
+    std::vector<field::RaySpan> met;
+    field_.ray_supports(p, d, t_exit, met);
+    std::sort(met.begin(), met.end(), [](const field::RaySpan& x, const field::RaySpan& y) { return x.t0 < y.t0; });
     std::vector<std::pair<double, double>> spans;
-    field_.ray_supports(p, d, t_exit, spans);
-    std::sort(spans.begin(), spans.end());
-    std::size_t merged = 0;
-    for (const auto& s : spans) {
-        if (merged > 0 && s.first <= spans[merged - 1].second)
-            spans[merged - 1].second = std::max(spans[merged - 1].second, s.second);
-        else
-            spans[merged++] = s;
+    for (const field::RaySpan& s : met) {
+        if (!spans.empty() && s.t0 <= spans.back().second) spans.back().second = std::max(spans.back().second, s.t1);
+        else spans.push_back({s.t0, s.t1});
     }
-    spans.resize(merged);
     // Samples at t = offset + i·step; fine samples at offset + j·step/8.
     constexpr int kFine = 8;
     auto at = [&](std::int64_t j) { return offset_ + step_ * (static_cast<double>(j) / kFine); };
@@ -53,6 +55,20 @@ bool Visibility::visible(field::Evaluator& ev, const glm::dvec3& p) const {
         const auto it = std::upper_bound(spans.begin(), spans.end(), t,
                                          [](double v, const std::pair<double, double>& s) { return v < s.first; });
         return it != spans.begin() && std::prev(it)->second >= t;
+    };
+    // How far past t the field stays below iso for sure, up to `window`:
+    // the supports on [t, t + window] bound its slope along the ray (the
+    // sum of their primitives' gradient bounds).
+    const double window = kSkipWindow * step_;
+    // Gives up (0) as soon as the slope allows less than two steps.
+    auto safe_distance = [&](double t, double value) {
+        const double most = (iso - value) / (2.0 * step_);
+        double slope = 0.0;
+        for (const field::RaySpan& s : met) {
+            if (s.t0 > t + window) break;  // sorted by t0
+            if (s.t1 >= t && (slope += field_.primitive_slope(s.primitive)) > most) return 0.0;
+        }
+        return slope > 0.0 ? std::min(window, (iso - value) / slope) : window;
     };
     std::int64_t fine_done = 0;  // fine samples up to this j are taken (or are coarse ones)
     for (std::int64_t i = 0;; ++i) {
@@ -79,6 +95,13 @@ bool Visibility::visible(field::Evaluator& ev, const glm::dvec3& p) const {
                     return false;
             }
             fine_done = kFine * (i + 1) - 1;
+        } else {
+            // Far below iso: the samples whose whole fine stretch (a step
+            // either side) lies where the field cannot reach iso are
+            // skipped; they could not have hidden the point.
+            const double reach = t + safe_distance(t, s.value) - step_;
+            const auto last = static_cast<std::int64_t>(std::floor((reach - offset_) / step_));
+            if (last > i) i = last;
         }
     }
     return true;

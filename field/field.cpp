@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -175,6 +176,32 @@ Field::Field(const Model& model, FieldOptions options) : iso_(model.iso) {
     region_size_ = options.region_size > 0.0 ? options.region_size : 0.25 * typical;
     hessian_step_ = 1e-5 * typical;
     bvh_ = std::make_unique<detail::PrimitiveBvh>(std::move(world_support), options.embree_config);
+
+    // |∇(w (1 − d²/R²)³)| = 6 |w| x (1 − x²)² / R with x = d/R (|∇d| = 1),
+    // largest at x = 1/√5. A transform's inverse map scales gradients by at
+    // most its spectral norm, bounded by √(max row sum of |AᵀA|) (exact for
+    // a rotation and scale); the other warps have no such bound here, nor a
+    // Ricci blend with n < 1, whose ∂F/∂f_i = (f_i/F)^(n−1) grows unbounded.
+    const double kernel_slope = 6.0 / std::sqrt(5.0) * (16.0 / 25.0);
+    auto spectral_bound = [](const glm::dmat3& a) {
+        const glm::dmat3 g = glm::transpose(a) * a;
+        double row = 0.0;
+        for (int r = 0; r < 3; ++r) row = std::max(row, std::abs(g[0][r]) + std::abs(g[1][r]) + std::abs(g[2][r]));
+        return std::sqrt(row);
+    };
+    prim_slope_.resize(prims_.size());
+    for (std::size_t p = 0; p < prims_.size(); ++p) {
+        double l = kernel_slope * std::abs(prims_[p].weight) * std::sqrt(prims_[p].inv_r2);
+        for (std::uint32_t w = warp_above_[prim_flat_[p]]; w != kNoWarp; w = warp_above_[w])
+            l *= flat_[w].kind == NodeKind::transform ? spectral_bound(warps_[flat_[w].arg].inv_linear)
+                                                     : std::numeric_limits<double>::infinity();
+        for (std::uint32_t i = prim_flat_[p]; i != 0;) {
+            i = flat_[i].parent;
+            if (flat_[i].kind == NodeKind::ricci && ricci_n_[flat_[i].arg] < 1.0)
+                l = std::numeric_limits<double>::infinity();
+        }
+        prim_slope_[p] = l;
+    }
 }
 
 Field::~Field() = default;
@@ -200,8 +227,7 @@ void Field::primitives_overlapping(const Box& box, std::vector<std::uint32_t>& o
 void Field::primitives_containing(const glm::dvec3& p, std::vector<std::uint32_t>& out) const {
     bvh_->containing(p, out);
 }
-void Field::ray_supports(const glm::dvec3& p, const glm::dvec3& d, double t_max,
-                         std::vector<std::pair<double, double>>& out) const {
+void Field::ray_supports(const glm::dvec3& p, const glm::dvec3& d, double t_max, std::vector<RaySpan>& out) const {
     bvh_->ray_intervals(p, d, t_max, out);
 }
 

@@ -17,12 +17,12 @@
 #include "field/box.hpp"
 #include "field/evaluation_counter.hpp"
 #include "field/model.hpp"
+#include "field/ray_span.hpp"
 #include "field/tape.hpp"
 
 #include <memory>
 #include <span>
 #include <string>
-#include <utility>
 #include <vector>
 
 namespace smarticles::field {
@@ -117,8 +117,14 @@ public:
     /// Embree ray query) that lie inside a primitive's support, one per
     /// support met, unsorted. Outside them every primitive is zero, so is
     /// the field (which is below iso).
-    void ray_supports(const glm::dvec3& p, const glm::dvec3& d, double t_max,
-                      std::vector<std::pair<double, double>>& out) const;
+    void ray_supports(const glm::dvec3& p, const glm::dvec3& d, double t_max, std::vector<RaySpan>& out) const;
+    /// A bound on the gradient's length that primitive i adds to the field,
+    /// in world space: the field's gradient is at most the sum of these over
+    /// the primitives whose supports hold the point (every operator is
+    /// 1-Lipschitz in each operand, a transform scales by its inverse's
+    /// norm). Infinite under a twist, taper or bend and under a Ricci blend
+    /// with n < 1.
+    [[nodiscard]] double primitive_slope(std::uint32_t i) const { return prim_slope_[i]; }
 
     [[nodiscard]] double region_size() const { return region_size_; }
     /// Step of the central differences that give the Hessian from the analytic gradient.
@@ -152,6 +158,7 @@ private:
     std::vector<double> ricci_n_;
     Tape tape_;
     std::unique_ptr<detail::PrimitiveBvh> bvh_;
+    std::vector<double> prim_slope_;
     double region_size_ = 1.0;
     double hessian_step_ = 1e-5;
     mutable EvaluationCounter counter_;

@@ -83,7 +83,7 @@ struct RayContext {
     const std::vector<Box>* bounds;
     glm::dvec3 o, d;
     double t_max;
-    std::vector<std::pair<double, double>>* out;
+    std::vector<RaySpan>* out;
 };
 
 // Records the ray's stretch inside one support and reports no hit, so that
@@ -92,7 +92,7 @@ void occluded_callback(const RTCOccludedFunctionNArguments* args) {
     if (args->N != 1 || !args->valid[0]) return;
     const auto* c = reinterpret_cast<const RayContext*>(args->context);
     double t0, t1;
-    if (ray_box((*c->bounds)[args->primID], c->o, c->d, c->t_max, t0, t1)) c->out->push_back({t0, t1});
+    if (ray_box((*c->bounds)[args->primID], c->o, c->d, c->t_max, t0, t1)) c->out->push_back({t0, t1, args->primID});
 }
 
 // Every call that creates, commits or releases an Embree object holds this
@@ -215,7 +215,7 @@ void PrimitiveBvh::containing(const glm::dvec3& p, std::vector<std::uint32_t>& o
 
 
 void PrimitiveBvh::ray_intervals(const glm::dvec3& o, const glm::dvec3& d, double t_max,
-                                 std::vector<std::pair<double, double>>& out) const {
+                                 std::vector<RaySpan>& out) const {
     if (bounds_.empty() || !(t_max >= 0.0)) return;
     RayContext c{{}, &bounds_, o, d, t_max, &out};
     rtcInitIntersectContext(&c.base);

@@ -14,11 +14,11 @@
 // the mutex orders all of it. Queries take no lock.
 
 #include "field/box.hpp"
+#include "field/ray_span.hpp"
 
 #include <cstdint>
 #include <span>
 #include <string>
-#include <utility>
 #include <vector>
 
 typedef struct RTCDeviceTy* RTCDevice;
@@ -46,8 +46,7 @@ public:
     /// (unsorted, one per support; computed in double against the double
     /// boxes; the BVH's float boxes are padded so that
     /// grazing rays still reach them).
-    void ray_intervals(const glm::dvec3& o, const glm::dvec3& d, double t_max,
-                       std::vector<std::pair<double, double>>& out) const;
+    void ray_intervals(const glm::dvec3& o, const glm::dvec3& d, double t_max, std::vector<RaySpan>& out) const;
 
     [[nodiscard]] const std::vector<Box>& bounds() const { return bounds_; }
 

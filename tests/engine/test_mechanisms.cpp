@@ -388,11 +388,14 @@ TEST_CASE("a run links the traced pieces that continue each other") {
     CHECK(continuing <= 2);
 }
 
-TEST_CASE("the visibility march takes each fine sample once") {
+TEST_CASE("the visibility march takes each fine sample once, and skips what the field's slope rules out") {
     // A ray that grazes a ball from a point on its silhouette stays within a
     // step of the surface for several steps: each of those samples marches
     // the step either side of it an eighth as long, and where two of them
-    // are neighbours the fine samples between them are taken once.
+    // are neighbours the fine samples between them are taken once. Further
+    // out the field falls away from iso, and the ball's gradient bound
+    // rules out a crossing for several steps at a time: those samples are
+    // skipped.
     test::TreeBuilder b;
     b.point({0, 0, 0}, 2.0);
     field::Model m = b.model();
@@ -411,7 +414,9 @@ TEST_CASE("the visibility march takes each fine sample once") {
         evals += ev.evaluations();
     }
     CAPTURE(evals);
-    CHECK(evals <= 300);  // measured 264; 390 when each sample marched its own steps
+    // Measured 192; 318 when each sample marched its own steps, 264
+    // without the skips.
+    CHECK(evals <= 230);
 }
 
 TEST_CASE("the visibility march samples a ray only inside the primitives' supports") {

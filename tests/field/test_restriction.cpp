@@ -11,6 +11,7 @@
 
 #include <filesystem>
 #include <random>
+#include <tuple>
 
 using namespace smarticles;
 
@@ -280,9 +281,10 @@ TEST_CASE("Field::ray_supports gives the stretches of a ray inside the supports,
         std::size_t differ = 0, met = 0;
         for (const auto& [p, d] : rays) {
             const double t_max = 20.0;
-            std::vector<std::pair<double, double>> got;
-            f.ray_supports(p, d, t_max, got);
-            std::vector<std::pair<double, double>> want;
+            std::vector<field::RaySpan> spans;
+            f.ray_supports(p, d, t_max, spans);
+            std::vector<std::tuple<std::uint32_t, double, double>> got, want;
+            for (const field::RaySpan& s : spans) got.push_back({s.primitive, s.t0, s.t1});
             for (std::uint32_t i = 0; i < f.primitive_count(); ++i) {
                 const field::Box& b = f.primitive_support(i);
                 double t0 = 0.0, t1 = t_max;
@@ -295,7 +297,7 @@ TEST_CASE("Field::ray_supports gives the stretches of a ray inside the supports,
                     t0 = std::max(t0, std::min(u, v));
                     t1 = std::min(t1, std::max(u, v));
                 }
-                if (t0 <= t1) want.push_back({t0, t1});
+                if (t0 <= t1) want.push_back({i, t0, t1});
             }
             std::sort(got.begin(), got.end());
             std::sort(want.begin(), want.end());
@@ -306,4 +308,64 @@ TEST_CASE("Field::ray_supports gives the stretches of a ray inside the supports,
         CHECK(met > 100);
         CHECK(differ == 0);
     }
+}
+
+TEST_CASE("Field::primitive_slope bounds the field's gradient by the primitives whose supports hold the point") {
+    // At random points of every node type's model (warps and transforms
+    // included), the bundled models and clusters: |∇f| is at most the sum of
+    // the bounds of the primitives there. For one ball the bound is the
+    // kernel's steepest slope, 6 w (1/√5)(4/5)² / R, at d = R/√5.
+    std::size_t finite = 0, checked = 0;
+    auto models = all_models();
+    {
+        // A transform that shrinks (scale 0.4) steepens the field 2.5 times.
+        test::TreeBuilder b;
+        field::WarpParams t;
+        t.scale = 0.4;
+        t.rotate_deg = {30, 10, -20};
+        t.translate = {0.2, 0.1, 0.0};
+        b.warp(field::NodeKind::transform, t, b.op(field::NodeKind::blend, {b.point({0, 0, 0}, 1.0), b.point({0.5, 0, 0}, 1.0)}));
+        models.emplace_back("shrunk", b.model());
+    }
+    {
+        // A Ricci blend with n < 1 steepens where one operand is small.
+        test::TreeBuilder b;
+        b.op(field::NodeKind::ricci, {b.point({0, 0, 0}, 1.0), b.point({0.8, 0, 0}, 1.0)}, 0.5);
+        models.emplace_back("ricci n 0.5", b.model());
+    }
+    for (const auto& [name, m] : models) {
+        CAPTURE(name);
+        const field::Field f(m);
+        field::Evaluator ev(f, field::Restriction::full);
+        std::vector<std::uint32_t> here;
+        std::size_t worse = 0;
+        for (const unsigned seed : {21u, 22u}) {
+            for (const glm::dvec3& p : random_points(f.support(), 400, seed)) {
+                here.clear();
+                f.primitives_containing(p, here);
+                double bound = 0.0;
+                for (const std::uint32_t i : here) bound += f.primitive_slope(i);
+                const double g = glm::length(ev.sample(p).gradient);
+                worse += g > bound * (1.0 + 1e-9) + 1e-12;
+                checked += !here.empty();
+            }
+        }
+        for (std::uint32_t i = 0; i < f.primitive_count(); ++i) finite += std::isfinite(f.primitive_slope(i));
+        CHECK(worse == 0);
+    }
+    CHECK(checked > 5000);
+    CHECK(finite > 100);  // all but the primitives under twists, tapers and bends
+
+    test::TreeBuilder b;
+    const double R = 1.3, w = 0.9;
+    b.point({0.1, 0.2, 0.3}, R, w);
+    const field::Model one = b.model();
+    const field::Field f(one);
+    field::Evaluator ev(f, field::Restriction::full);
+    double steepest = 0.0;
+    for (double d = 0.0; d < R; d += 1e-4 * R)
+        steepest = std::max(steepest, glm::length(ev.sample(glm::dvec3(0.1 + d, 0.2, 0.3)).gradient));
+    const double exact = 6.0 * w / std::sqrt(5.0) * (16.0 / 25.0) / R;
+    CHECK(steepest == Approx(exact).epsilon(1e-6));
+    CHECK(f.primitive_slope(0) == Approx(exact).epsilon(1e-12));
 }
