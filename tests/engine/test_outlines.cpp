@@ -526,3 +526,30 @@ TEST_CASE("tracing a union of 150 balls costs a bounded number of evaluations pe
         CHECK(per_point <= 56.5);
     }
 }
+
+TEST_CASE("a whole run on one ball costs at most 10 000 evaluations") {
+    // Polygonisation (Newton crossings from the edges' cubics), the
+    // silhouette, a little exploration and hidden lines (only on the ray's
+    // stretch inside the support, skipping what the slope bound rules out).
+    // Measured 9 405–9 520; 11 100–11 280 without the visibility skips
+    // (and some 4 000 more with regula falsi crossings).
+    for (const auto& [radius, centre] : {std::pair{1.0, glm::dvec3(0.0)}, std::pair{2.0, glm::dvec3(0.3, -0.2, 0.1)},
+                                         std::pair{0.5, glm::dvec3(5.0)}}) {
+        test::TreeBuilder b;
+        b.point(centre, radius);
+        field::Model m = b.model();
+        {
+            const field::Field f0(m);
+            m.camera = field::default_camera(f0.bounds());
+        }
+        const field::Field f(m);
+        for (const std::uint64_t seed : {1u, 2u}) {
+            engine::EngineOptions o;
+            o.seed = seed;
+            const engine::RunResult r = engine::run(m, f, o);
+            CAPTURE(radius, seed, r.stats.field_evals, r.stats.points_kept);
+            CHECK(r.stats.points_kept >= 40);  // the silhouette circle
+            CHECK(r.stats.field_evals <= 10000);
+        }
+    }
+}
