@@ -507,9 +507,10 @@ TEST_CASE("tracing a union of 150 balls costs a bounded number of evaluations pe
     // balls meet them. A side that lands on a third ball, or both sides on
     // one ball, runs no crease search between them (Newton there settles
     // nowhere and bisection finds nothing), and the crease ends at the
-    // junction. Measured: 55.3 and 50.1 evaluations per kept point, against
-    // 71.9 and 60.9 with those searches, and 57.5 and 51.3 with only the
-    // one-part check left out.
+    // junction. Measured: 45.1 and 41.3 evaluations per kept point, against
+    // 55.3 and 49.8 with those searches. (Since the crease search's samples
+    // are no longer corrected to the surface, leaving out the one-part check
+    // alone costs nothing here: 44.7 and 41.8.)
     for (const unsigned seed : {1150u, 7u}) {
         CAPTURE(seed);
         field::Model m = test::sphere_cluster(150, seed, std::cbrt(150.0), 1.0);
@@ -523,7 +524,7 @@ TEST_CASE("tracing a union of 150 balls costs a bounded number of evaluations pe
                                  static_cast<double>(r.stats.points_kept);
         CAPTURE(per_point, r.stats.points_kept);
         CHECK(r.stats.points_kept > 4000);
-        CHECK(per_point <= 56.5);
+        CHECK(per_point <= 48.5);
     }
 }
 
