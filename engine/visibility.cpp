@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdint>
 #include <iterator>
+#include <limits>
 #include <utility>
 
 namespace smarticles::engine {
@@ -56,21 +57,25 @@ bool Visibility::visible(field::Evaluator& ev, const glm::dvec3& p) const {
                                          [](double v, const std::pair<double, double>& s) { return v < s.first; });
         return it != spans.begin() && std::prev(it)->second >= t;
     };
-    // How far past t the field stays below iso for sure, up to `window`:
-    // the supports on [t, t + window] bound its slope along the ray (the
-    // sum of their primitives' gradient bounds).
-    const double window = kSkipWindow * step_;
-    // Gives up (0) as soon as the slope allows less than two steps.
-    auto safe_distance = [&](double t, double value) {
-        const double most = (iso - value) / (2.0 * step_);
+    // The field's slope along the ray on [a, b] is at most the sum of the
+    // gradient bounds of the primitives whose supports the ray is in there;
+    // from a sample of value v it cannot reach iso within (iso − v)/slope.
+    auto slope_over = [&](double a, double b, double most) {
         double slope = 0.0;
         for (const field::RaySpan& s : met) {
-            if (s.t0 > t + window) break;  // sorted by t0
-            if (s.t1 >= t && (slope += field_.primitive_slope(s.primitive)) > most) return 0.0;
+            if (s.t0 > b) break;  // sorted by t0
+            if (s.t1 >= a && (slope += field_.primitive_slope(s.primitive)) > most) break;
         }
-        return slope > 0.0 ? std::min(window, (iso - value) / slope) : window;
+        return slope;
     };
-    std::int64_t fine_done = 0;  // fine samples up to this j are taken (or are coarse ones)
+    auto reach = [&](double value, double slope) {
+        return slope > 0.0 ? (iso - value) / slope : std::numeric_limits<double>::infinity();
+    };
+    const double window = kSkipWindow * step_;
+    // Every fine sample up to here is taken, or the field is below iso
+    // there for sure (the samples go forward but for the step before a
+    // coarse sample, which starts past it): none is taken twice.
+    double clear_to = -std::numeric_limits<double>::infinity();
     for (std::int64_t i = 0;; ++i) {
         double t = at(kFine * i);
         if (!(t < t_exit)) break;
@@ -87,20 +92,31 @@ bool Visibility::visible(field::Evaluator& ev, const glm::dvec3& p) const {
         // Within a step of the surface (a grazing ray, near an occluding
         // contour) an occluder thinner than the step could fall between two
         // samples: the step either side of this sample is marched an eighth
-        // as long (where the last sample's fine march has not been already).
+        // as long, but for the fine samples taken already (by the last
+        // sample's fine march) and those where the slope bound, from this
+        // sample or the last one before them, shows the field below iso.
         if (iso - s.value < glm::length(s.gradient) * step_) {
-            for (std::int64_t j = std::max(kFine * i - (kFine - 1), fine_done + 1); j < kFine * (i + 1); ++j) {
+            const double slope = slope_over(t - step_, t + step_, std::numeric_limits<double>::infinity());
+            const double here = reach(s.value, slope);
+            for (std::int64_t j = kFine * i - (kFine - 1); j < kFine * (i + 1); ++j) {
                 const double u = at(j);
-                if (j % kFine != 0 && j > 0 && u < t_exit && any_support(u) && ev.value(p + u * d) > iso)
-                    return false;
+                if (j % kFine == 0 || j <= 0 || !(u < t_exit) || !any_support(u)) continue;
+                if (u <= clear_to || std::abs(u - t) <= here) continue;
+                const double v = ev.value(p + u * d);
+                if (v > iso) return false;
+                clear_to = std::min(u + reach(v, slope), t + step_);
             }
-            fine_done = kFine * (i + 1) - 1;
+            clear_to = std::max(clear_to, std::min(t + here, t + step_));
         } else {
             // Far below iso: the samples whose whole fine stretch (a step
             // either side) lies where the field cannot reach iso are
-            // skipped; they could not have hidden the point.
-            const double reach = t + safe_distance(t, s.value) - step_;
-            const auto last = static_cast<std::int64_t>(std::floor((reach - offset_) / step_));
+            // skipped; they could not have hidden the point. (The bound
+            // gives up once it allows less than two steps.)
+            const double most = (iso - s.value) / (2.0 * step_);
+            const double slope = slope_over(t, t + window, most);
+            const double safe = slope > most ? 0.0 : std::min(window, reach(s.value, slope));
+            clear_to = t + safe;
+            const auto last = static_cast<std::int64_t>(std::floor((t + safe - step_ - offset_) / step_));
             if (last > i) i = last;
         }
     }

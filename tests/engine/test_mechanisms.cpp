@@ -392,31 +392,44 @@ TEST_CASE("the visibility march takes each fine sample once, and skips what the 
     // A ray that grazes a ball from a point on its silhouette stays within a
     // step of the surface for several steps: each of those samples marches
     // the step either side of it an eighth as long, and where two of them
-    // are neighbours the fine samples between them are taken once. Further
-    // out the field falls away from iso, and the ball's gradient bound
-    // rules out a crossing for several steps at a time: those samples are
-    // skipped.
-    test::TreeBuilder b;
-    b.point({0, 0, 0}, 2.0);
-    field::Model m = b.model();
-    m.camera.eye = {0, 0, 10};
-    m.camera.target = {0, 0, 0};
-    const field::Field f(m);
+    // are neighbours the fine samples between them are taken once. The
+    // ball's gradient bound rules out a crossing near a sample whose value
+    // is far enough below iso: coarse samples several steps at a time
+    // further out, fine ones close to the samples taken. Under a twist of
+    // rate 0 (the same ball, but no bound) every sample is taken.
     const double step = 0.05, r = kIsoRadius * 2.0;
-    const engine::Visibility vis(f, m.camera, step);
-    std::uint64_t evals = 0;
-    for (const double a : {0.3, 1.4, 2.9}) {
-        field::Evaluator ev(f, field::Restriction::full);
-        // On the silhouette circle seen from the eye: n·(p − eye) = 0.
-        const double z = r * r / 10.0, rho = std::sqrt(r * r - z * z);
-        const glm::dvec3 p(rho * std::cos(a), rho * std::sin(a), z);
-        CHECK(vis.visible(ev, p));
-        evals += ev.evaluations();
-    }
-    CAPTURE(evals);
-    // Measured 192; 318 when each sample marched its own steps, 264
-    // without the skips.
-    CHECK(evals <= 230);
+    auto grazing_evals = [&](bool bounded) {
+        test::TreeBuilder b;
+        const auto ball = b.point({0, 0, 0}, 2.0);
+        if (!bounded) {
+            field::WarpParams w;
+            w.axis = field::Axis::z;
+            w.rate = 0.0;
+            b.warp(field::NodeKind::twist, w, ball);
+        }
+        field::Model m = b.model();
+        m.camera.eye = {0, 0, 10};
+        m.camera.target = {0, 0, 0};
+        const field::Field f(m);
+        const engine::Visibility vis(f, m.camera, step);
+        std::uint64_t evals = 0;
+        for (const double a : {0.3, 1.4, 2.9}) {
+            field::Evaluator ev(f, field::Restriction::full);
+            // On the silhouette circle seen from the eye: n·(p − eye) = 0.
+            const double z = r * r / 10.0, rho = std::sqrt(r * r - z * z);
+            const glm::dvec3 p(rho * std::cos(a), rho * std::sin(a), z);
+            CHECK(vis.visible(ev, p));
+            evals += ev.evaluations();
+        }
+        return evals;
+    };
+    const std::uint64_t bounded = grazing_evals(true), unbounded = grazing_evals(false);
+    CAPTURE(bounded, unbounded);
+    // Measured 111; 192 without the fine skips, 183 without the coarse ones,
+    // 222 when each sample marched its own steps.
+    CHECK(bounded <= 150);
+    // Measured 264; 390 when each sample marched its own steps.
+    CHECK(unbounded <= 290);
 }
 
 TEST_CASE("the visibility march samples a ray only inside the primitives' supports") {

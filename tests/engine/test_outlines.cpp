@@ -532,8 +532,9 @@ TEST_CASE("a whole run on one ball costs at most 10 000 evaluations") {
     // Polygonisation (Newton crossings from the edges' cubics), the
     // silhouette, a little exploration and hidden lines (only on the ray's
     // stretch inside the support, skipping what the slope bound rules out).
-    // Measured 9 405–9 520; 11 100–11 280 without the visibility skips
-    // (and some 4 000 more with regula falsi crossings).
+    // Measured 8 186–8 255; 9 880–10 015 without the visibility march's
+    // coarse skips, 11 100–11 280 without any of its skips (and some 4 000
+    // more with regula falsi crossings).
     for (const auto& [radius, centre] : {std::pair{1.0, glm::dvec3(0.0)}, std::pair{2.0, glm::dvec3(0.3, -0.2, 0.1)},
                                          std::pair{0.5, glm::dvec3(5.0)}}) {
         test::TreeBuilder b;
