@@ -189,17 +189,20 @@ Field::Field(const Model& model, FieldOptions options) : iso_(model.iso) {
         for (int r = 0; r < 3; ++r) row = std::max(row, std::abs(g[0][r]) + std::abs(g[1][r]) + std::abs(g[2][r]));
         return std::sqrt(row);
     };
+    // Whether a node is inside a Ricci blend with n < 1 (parents first in preorder).
+    std::vector<char> steep(flat_.size(), 0);
+    for (std::uint32_t i = 0; i < flat_.size(); ++i) {
+        const std::uint32_t up = flat_[i].parent;
+        steep[i] = (i != 0 && steep[up]) ||
+                   (i != 0 && flat_[up].kind == NodeKind::ricci && ricci_n_[flat_[up].arg] < 1.0);
+    }
     prim_slope_.resize(prims_.size());
     for (std::size_t p = 0; p < prims_.size(); ++p) {
-        double l = kernel_slope * std::abs(prims_[p].weight) * std::sqrt(prims_[p].inv_r2);
+        double l = steep[prim_flat_[p]] ? std::numeric_limits<double>::infinity()
+                                        : kernel_slope * std::abs(prims_[p].weight) * std::sqrt(prims_[p].inv_r2);
         for (std::uint32_t w = warp_above_[prim_flat_[p]]; w != kNoWarp; w = warp_above_[w])
             l *= flat_[w].kind == NodeKind::transform ? spectral_bound(warps_[flat_[w].arg].inv_linear)
                                                      : std::numeric_limits<double>::infinity();
-        for (std::uint32_t i = prim_flat_[p]; i != 0;) {
-            i = flat_[i].parent;
-            if (flat_[i].kind == NodeKind::ricci && ricci_n_[flat_[i].arg] < 1.0)
-                l = std::numeric_limits<double>::infinity();
-        }
         prim_slope_[p] = l;
     }
 }
