@@ -76,6 +76,22 @@ public:
         return true;
     }
 
+    /// Runs fn(const Voxel&) on every voxel of shard s (< shard_count())
+    /// under the shard's shared lock, in no particular order.
+    template <class Fn>
+    void read_shard(std::uint32_t s, Fn&& fn) const {
+        const Shard& sh = shards_[s];
+        std::shared_lock lock(sh.mutex);
+        for (const auto& [k, v] : sh.voxels) fn(static_cast<const Voxel&>(*v));
+    }
+    /// Runs fn(Voxel&) on every voxel of shard s under the shard's
+    /// exclusive lock, in no particular order.
+    template <class Fn>
+    void update_shard(std::uint32_t s, Fn&& fn) {
+        Shard& sh = shards_[s];
+        std::unique_lock lock(sh.mutex);
+        for (auto& [k, v] : sh.voxels) fn(*v);
+    }
     [[nodiscard]] bool contains(const VoxelKey& k) const;
     [[nodiscard]] std::size_t size() const;
     /// All voxel keys, sorted (a deterministic order for any thread count).

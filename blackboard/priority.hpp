@@ -61,4 +61,10 @@ void update_priorities(Blackboard& board, std::span<const VoxelKey> voxels, int 
 /// gives.
 std::vector<VoxelKey> within_neighbourhoods(const Blackboard& board, std::span<const VoxelKey> changed, int n);
 
+/// What update_priorities(board, within_neighbourhoods(board, changed, n), n)
+/// does, to the last bit, in a few passes over a dense grid of the board
+/// rather than a list of keys (the sparse way where the grid would be too
+/// large): after a commit, only the `changed` voxels' inputs differ.
+void update_priorities_around(Blackboard& board, std::span<const VoxelKey> changed, int n);
+
 }  // namespace smarticles::blackboard

@@ -76,10 +76,15 @@ struct Voxel {
     VoxelKey key;
     std::uint64_t id = 0;      ///< deterministic: derived from the key
     glm::dvec3 origin{0.0};    ///< back bottom left corner (§3.6.1)
+    // What the priorities read, together: every commit reads and writes
+    // them on every voxel near the work.
+    int corners_inside = 0;
+    double lod = 0.5;  ///< local level of detail, normalised to [0, 1]
+    Tallies tallies;
+    PriorityTerms priority;
 
     std::array<SamplePoint, 8> corners{};  ///< corner bit 0: +x, bit 1: +y, bit 2: +z
     bool corners_sampled = false;
-    int corners_inside = 0;
 
     std::vector<SamplePoint> vertices;       ///< polygon vertices
     std::vector<GridEdge> vertex_edges;      ///< grid edge of each vertex
@@ -91,10 +96,7 @@ struct Voxel {
     /// Unit gradients seen in the voxel (corners, vertices, then a bounded
     /// number of path steps), for θ_i.
     std::vector<glm::dvec3> gradient_directions;
-    Tallies tallies;
     Inbox inbox;
-    double lod = 0.5;  ///< local level of detail, normalised to [0, 1]
-    PriorityTerms priority;
 
     /// Adds a unit gradient to θ_i (kept up to `kMaxDirections`).
     void add_gradient_direction(const glm::dvec3& g);

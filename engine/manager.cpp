@@ -439,9 +439,8 @@ private:
         // The terms are local (maxima over the neighbourhood, §3.3): only
         // the voxels with a changed one within n take new ones.
         if (!changed_.empty())
-            blackboard::update_priorities(board_, blackboard::within_neighbourhoods(board_, changed_, opt_.neighbourhood),
-                                          opt_.neighbourhood);
-        commit_s_ += since(t0);
+            blackboard::update_priorities_around(board_, changed_, opt_.neighbourhood);
+        priorities_s_ += since(t0);
         progress(0.15 + 0.7 * static_cast<double>(tasks_.done()) /
                             static_cast<double>(std::max<std::size_t>(1, tasks_.size())),
                  "tracing");
@@ -449,8 +448,8 @@ private:
 
     void remove_hidden_lines() {
         spdlog::debug("manager: {} tasks in {} iterations, {:.3f} s ({:.3f} choosing, {:.3f} running, {:.3f} "
-                      "committing), {} field evaluations",
-                      stats().tasks, stats().iterations, stage_time(), choose_s_, run_s_, commit_s_,
+                      "committing, {:.3f} priorities), {} field evaluations",
+                      stats().tasks, stats().iterations, stage_time(), choose_s_, run_s_, commit_s_, priorities_s_,
                       evaluations_.total());
         progress(0.85, "hidden lines");
         for (const FeatureLine& l : rough_.lines) result_.lines.push_back({l, {}});
@@ -553,7 +552,7 @@ private:
     std::vector<std::vector<agents::Decision>> decisions_;
     std::vector<VoxelKey> changed_;  // the voxels the last commit changed, sorted
     tbb::enumerable_thread_specific<std::unique_ptr<field::Evaluator>> evaluators_;
-    double choose_s_ = 0.0, run_s_ = 0.0, commit_s_ = 0.0;  // where the tracing stage's time goes (-v)
+    double choose_s_ = 0.0, run_s_ = 0.0, commit_s_ = 0.0, priorities_s_ = 0.0;  // where the tracing stage's time goes (-v)
 };
 
 }  // namespace

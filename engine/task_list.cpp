@@ -3,6 +3,7 @@
 #include "engine/line_linking.hpp"
 
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
 
 #include <algorithm>
 
@@ -40,7 +41,8 @@ void TaskList::refresh(const blackboard::Blackboard& board) {
         if (!c.refreshed) c.first_priority = c.priority;
         c.refreshed = true;
     });
-    std::sort(order_.begin(), order_.end(), [&](std::size_t a, std::size_t b) {
+    // A strict total order (age breaks ties): the same list for any threads.
+    tbb::parallel_sort(order_.begin(), order_.end(), [&](std::size_t a, std::size_t b) {
         const Candidate &x = all_[a], &y = all_[b];
         if (x.behaviour->rank != y.behaviour->rank) return x.behaviour->rank < y.behaviour->rank;
         if (x.priority != y.priority) return x.priority > y.priority;

@@ -177,24 +177,42 @@ TEST_CASE("updating the neighbourhoods of the changed voxels gives what updating
                 }
                 return changed;
             };
-            Blackboard full(bounds, {64, 16}), local(bounds, {64, 16}), short_reach(bounds, {64, 16});
+            Blackboard full(bounds, {64, 16}), local(bounds, {64, 16}), short_reach(bounds, {64, 16}),
+                around(bounds, {64, 16}), spread(bounds, {64, 16});
             build(full);
             const std::vector<VoxelKey> changed = build(local);
             build(short_reach);
+            build(around);
+            build(spread);
             update_priorities(full, full.keys(), n);
             update_priorities(local, within_neighbourhoods(local, changed, n), n);
             update_priorities(short_reach, within_neighbourhoods(short_reach, changed, n - 1), n);
-            std::size_t same = 0, same_short = 0;
+            // The dense grid's way, with a changed key no voxel has (the
+            // existing voxels around it take new terms all the same).
+            std::vector<VoxelKey> changed_and_absent = changed;
+            changed_and_absent.push_back({17, 17, 17});
+            update_priorities_around(around, changed_and_absent, n);
+            // A key so far out that the dense grid would be too large: the
+            // voxel-by-voxel way.
+            changed_and_absent.push_back({600, -600, 600});
+            update_priorities_around(spread, changed_and_absent, n);
+            std::size_t same = 0, same_short = 0, same_around = 0, same_spread = 0;
             const std::vector<VoxelKey> keys = full.keys();
             for (const VoxelKey& k : keys) {
-                PriorityTerms a, b, c;
+                PriorityTerms a, b, c, d, e;
                 full.read(k, [&](const Voxel& v) { a = v.priority; });
                 local.read(k, [&](const Voxel& v) { b = v.priority; });
                 short_reach.read(k, [&](const Voxel& v) { c = v.priority; });
+                around.read(k, [&](const Voxel& v) { d = v.priority; });
+                spread.read(k, [&](const Voxel& v) { e = v.priority; });
                 same += a.phi == b.phi && a.psi == b.psi && a.sigma == b.sigma && a.psi_g == b.psi_g;
                 same_short += a.phi == c.phi && a.psi == c.psi && a.sigma == c.sigma && a.psi_g == c.psi_g;
+                same_around += a.phi == d.phi && a.psi == d.psi && a.sigma == d.sigma && a.psi_g == d.psi_g;
+                same_spread += a.phi == e.phi && a.psi == e.psi && a.sigma == e.sigma && a.psi_g == e.psi_g;
             }
             CHECK(same == keys.size());
+            CHECK(same_around == keys.size());
+            CHECK(same_spread == keys.size());
             CHECK(same_short < keys.size());
             CHECK(keys.size() > 800);
         }
