@@ -101,6 +101,7 @@ std::optional<Discontinuity> DualTracker::locate(field::Evaluator& ev, const Sur
     SurfacePoint a = left, b = right;
     glm::dvec3 x = mid;
     double moved = bracket;
+    bool both = true;  // the last samples were one of each part
     for (int it = 0; it < kIterations; ++it) {
         const glm::dvec3 &ga = a.gradient, &gb = b.gradient;
         const auto step = least_step(ga, iso - a.value - glm::dot(ga, x - a.position), gb,
@@ -118,17 +119,36 @@ std::optional<Discontinuity> DualTracker::locate(field::Evaluator& ev, const Sur
         const double h = std::max(std::min(2.0 * moved, 0.25 * bracket), s_.precision);
         // Not corrected to the surface (0 steps): the linearisation of a
         // part's own field is what the next iteration needs.
-        const SurfacePoint na = step_off(ev, x, ga, gb, h, 0, junction);
-        const SurfacePoint nb = step_off(ev, x, gb, ga, h, 0, junction);
-        // Still the two parts the sides are on (near a corner a third one
-        // takes over a little further on).
-        if (gradient_angle(na.gradient, left.gradient) > kMaxSideTurn ||
-            gradient_angle(nb.gradient, right.gradient) > kMaxSideTurn)
-            return std::nullopt;
-        a = na;
-        b = nb;
+        SurfacePoint na = step_off(ev, x, ga, gb, h, 0, junction);
+        SurfacePoint nb = step_off(ev, x, gb, ga, h, 0, junction);
+        // Off the surface the other part may be the larger beside the
+        // crease: a sample is its part's by its gradient, whichever side it
+        // was taken on. A part with no fresh sample keeps its last plane;
+        // one that is neither part's (near a corner a third part takes over
+        // a little further on) ends the search.
+        auto part_of = [&](const SurfacePoint& n) {
+            const double to_left = gradient_angle(n.gradient, left.gradient);
+            const double to_right = gradient_angle(n.gradient, right.gradient);
+            if (std::min(to_left, to_right) > kMaxSideTurn) return -1;
+            return to_left <= to_right ? 0 : 1;
+        };
+        int pa = part_of(na), pb = part_of(nb);
+        // Both on one part: the other part's sample again, further out on
+        // its side (past where the first part still dominates).
+        for (double far = 4.0 * h; pa == pb && pa >= 0 && far <= 16.0 * h; far *= 4.0) {
+            if (pa == 1) pa = part_of(na = step_off(ev, x, ga, gb, far, 0, junction));
+            else pb = part_of(nb = step_off(ev, x, gb, ga, far, 0, junction));
+        }
+        if (pa < 0 || pb < 0) return std::nullopt;
+        both = pa != pb;
+        if (pa == 0) a = na;
+        else if (pb == 0) a = nb;
+        if (pb == 1) b = nb;
+        else if (pa == 1) b = na;
     }
-    if (moved > 0.1 * s_.precision) return std::nullopt;
+    // Converged on planes of both parts from samples beside x (not on one
+    // part's plane and another's from further back).
+    if (moved > 0.1 * s_.precision || !both) return std::nullopt;
     if (gradient_angle(a.gradient, b.gradient) < s_.confirm_angle) return std::nullopt;  // smooth after all
     const field::Sample at = ev.sample(x);
     if (std::abs(at.value - iso) > 1e-8) return std::nullopt;
@@ -231,7 +251,9 @@ public:
                 // around the predicted feature point.
                 next = t_.place(ev, sides_.feature.position + step * d_, sides_.left.gradient, sides_.right.gradient, kappa,
                                 sides_.junction);
-                f = find_discontinuity(ev, next.left, next.right, s_.confirm_angle, s_.precision, s_.surface_steps);
+                if (straddles(next.left.gradient, next.right.gradient, s_.confirm_angle))
+                    f = t_.locate(ev, next.left, next.right, sides_.junction);
+                if (!f) f = find_discontinuity(ev, next.left, next.right, s_.confirm_angle, s_.precision, s_.surface_steps);
             }
             if (f) {
                 next.feature = f->point;

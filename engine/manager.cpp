@@ -372,7 +372,7 @@ private:
         if (t.behaviour->keeps_line) stats().points_traced += r.outcome.points.size();
         for (std::size_t a = 0; a < agents::kActions; ++a) stats().actions[a] += r.actions[a];
         result_.tasks.push_back({t.behaviour->name, t.seed, t.priority, t.first_priority, stats().iterations,
-                                 r.outcome.points.size(), r.outcome.forward, r.outcome.backward});
+                                 r.outcome.points.size(), 0, r.evals, r.outcome.forward, r.outcome.backward});
         for (agents::Smarticle* m : t.members) {
             m->log().trace = nullptr;
             pool_.release(m);
@@ -399,6 +399,7 @@ private:
             if (opt_.on_line && !opt_.on_line(part)) stop_for("stopped");
             lines_.push_back(std::move(part));
         }
+        result_.tasks.back().kept = kept;
         spdlog::debug("manager: task {} {} from ({:.3f}, {:.3f}, {:.3f}), phi {:.3f}, step {:.3g}: {} points ({} kept), {} evaluations, {}{} / {}",
                       t.number, t.behaviour->name, t.seed.x, t.seed.y, t.seed.z, t.priority, t.settings->step,
                       r.outcome.points.size(), kept, r.evals, r.outcome.closed ? "closed, " : "",

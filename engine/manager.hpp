@@ -151,6 +151,8 @@ struct TaskRecord {
     double first_priority = 0.0;  ///< ... when its candidate was first listed
     std::size_t iteration = 0;
     std::size_t points = 0;  ///< points of its path's line (0: nothing found)
+    std::size_t kept = 0;    ///< ... of them kept in the traced lines (not traced before)
+    std::uint64_t field_evals = 0;  ///< evaluations its team spent
     agents::Termination forward = agents::Termination::none, backward = agents::Termination::none;
 };
 

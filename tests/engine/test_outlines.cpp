@@ -510,7 +510,9 @@ TEST_CASE("tracing a union of 150 balls costs a bounded number of evaluations pe
     // junction. Measured: 45.1 and 41.3 evaluations per kept point, against
     // 55.3 and 49.8 with those searches. (Since the crease search's samples
     // are no longer corrected to the surface, leaving out the one-part check
-    // alone costs nothing here: 44.7 and 41.8.)
+    // alone costs nothing here: 44.7 and 41.8.) Since Newton takes a sample
+    // as its part's by its gradient, and runs where the sides are placed
+    // again: 43.0 and 38.3.
     for (const unsigned seed : {1150u, 7u}) {
         CAPTURE(seed);
         field::Model m = test::sphere_cluster(150, seed, std::cbrt(150.0), 1.0);
@@ -554,4 +556,39 @@ TEST_CASE("a whole run on one ball costs at most 10 000 evaluations") {
             CHECK(r.stats.field_evals <= 10000);
         }
     }
+}
+
+TEST_CASE("crease tracing on the bundled jug, tooth and plate costs a bounded number of evaluations per kept point") {
+    // The crease search between a team's sides is Newton on the two parts'
+    // planes, from samples taken off the surface beside the estimate. There
+    // the other part may be the larger field on a sample's side: the sample
+    // is its part's by its gradient (and the missing part is sampled again
+    // further out) rather than ending the search in a bisection. Where the
+    // sides fell onto one part and are placed again, Newton runs before
+    // bisection too.
+    struct Case {
+        const char* model;
+        double limit;
+    };
+    for (const Case c : {Case{"jug", 58.0}, Case{"tooth", 36.0}, Case{"plate", 31.0}})
+        for (const std::uint64_t seed : {1u, 2u}) {
+            CAPTURE(c.model, seed);
+            const field::LoadResult loaded =
+                field::load_model_file(std::string(SMARTICLES_SOURCE_DIR "/models/") + c.model + ".json");
+            const field::Field f(loaded.model);
+            engine::EngineOptions o;
+            o.seed = seed;
+            const engine::RunResult r = engine::run(loaded.model, f, o);
+            std::uint64_t evals = 0;
+            std::size_t kept = 0;
+            for (const engine::TaskRecord& t : r.tasks)
+                if (t.behaviour == "crease") {
+                    evals += t.field_evals;
+                    kept += t.kept;
+                }
+            const double per_point = static_cast<double>(evals) / static_cast<double>(std::max<std::size_t>(kept, 1));
+            CAPTURE(evals, kept, per_point);
+            CHECK(kept > 50);
+            CHECK(per_point <= c.limit);
+        }
 }
