@@ -150,7 +150,17 @@ std::optional<Discontinuity> DualTracker::locate(field::Evaluator& ev, const Sur
     // part's plane and another's from further back).
     if (moved > 0.1 * s_.precision || !both) return std::nullopt;
     if (gradient_angle(a.gradient, b.gradient) < s_.confirm_angle) return std::nullopt;  // smooth after all
-    const field::Sample at = ev.sample(x);
+    field::Sample at = ev.sample(x);
+    // The planes' meeting point is off the surface by their linearisation
+    // error (samples up to 16 h out on a tight part): a Newton step or two
+    // along the gradient puts it on, moving it far less than the precision.
+    for (int k = 0; k < 2 && std::abs(at.value - iso) > 1e-8; ++k) {
+        const double g2 = glm::dot(at.gradient, at.gradient);
+        const glm::dvec3 onto = (iso - at.value) / g2 * at.gradient;
+        if (!(g2 > 0.0) || glm::length(onto) > 0.1 * s_.precision) return std::nullopt;
+        x += onto;
+        at = ev.sample(x);
+    }
     if (std::abs(at.value - iso) > 1e-8) return std::nullopt;
     return Discontinuity{{x, at.value, at.gradient}, a, b};
 }

@@ -565,12 +565,17 @@ TEST_CASE("crease tracing on the bundled jug, tooth and plate costs a bounded nu
     // is its part's by its gradient (and the missing part is sampled again
     // further out) rather than ending the search in a bisection. Where the
     // sides fell onto one part and are placed again, Newton runs before
-    // bisection too.
+    // bisection too; and the point where the planes meet, off the surface
+    // by their linearisation error, is put on it by a step along the
+    // gradient. Measured per kept point: jug 46.7 and 45.3, tooth 33.3 and
+    // 33.6, plate 28.4 and 29.3; the jug 56.2 without the last step, 61.0
+    // with the search ended where a sample shows the other part, the plate
+    // 33.4 with bisection where the sides are placed again.
     struct Case {
         const char* model;
         double limit;
     };
-    for (const Case c : {Case{"jug", 58.0}, Case{"tooth", 36.0}, Case{"plate", 31.0}})
+    for (const Case c : {Case{"jug", 50.0}, Case{"tooth", 36.0}, Case{"plate", 31.0}})
         for (const std::uint64_t seed : {1u, 2u}) {
             CAPTURE(c.model, seed);
             const field::LoadResult loaded =
