@@ -57,7 +57,7 @@ std::optional<DualTracker::Sides> DualTracker::first_straddle(field::Evaluator& 
                 if (a > best) { best = a; bi = i; bj = j; }
             }
         if (best > s_.confirm_angle)
-            if (auto d = find_discontinuity(ev, probe[bi], probe[bj], s_.confirm_angle, s_.precision, s_.surface_steps))
+            if (auto d = locate_or_bisect(ev, probe[bi], probe[bj], Junction::groove))
                 return Sides{probe[bi], probe[bj], d->point,
                              junction_at(ev, d->point.position, d->left.gradient, d->right.gradient,
                                          0.1 * straddle_distance())};
@@ -82,7 +82,7 @@ std::optional<DualTracker::Sides> DualTracker::first_straddle(field::Evaluator& 
         }
         if (other < 0) continue;
         const Sides t = place(ev, c.position, c.gradient, raw[other].gradient, radius, j);
-        if (auto d = find_discontinuity(ev, t.left, t.right, s_.confirm_angle, s_.precision, s_.surface_steps))
+        if (auto d = locate_or_bisect(ev, t.left, t.right, j))
             return Sides{t.left, t.right, d->point, j};
         spdlog::debug("dual tracker: no discontinuity between probes at radius {} (angle {})", radius, best);
     }
@@ -163,6 +163,13 @@ std::optional<Discontinuity> DualTracker::locate(field::Evaluator& ev, const Sur
     }
     if (std::abs(at.value - iso) > 1e-8) return std::nullopt;
     return Discontinuity{{x, at.value, at.gradient}, a, b};
+}
+
+std::optional<Discontinuity> DualTracker::locate_or_bisect(field::Evaluator& ev, const SurfacePoint& left,
+                                                          const SurfacePoint& right, Junction junction) const {
+    if (straddles(left.gradient, right.gradient, s_.confirm_angle))
+        if (auto f = locate(ev, left, right, junction)) return f;
+    return find_discontinuity(ev, left, right, s_.confirm_angle, s_.precision, s_.surface_steps);
 }
 
 void DualTracker::identify_silhouette(Smarticle& sm, const SurfacePoint& a, const SurfacePoint& b) const {
@@ -252,18 +259,14 @@ public:
             std::optional<Discontinuity> f;
             const bool own_parts = resembles(next.left.gradient, sides_.left.gradient, sides_.right.gradient) &&
                                    resembles(next.right.gradient, sides_.right.gradient, sides_.left.gradient);
-            if (!third && own_parts && straddles(next.left.gradient, next.right.gradient, s_.confirm_angle)) {
-                f = t_.locate(ev, next.left, next.right, sides_.junction);
-                if (!f) f = find_discontinuity(ev, next.left, next.right, s_.confirm_angle, s_.precision, s_.surface_steps);
-            }
+            if (!third && own_parts && straddles(next.left.gradient, next.right.gradient, s_.confirm_angle))
+                f = t_.locate_or_bisect(ev, next.left, next.right, sides_.junction);
             if (!f && !third) {
                 // The sides fell onto one part (a groove): place them again
                 // around the predicted feature point.
                 next = t_.place(ev, sides_.feature.position + step * d_, sides_.left.gradient, sides_.right.gradient, kappa,
                                 sides_.junction);
-                if (straddles(next.left.gradient, next.right.gradient, s_.confirm_angle))
-                    f = t_.locate(ev, next.left, next.right, sides_.junction);
-                if (!f) f = find_discontinuity(ev, next.left, next.right, s_.confirm_angle, s_.precision, s_.surface_steps);
+                f = t_.locate_or_bisect(ev, next.left, next.right, sides_.junction);
             }
             if (f) {
                 next.feature = f->point;

@@ -86,6 +86,10 @@ public:
     /// (beside the point, not on the surface).
     std::optional<Discontinuity> locate(field::Evaluator& ev, const SurfacePoint& left, const SurfacePoint& right,
                                         Junction junction) const;
+    /// locate() where the two points straddle at the confirmation angle,
+    /// and bisection (find_discontinuity) where it finds nothing.
+    std::optional<Discontinuity> locate_or_bisect(field::Evaluator& ev, const SurfacePoint& left,
+                                                  const SurfacePoint& right, Junction junction) const;
     void identify_silhouette(Smarticle& sm, const SurfacePoint& a, const SurfacePoint& b) const;
     /// Crease points on a ring one step around a point where a crease
     /// ended: the creases that branch there.

@@ -567,15 +567,15 @@ TEST_CASE("crease tracing on the bundled jug, tooth and plate costs a bounded nu
     // sides fell onto one part and are placed again, Newton runs before
     // bisection too; and the point where the planes meet, off the surface
     // by their linearisation error, is put on it by a step along the
-    // gradient. Measured per kept point: jug 46.7 and 45.3, tooth 33.3 and
-    // 33.6, plate 28.4 and 29.3; the jug 56.2 without the last step, 61.0
-    // with the search ended where a sample shows the other part, the plate
-    // 33.4 with bisection where the sides are placed again.
+    // gradient. The team's first straddle is located so too. Measured per
+    // kept point: jug 40.5 and 39.3, tooth 32.7 and 32.8, plate 26.6 and
+    // 27.6. Each of those left out fails a limit here (the jug, for one,
+    // costs 46.7 with the first straddle bisected).
     struct Case {
         const char* model;
         double limit;
     };
-    for (const Case c : {Case{"jug", 50.0}, Case{"tooth", 36.0}, Case{"plate", 31.0}})
+    for (const Case c : {Case{"jug", 43.0}, Case{"tooth", 34.5}, Case{"plate", 29.0}})
         for (const std::uint64_t seed : {1u, 2u}) {
             CAPTURE(c.model, seed);
             const field::LoadResult loaded =
