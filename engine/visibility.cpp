@@ -57,16 +57,19 @@ bool Visibility::visible(field::Evaluator& ev, const glm::dvec3& p) const {
                                          [](double v, const std::pair<double, double>& s) { return v < s.first; });
         return it != spans.begin() && std::prev(it)->second >= t;
     };
-    // The field's slope along the ray on [a, b] is at most the sum of the
-    // gradient bounds of the primitives whose supports the ray is in there;
-    // from a sample of value v it cannot reach iso within (iso − v)/slope.
-    auto slope_over = [&](double a, double b, double most) {
-        double slope = 0.0;
+    // The field's slope along the ray on [a, b] is at most the tree's bound
+    // over the primitives whose supports the ray is in there (the steepest
+    // of a union's, the sum of a blend's); from a sample of value v it
+    // cannot reach iso within (iso − v)/slope.
+    std::vector<std::uint32_t> active;
+    std::vector<std::pair<std::uint32_t, double>> scratch;
+    auto slope_over = [&](double a, double b) {
+        active.clear();
         for (const field::RaySpan& s : met) {
             if (s.t0 > b) break;  // sorted by t0
-            if (s.t1 >= a && (slope += field_.primitive_slope(s.primitive)) > most) break;
+            if (s.t1 >= a) active.push_back(s.primitive);
         }
-        return slope;
+        return field_.slope_bound(active, scratch);
     };
     auto reach = [&](double value, double slope) {
         return slope > 0.0 ? (iso - value) / slope : std::numeric_limits<double>::infinity();
@@ -96,7 +99,7 @@ bool Visibility::visible(field::Evaluator& ev, const glm::dvec3& p) const {
         // sample's fine march) and those where the slope bound, from this
         // sample or the last one before them, shows the field below iso.
         if (iso - s.value < glm::length(s.gradient) * step_) {
-            const double slope = slope_over(t - step_, t + step_, std::numeric_limits<double>::infinity());
+            const double slope = slope_over(t - step_, t + step_);
             const double here = reach(s.value, slope);
             for (std::int64_t j = kFine * i - (kFine - 1); j < kFine * (i + 1); ++j) {
                 const double u = at(j);
@@ -113,7 +116,7 @@ bool Visibility::visible(field::Evaluator& ev, const glm::dvec3& p) const {
             // skipped; they could not have hidden the point. (The bound
             // gives up once it allows less than two steps.)
             const double most = (iso - s.value) / (2.0 * step_);
-            const double slope = slope_over(t, t + window, most);
+            const double slope = slope_over(t, t + window);
             const double safe = slope > most ? 0.0 : std::min(window, reach(s.value, slope));
             clear_to = t + safe;
             const auto last = static_cast<std::int64_t>(std::floor((t + safe - step_ - offset_) / step_));

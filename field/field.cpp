@@ -209,6 +209,36 @@ Field::Field(const Model& model, FieldOptions options) : iso_(model.iso) {
 
 Field::~Field() = default;
 
+double Field::slope_bound(std::span<const std::uint32_t> primitives,
+                          std::vector<std::pair<std::uint32_t, double>>& scratch) const {
+    // Each entry is a node's bound, complete once every node after it in
+    // preorder (its descendants among them) has been taken: a max-heap on
+    // the preorder index takes the subtrees bottom-up, merging the entries
+    // of one node with its operator as they come off together.
+    scratch.clear();
+    for (const std::uint32_t p : primitives) scratch.push_back({prim_flat_[p], prim_slope_[p]});
+    if (scratch.empty()) return 0.0;
+    auto later = [](const std::pair<std::uint32_t, double>& a, const std::pair<std::uint32_t, double>& b) {
+        return a.first < b.first;
+    };
+    std::make_heap(scratch.begin(), scratch.end(), later);
+    for (;;) {
+        std::pop_heap(scratch.begin(), scratch.end(), later);
+        auto [node, bound] = scratch.back();
+        scratch.pop_back();
+        const NodeKind kind = flat_[node].kind;
+        const bool steepest = kind == NodeKind::union_ || kind == NodeKind::intersection || kind == NodeKind::difference;
+        while (!scratch.empty() && scratch.front().first == node) {
+            std::pop_heap(scratch.begin(), scratch.end(), later);
+            bound = steepest ? std::max(bound, scratch.back().second) : bound + scratch.back().second;
+            scratch.pop_back();
+        }
+        if (node == 0) return bound;
+        scratch.push_back({flat_[node].parent, bound});
+        std::push_heap(scratch.begin(), scratch.end(), later);
+    }
+}
+
 std::size_t Field::primitive_count() const { return prims_.size(); }
 const Box& Field::primitive_support(std::uint32_t i) const { return bvh_->bounds()[i]; }
 

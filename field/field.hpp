@@ -125,6 +125,15 @@ public:
     /// norm). Infinite under a twist, taper or bend and under a Ricci blend
     /// with n < 1.
     [[nodiscard]] double primitive_slope(std::uint32_t i) const { return prim_slope_[i]; }
+    /// A bound on the field's gradient wherever only the given primitives'
+    /// supports hold the point (the others are zero there), through the
+    /// tree: a union, intersection or difference is as steep as its
+    /// steepest operand at most (each is a max or min of them), a blend or
+    /// a Ricci blend as the sum of theirs. At most the sum of the
+    /// primitive_slope()s, and for a union of many primitives the largest
+    /// of them. `scratch` is reused between calls by one thread.
+    [[nodiscard]] double slope_bound(std::span<const std::uint32_t> primitives,
+                                     std::vector<std::pair<std::uint32_t, double>>& scratch) const;
 
     [[nodiscard]] double region_size() const { return region_size_; }
     /// Step of the central differences that give the Hessian from the analytic gradient.

@@ -463,3 +463,30 @@ TEST_CASE("the visibility march samples a ray only inside the primitives' suppor
         if (seen) CHECK(evals <= static_cast<std::uint64_t>((2.0 - r) / step) + 10);
     }
 }
+
+TEST_CASE("on a union of 150 balls the visibility march's slope bound is the steepest ball's, not the sum") {
+    // Inside a dense union a ray is in the supports of many balls at once.
+    // The field is their maximum, as steep as the steepest of them: with
+    // that bound (Field::slope_bound) a sample far below iso skips several
+    // steps where the sum of the balls' bounds would skip hardly any. The
+    // answers are the same (only samples the bound shows below iso are
+    // left out); the cost per point drawn is what changes. Measured 12.1
+    // and 12.9 evaluations per point, 21.9 and 23.6 with the sum.
+    for (const unsigned seed : {1150u, 7u}) {
+        CAPTURE(seed);
+        field::Model m = test::sphere_cluster(150, seed, std::cbrt(150.0), 1.0);
+        {
+            const field::Field f0(m);
+            m.camera = field::default_camera(f0.bounds());
+        }
+        const field::Field f(m);
+        const engine::RunResult r = engine::run(m, f);
+        std::size_t points = 0;
+        for (const auto& l : r.lines) points += l.line.points.size();
+        const double per_point =
+            static_cast<double>(r.stats.stage(engine::RunStage::visibility).field_evals) / static_cast<double>(points);
+        CAPTURE(points, per_point);
+        REQUIRE(points > 5000);
+        CHECK(per_point <= 16.0);
+    }
+}

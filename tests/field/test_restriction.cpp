@@ -338,18 +338,24 @@ TEST_CASE("Field::primitive_slope bounds the field's gradient by the primitives 
         const field::Field f(m);
         field::Evaluator ev(f, field::Restriction::full);
         std::vector<std::uint32_t> here;
-        std::size_t worse = 0;
+        std::vector<std::pair<std::uint32_t, double>> scratch;
+        std::size_t worse = 0, tree_worse = 0, above_sum = 0;
         for (const unsigned seed : {21u, 22u}) {
             for (const glm::dvec3& p : random_points(f.support(), 400, seed)) {
                 here.clear();
                 f.primitives_containing(p, here);
                 double bound = 0.0;
                 for (const std::uint32_t i : here) bound += f.primitive_slope(i);
+                const double tree = f.slope_bound(here, scratch);
                 const double g = glm::length(ev.sample(p).gradient);
                 worse += g > bound * (1.0 + 1e-9) + 1e-12;
+                tree_worse += g > tree * (1.0 + 1e-9) + 1e-12;
+                above_sum += tree > bound * (1.0 + 1e-12);
                 checked += !here.empty();
             }
         }
+        CHECK(tree_worse == 0);
+        CHECK(above_sum == 0);
         for (std::uint32_t i = 0; i < f.primitive_count(); ++i) finite += std::isfinite(f.primitive_slope(i));
         CHECK(worse == 0);
     }
@@ -368,4 +374,34 @@ TEST_CASE("Field::primitive_slope bounds the field's gradient by the primitives 
     const double exact = 6.0 * w / std::sqrt(5.0) * (16.0 / 25.0) / R;
     CHECK(steepest == Approx(exact).epsilon(1e-6));
     CHECK(f.primitive_slope(0) == Approx(exact).epsilon(1e-12));
+}
+
+TEST_CASE("Field::slope_bound takes a union's steepest operand and a blend's sum") {
+    // Balls of radii 0.5–1.5 under a union, a blend of two of them beside
+    // them, a difference cutting one: the bound over a set of primitives is
+    // the closed-form combination of their kernels' steepest slopes.
+    test::TreeBuilder b;
+    const std::uint32_t p0 = b.point({0, 0, 0}, 1.0), p1 = b.point({2, 0, 0}, 0.5), p2 = b.point({4, 0, 0}, 1.5);
+    const std::uint32_t q0 = b.point({0, 3, 0}, 1.0, 2.0), q1 = b.point({0.5, 3, 0}, 0.8);
+    const std::uint32_t c0 = b.point({6, 0, 0}, 1.0), c1 = b.point({6.5, 0, 0}, 0.4);
+    b.op(field::NodeKind::union_, {p0, p1, p2, b.op(field::NodeKind::blend, {q0, q1}),
+                                   b.op(field::NodeKind::difference, {c0, c1})});
+    const field::Model m = b.model();
+    const field::Field f(m);
+    std::vector<std::pair<std::uint32_t, double>> scratch;
+    auto slope = [](double w, double r) { return 6.0 / std::sqrt(5.0) * (16.0 / 25.0) * w / r; };
+    // Primitive indices follow the leaves' order in the tree.
+    auto bound = [&](std::initializer_list<std::uint32_t> prims) {
+        const std::vector<std::uint32_t> v(prims);
+        return f.slope_bound(v, scratch);
+    };
+    CHECK(bound({}) == 0.0);
+    CHECK(bound({0}) == Approx(slope(1.0, 1.0)).epsilon(1e-12));
+    CHECK(bound({0, 1, 2}) == Approx(slope(1.0, 0.5)).epsilon(1e-12));            // the steepest
+    CHECK(bound({3, 4}) == Approx(slope(2.0, 1.0) + slope(1.0, 0.8)).epsilon(1e-12));  // a blend: the sum
+    CHECK(bound({2, 3, 4}) == Approx(slope(2.0, 1.0) + slope(1.0, 0.8)).epsilon(1e-12));
+    CHECK(bound({5, 6}) == Approx(slope(1.0, 0.4)).epsilon(1e-12));              // a difference: the steepest
+    CHECK(bound({0, 1, 2, 3, 4, 5, 6}) ==
+          Approx(std::max(slope(1.0, 0.4), slope(2.0, 1.0) + slope(1.0, 0.8))).epsilon(1e-12));
+    for (std::uint32_t i = 0; i < f.primitive_count(); ++i) CHECK(bound({i}) == f.primitive_slope(i));
 }
