@@ -80,7 +80,7 @@ glm::dvec3 clamp_length(const glm::dvec3& v, double max_len) {
 /// f_root = iso); nullopt when it does not settle.
 std::optional<glm::dvec3> pull_onto_tie(field::Evaluator& ev, const field::Tape& a, const field::Tape& b,
                                         const OperandPair& pair, glm::dvec3 x, double max_step, double tolerance,
-                                        int steps) {
+                                        int steps, const field::Box& keep) {
     const double iso = ev.field().iso();
     for (int k = 0; k < steps; ++k) {
         const field::Sample sa = ev.sample(a, x), sb = ev.sample(b, x), sr = ev.sample(x);
@@ -90,6 +90,8 @@ std::optional<glm::dvec3> pull_onto_tie(field::Evaluator& ev, const field::Tape&
         if (!newton_step(f1, g1, sr.value - iso, sr.gradient, dx)) return std::nullopt;
         x += clamp_length(dx, max_step);
         if (glm::length(dx) <= tolerance) return x;
+        // Out of the box where its point would be kept: given up.
+        if (!keep.contains(x)) return std::nullopt;
     }
     return std::nullopt;
 }
@@ -159,7 +161,7 @@ Found search_pair(const field::Field& field, field::Evaluator& ev, const Operand
             for (const glm::dvec3& u : kDirs) {
                 const auto q = first_crossing(ev, operand, s.position, u, width, inside, rules.bisection_steps);
                 if (!q) continue;
-                const auto x = pull_onto_tie(ev, ta, tb, pair, *q, 0.25 * width, tolerance, rules.newton_steps);
+                const auto x = pull_onto_tie(ev, ta, tb, pair, *q, 0.25 * width, tolerance, rules.newton_steps, near);
                 if (!x || !near.contains(*x)) continue;
                 bool seen = false;
                 for (const glm::dvec3& y : out.points) seen = seen || glm::length(y - *x) < 2.0 * scale;

@@ -597,3 +597,30 @@ TEST_CASE("crease tracing on the bundled jug, tooth and plate costs a bounded nu
             CHECK(per_point <= c.limit);
         }
 }
+
+TEST_CASE("the crease seeds' pulls onto a tie stop once they leave the box their points would be kept in") {
+    // Each probe's point on an operand's surface is pulled by Newton onto
+    // the tie of the two operands on the model's surface; a point outside
+    // the operands' overlap (widened by half the primitive) is not kept, so
+    // a pull that wanders out of it stops there rather than taking all its
+    // steps. The seeds are the same: 1 180 on the locomotive's 164 operand
+    // pairs, for 447.5 k evaluations (462.8 k without the stop).
+    const field::LoadResult loaded = field::load_model_file(SMARTICLES_SOURCE_DIR "/models/locomotive.json");
+    const field::Field f(loaded.model);
+    tbb::enumerable_thread_specific<std::unique_ptr<field::Evaluator>> evaluators;
+    auto evaluator = [&]() -> field::Evaluator& {
+        auto& e = evaluators.local();
+        if (!e) e = std::make_unique<field::Evaluator>(f);
+        return *e;
+    };
+    engine::CreaseSeedRules rules;
+    const glm::dvec3 e = f.bounds().extent();
+    rules.voxel = std::max({e.x, e.y, e.z}) / 20.0;
+    const std::uint64_t e0 = f.evaluations();
+    const engine::CreaseSeeds seeds = engine::crease_seeds(f, evaluator, rules);
+    const std::uint64_t evals = f.evaluations() - e0;
+    CAPTURE(evals, seeds.points.size(), seeds.pairs);
+    CHECK(seeds.pairs == 164);
+    CHECK(seeds.points.size() >= 900);
+    CHECK(evals <= 455'000);
+}
