@@ -598,13 +598,16 @@ TEST_CASE("crease tracing on the bundled jug, tooth and plate costs a bounded nu
         }
 }
 
-TEST_CASE("the crease seeds' pulls onto a tie stop once they leave the box their points would be kept in") {
+TEST_CASE("the crease seeds' pulls onto a tie start only where both operands reach, and stop outside the box their points are kept in") {
     // Each probe's point on an operand's surface is pulled by Newton onto
-    // the tie of the two operands on the model's surface; a point outside
-    // the operands' overlap (widened by half the primitive) is not kept, so
-    // a pull that wanders out of it stops there rather than taking all its
-    // steps. The seeds are the same: 1 180 on the locomotive's 164 operand
-    // pairs, for 447.5 k evaluations (462.8 k without the stop).
+    // the tie of the two operands on the model's surface. Where the other
+    // operand's field and gradient are zero, the pull would walk by the
+    // first one's field alone: it does not start (one evaluation, not
+    // three). A point outside the operands' overlap (widened by half the
+    // primitive) is not kept, so a pull that wanders out of it stops there.
+    // The seeds are the same: 1 180 on the locomotive's 164 operand pairs,
+    // for 422.2 k evaluations (429.0 k without the stop, 447.5 k without the
+    // test of the other operand, 462.8 k without either).
     const field::LoadResult loaded = field::load_model_file(SMARTICLES_SOURCE_DIR "/models/locomotive.json");
     const field::Field f(loaded.model);
     tbb::enumerable_thread_specific<std::unique_ptr<field::Evaluator>> evaluators;
@@ -622,5 +625,5 @@ TEST_CASE("the crease seeds' pulls onto a tie stop once they leave the box their
     CAPTURE(evals, seeds.points.size(), seeds.pairs);
     CHECK(seeds.pairs == 164);
     CHECK(seeds.points.size() >= 900);
-    CHECK(evals <= 455'000);
+    CHECK(evals <= 425'000);
 }
