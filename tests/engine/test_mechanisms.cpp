@@ -474,11 +474,7 @@ TEST_CASE("on a union of 150 balls the visibility march's slope bound is the ste
     // and 12.9 evaluations per point, 21.9 and 23.6 with the sum.
     for (const unsigned seed : {1150u, 7u}) {
         CAPTURE(seed);
-        field::Model m = test::sphere_cluster(150, seed, std::cbrt(150.0), 1.0);
-        {
-            const field::Field f0(m);
-            m.camera = field::default_camera(f0.bounds());
-        }
+        const field::Model m = test::dense_cluster(150, seed);
         const field::Field f(m);
         const engine::RunResult r = engine::run(m, f);
         std::size_t points = 0;

@@ -13,13 +13,14 @@
 #include "engine/manager.hpp"
 #include "field/loader.hpp"
 #include "tests/util/random_models.hpp"
+#include "tests/util/thread_evaluators.hpp"
 #include "tests/util/tree_builder.hpp"
 
 #include <catch2/catch.hpp>
-#include <tbb/enumerable_thread_specific.h>
 #include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <functional>
 #include <memory>
 #include <numbers>
 #include <random>
@@ -301,15 +302,10 @@ TEST_CASE("creases narrower than a voxel are found where a difference's or a uni
         // The seeds: on the circles, every circle seeded.
         {
             // One evaluator per thread: the search runs on the TBB pool.
-            tbb::enumerable_thread_specific<std::unique_ptr<field::Evaluator>> evaluators;
-            auto evaluator = [&]() -> field::Evaluator& {
-                auto& e = evaluators.local();
-                if (!e) e = std::make_unique<field::Evaluator>(f);
-                return *e;
-            };
+            test::ThreadEvaluators evaluators(f);
             engine::CreaseSeedRules rules;
             rules.voxel = 2.6 / 20.0;
-            const engine::CreaseSeeds seeds = engine::crease_seeds(f, evaluator, rules);
+            const engine::CreaseSeeds seeds = engine::crease_seeds(f, std::ref(evaluators), rules);
             CHECK(seeds.pairs == 6);
             std::vector<int> seeded(circles.size(), 0);
             for (const glm::dvec3& p : seeds.points) {
@@ -515,11 +511,7 @@ TEST_CASE("tracing a union of 150 balls costs a bounded number of evaluations pe
     // again: 43.0 and 38.3.
     for (const unsigned seed : {1150u, 7u}) {
         CAPTURE(seed);
-        field::Model m = test::sphere_cluster(150, seed, std::cbrt(150.0), 1.0);
-        {
-            const field::Field f0(m);
-            m.camera = field::default_camera(f0.bounds());
-        }
+        const field::Model m = test::dense_cluster(150, seed);
         const field::Field f(m);
         const engine::RunResult r = engine::run(m, f);
         const double per_point = static_cast<double>(r.stats.stage(engine::RunStage::tracing).field_evals) /
@@ -541,11 +533,7 @@ TEST_CASE("a whole run on one ball costs at most 10 000 evaluations") {
                                          std::pair{0.5, glm::dvec3(5.0)}}) {
         test::TreeBuilder b;
         b.point(centre, radius);
-        field::Model m = b.model();
-        {
-            const field::Field f0(m);
-            m.camera = field::default_camera(f0.bounds());
-        }
+        const field::Model m = test::with_default_camera(b.model());
         const field::Field f(m);
         for (const std::uint64_t seed : {1u, 2u}) {
             engine::EngineOptions o;
@@ -610,17 +598,12 @@ TEST_CASE("the crease seeds' pulls onto a tie start only where both operands rea
     // test of the other operand, 462.8 k without either).
     const field::LoadResult loaded = field::load_model_file(SMARTICLES_SOURCE_DIR "/models/locomotive.json");
     const field::Field f(loaded.model);
-    tbb::enumerable_thread_specific<std::unique_ptr<field::Evaluator>> evaluators;
-    auto evaluator = [&]() -> field::Evaluator& {
-        auto& e = evaluators.local();
-        if (!e) e = std::make_unique<field::Evaluator>(f);
-        return *e;
-    };
+    test::ThreadEvaluators evaluators(f);
     engine::CreaseSeedRules rules;
     const glm::dvec3 e = f.bounds().extent();
     rules.voxel = std::max({e.x, e.y, e.z}) / 20.0;
     const std::uint64_t e0 = f.evaluations();
-    const engine::CreaseSeeds seeds = engine::crease_seeds(f, evaluator, rules);
+    const engine::CreaseSeeds seeds = engine::crease_seeds(f, std::ref(evaluators), rules);
     const std::uint64_t evals = f.evaluations() - e0;
     CAPTURE(evals, seeds.points.size(), seeds.pairs);
     CHECK(seeds.pairs == 164);

@@ -1,8 +1,10 @@
 #pragma once
 // Test models built in code: sphere clusters and one model per node type.
 
+#include "field/field.hpp"
 #include "tests/util/tree_builder.hpp"
 
+#include <cmath>
 #include <random>
 #include <string>
 #include <utility>
@@ -21,6 +23,19 @@ inline field::Model sphere_cluster(int n, unsigned seed, double edge = 3.0, doub
     for (int i = 0; i < n; ++i) kids.push_back(b.point({u(rng), u(rng), u(rng)}, radius));
     b.op(op, kids);
     return b.model();
+}
+
+/// The model seen by the default camera of its field's bounds.
+inline field::Model with_default_camera(field::Model m) {
+    const field::Field f(m);
+    m.camera = field::default_camera(f.bounds());
+    return m;
+}
+
+/// A dense union: `n` balls of radius 1 in a cube of edge ∛n (about one
+/// centre per unit volume), seen by the default camera.
+inline field::Model dense_cluster(int n, unsigned seed) {
+    return with_default_camera(sphere_cluster(n, seed, std::cbrt(static_cast<double>(n)), 1.0));
 }
 
 /// One small model per node type, each with a name.
