@@ -72,10 +72,6 @@ struct CellMaxima {
 constexpr std::size_t kMaxDenseCells = std::size_t{1} << 22;
 constexpr std::size_t kCellsPerVoxel = 64;
 
-}  // namespace
-
-namespace {
-
 // The sparse way, for boards too spread out for a dense grid: each voxel's
 // neighbourhood looked up voxel by voxel.
 void update_sparse(Blackboard& board, std::span<const VoxelKey> voxels, int n) {
@@ -97,7 +93,7 @@ void update_sparse(Blackboard& board, std::span<const VoxelKey> voxels, int n) {
     });
 }
 
-// A dense grid over the board's voxels (and the keys named), padded by n.
+// A dense grid over a box of voxel keys, cell by cell along i, then j, then k.
 struct DenseGrid {
     VoxelKey lo;
     std::int64_t dims[3] = {0, 0, 0};
@@ -161,8 +157,8 @@ bool cover(std::span<const VoxelKey> keys, int pad, std::size_t voxels, DenseGri
 // neighbours' inputs as they were, whatever the order. The maxima over the
 // cube of radius n are separable: a running maximum along i, then j, then
 // k over a dense grid that covers the voxels updated and their
-// neighbourhoods gives every cube's maxima in
-// O(cells · n). The voxels updated are those whose cell `chosen` marks.
+// neighbourhoods gives every cube's maxima in O(cells · n). The voxels
+// updated are those whose cell `chosen` marks.
 void update_dense(Blackboard& board, const std::vector<std::vector<std::pair<VoxelKey, WorkloadInput>>>& voxels,
                   const DenseGrid& g, const std::vector<char>& chosen, int n) {
     std::vector<CellMaxima> grid(g.cells()), pass(g.cells());
@@ -224,11 +220,7 @@ void update_priorities_around(Blackboard& board, std::span<const VoxelKey> chang
 
 std::vector<VoxelKey> within_neighbourhoods(const Blackboard& board, std::span<const VoxelKey> changed, int n) {
     const auto cube = static_cast<std::size_t>((2 * n + 1) * (2 * n + 1) * (2 * n + 1));
-    if (changed.size() * cube >= board.size()) {  // the cubes would cover the board: all of it
-        std::vector<VoxelKey> all = board.keys();
-        std::sort(all.begin(), all.end());
-        return all;
-    }
+    if (changed.size() * cube >= board.size()) return board.keys();  // the cubes would cover the board: all of it (sorted)
     std::vector<VoxelKey> near;
     near.reserve(changed.size() * cube);
     for (const VoxelKey& c : changed)
