@@ -84,8 +84,8 @@ std::optional<glm::dvec3> pull_onto_tie(field::Evaluator& ev, const field::Tape&
     const double iso = ev.field().iso();
     for (int k = 0; k < steps; ++k) {
         const field::Sample sb = ev.sample(b, x);
-        // The other operand does not reach here: no tie of the two to find
-        // from here (its field and gradient are zero all around).
+        // The other operand is zero here, value and gradient (outside its
+        // support): Newton would walk by the first operand's field alone.
         if (k == 0 && sb.value == 0.0 && sb.gradient == glm::dvec3(0.0)) return std::nullopt;
         const field::Sample sa = ev.sample(a, x), sr = ev.sample(x);
         const double f1 = sa.value - pair.sign * sb.value - pair.offset;
