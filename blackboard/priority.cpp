@@ -2,6 +2,7 @@
 
 #include "blackboard/blackboard.hpp"
 
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -57,15 +58,12 @@ WorkloadInput workload_input(const Voxel& v) {
 
 namespace {
 
-// The three neighbourhood maxima of one grid cell (zero where no voxel is).
-struct CellMaxima {
-    double psi_c = 0.0, theta = 0.0, samples = 0.0;
-    void take(const CellMaxima& o) {
-        psi_c = std::max(psi_c, o.psi_c);
-        theta = std::max(theta, o.theta);
-        samples = std::max(samples, o.samples);
-    }
-};
+using Cell = PriorityScratch::Cell;
+
+Cell max(const Cell& a, const Cell& b) {
+    return {std::max(a.psi_c, b.psi_c), std::max(a.theta, b.theta), std::max(a.samples, b.samples)};
+}
+char max(char a, char b) { return static_cast<char>(a | b); }
 
 /// Above this many cells, or this many per voxel of the board, a dense
 /// grid is not worth it (its arrays are 49 bytes a cell).
@@ -93,6 +91,47 @@ void update_sparse(Blackboard& board, std::span<const VoxelKey> voxels, int n) {
     });
 }
 
+// The maximum of `in` over t ± n along one line of `length` rows `stride`
+// cells apart, each row `width` consecutive cells (a row at once keeps the
+// passes along j and k on consecutive memory), into `out`. Van Herk's
+// running maximum: the line, padded by n zero rows at each end, is cut into
+// blocks of 2n + 1 rows; a forward pass takes each row's maximum from its
+// block's start, a backward pass to its block's end, and a window of 2n + 1
+// rows, which meets at most two blocks, is the maximum of one of each: a
+// few operations a cell whatever n.
+template <class T>
+void running_max(const T* in, T* out, std::int64_t length, std::int64_t stride, std::int64_t width, int n,
+                 std::vector<T>& forward, std::vector<T>& backward) {
+    const std::int64_t block = 2 * n + 1, rows = length + 2 * n;
+    forward.resize(static_cast<std::size_t>(rows * width));
+    backward.resize(static_cast<std::size_t>(rows * width));
+    auto row = [&](std::int64_t e) { return e >= n && e < n + length ? in + (e - n) * stride : nullptr; };
+    for (std::int64_t e = 0; e < rows; ++e) {
+        const T* x = row(e);
+        T* f = forward.data() + e * width;
+        const bool first = e % block == 0;
+        for (std::int64_t w = 0; w < width; ++w) {
+            const T v = x ? x[w] : T{};
+            f[w] = first ? v : max(f[w - width], v);
+        }
+    }
+    for (std::int64_t e = rows - 1; e >= 0; --e) {
+        const T* x = row(e);
+        T* b = backward.data() + e * width;
+        const bool last = e % block == block - 1 || e == rows - 1;
+        for (std::int64_t w = 0; w < width; ++w) {
+            const T v = x ? x[w] : T{};
+            b[w] = last ? v : max(b[w + width], v);
+        }
+    }
+    for (std::int64_t t = 0; t < length; ++t) {
+        const T* b = backward.data() + t * width;
+        const T* f = forward.data() + (t + 2 * n) * width;
+        T* o = out + t * stride;
+        for (std::int64_t w = 0; w < width; ++w) o[w] = max(b[w], f[w]);
+    }
+}
+
 // A dense grid over a box of voxel keys, cell by cell along i, then j, then k.
 struct DenseGrid {
     VoxelKey lo;
@@ -105,34 +144,39 @@ struct DenseGrid {
     [[nodiscard]] std::size_t at(const VoxelKey& k) const {
         return static_cast<std::size_t>(((k.k - lo.k) * dims[1] + (k.j - lo.j)) * dims[0] + (k.i - lo.i));
     }
-    // out(c) = the combination of in over c ± n along one axis, for every
-    // cell (one pass of a separable maximum).
-    template <class T, class Take>
-    void sweep(const std::vector<T>& in, std::vector<T>& out, int axis, int n, Take take) const {
-        const std::int64_t stride = axis == 0 ? 1 : axis == 1 ? dims[0] : dims[0] * dims[1];
-        tbb::parallel_for(std::int64_t{0}, dims[2], [&](std::int64_t k) {
-            for (std::int64_t j = 0; j < dims[1]; ++j)
-                for (std::int64_t i = 0; i < dims[0]; ++i) {
-                    const std::int64_t c[3] = {i, j, k};
-                    const std::int64_t here = (k * dims[1] + j) * dims[0] + i;
-                    const std::int64_t from = std::max<std::int64_t>(-n, -c[axis]);
-                    const std::int64_t to = std::min<std::int64_t>(n, dims[axis] - 1 - c[axis]);
-                    T m{};
-                    for (std::int64_t d = from; d <= to; ++d) take(m, in[static_cast<std::size_t>(here + d * stride)]);
-                    out[static_cast<std::size_t>(here)] = m;
-                }
+    // out(c) = the maximum of in over c ± n along one axis, for every cell
+    // (one pass of a separable maximum). Along i a line is one run of
+    // cells; along j (one line a slab of constant k) and k (one line a
+    // slab of constant j) a line's rows are runs of dims[0] cells.
+    template <class T>
+    void sweep(const std::vector<T>& in, std::vector<T>& out, int axis, int n) const {
+        const std::int64_t d0 = dims[0], d1 = dims[1], d2 = dims[2];
+        const std::int64_t slabs = axis == 2 ? d1 : d2;
+        tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, slabs), [&](const tbb::blocked_range<std::int64_t>& r) {
+            std::vector<T> forward, backward;
+            for (std::int64_t s = r.begin(); s != r.end(); ++s) {
+                if (axis == 0)
+                    for (std::int64_t j = 0; j < d1; ++j) {
+                        const std::int64_t base = (s * d1 + j) * d0;
+                        running_max(in.data() + base, out.data() + base, d0, 1, 1, n, forward, backward);
+                    }
+                else if (axis == 1)
+                    running_max(in.data() + s * d0 * d1, out.data() + s * d0 * d1, d1, d0, d0, n, forward, backward);
+                else
+                    running_max(in.data() + s * d0, out.data() + s * d0, d2, d0 * d1, d0, n, forward, backward);
+            }
         });
     }
+    // The separable maximum over the cube c ± n: along i, j, then k, from
+    // `a` into `b` and back; the result is in `b`.
+    template <class T>
+    void cube_max(std::vector<T>& a, std::vector<T>& b, int n) const {
+        b.resize(cells());
+        sweep(a, b, 0, n);
+        sweep(b, a, 1, n);
+        sweep(a, b, 2, n);
+    }
 };
-
-// Every voxel's key and inputs, one pass over each shard.
-std::vector<std::vector<std::pair<VoxelKey, WorkloadInput>>> snapshot(const Blackboard& board) {
-    std::vector<std::vector<std::pair<VoxelKey, WorkloadInput>>> out(board.shard_count());
-    tbb::parallel_for(std::uint32_t{0}, board.shard_count(), [&](std::uint32_t s) {
-        board.read_shard(s, [&](const Voxel& v) { out[s].push_back({v.key, workload_input(v)}); });
-    });
-    return out;
-}
 
 // The grid covering `keys` padded by `pad`; false when it would be too
 // large for a dense grid (more cells than kMaxDenseCells, or than
@@ -157,28 +201,28 @@ bool cover(std::span<const VoxelKey> keys, int pad, std::size_t voxels, DenseGri
 // neighbours' inputs as they were, whatever the order. The maxima over the
 // cube of radius n are separable: a running maximum along i, then j, then
 // k over a dense grid that covers the voxels updated and their
-// neighbourhoods gives every cube's maxima in O(cells · n). The voxels
-// updated are those whose cell `chosen` marks.
-void update_dense(Blackboard& board, const std::vector<std::vector<std::pair<VoxelKey, WorkloadInput>>>& voxels,
-                  const DenseGrid& g, const std::vector<char>& chosen, int n) {
-    std::vector<CellMaxima> grid(g.cells()), pass(g.cells());
-    tbb::parallel_for(std::size_t{0}, voxels.size(), [&](std::size_t s) {
-        for (const auto& [k, in] : voxels[s])
-            if (g.contains(k)) grid[g.at(k)] = {corner_workload(in.corners_inside), in.theta, static_cast<double>(in.samples)};
+// neighbourhoods gives every cube's maxima. The voxels updated are those
+// whose cell `chosen` marks.
+void update_dense(Blackboard& board, const DenseGrid& g, const std::vector<char>& chosen, int n,
+                  PriorityScratch& s) {
+    s.cells.assign(g.cells(), Cell{});
+    tbb::parallel_for(std::uint32_t{0}, board.shard_count(), [&](std::uint32_t shard) {
+        board.read_shard(shard, [&](const Voxel& v) {
+            if (g.contains(v.key))
+                s.cells[g.at(v.key)] = {corner_workload(v.corners_inside), v.priority.theta,
+                                        static_cast<double>(v.tallies.samples)};
+        });
     });
-    auto take = [](CellMaxima& m, const CellMaxima& o) { m.take(o); };
-    g.sweep(grid, pass, 0, n, take);
-    g.sweep(pass, grid, 1, n, take);
-    g.sweep(grid, pass, 2, n, take);
-    tbb::parallel_for(std::uint32_t{0}, board.shard_count(), [&](std::uint32_t s) {
-        board.update_shard(s, [&](Voxel& v) {
+    g.cube_max(s.cells, s.pass, n);
+    tbb::parallel_for(std::uint32_t{0}, board.shard_count(), [&](std::uint32_t shard) {
+        board.update_shard(shard, [&](Voxel& v) {
             if (!g.contains(v.key)) return;
             const std::size_t c = g.at(v.key);
             if (!chosen[c]) return;
             NeighbourhoodMaxima m;
-            m.psi_c = pass[c].psi_c;
-            m.theta = pass[c].theta;
-            m.samples = pass[c].samples;
+            m.psi_c = s.pass[c].psi_c;
+            m.theta = s.pass[c].theta;
+            m.samples = s.pass[c].samples;
             const double theta = v.priority.theta;
             v.priority = compute_priority(workload_input(v), m);
             v.priority.theta = theta;
@@ -192,13 +236,13 @@ void update_priorities(Blackboard& board, std::span<const VoxelKey> voxels, int 
     if (voxels.empty()) return;
     DenseGrid g;
     if (!cover(voxels, n, board.size(), g)) return update_sparse(board, voxels, n);
-    const auto all = snapshot(board);
-    std::vector<char> chosen(g.cells(), 0);
-    for (const VoxelKey& k : voxels) chosen[g.at(k)] = 1;
-    update_dense(board, all, g, chosen, n);
+    PriorityScratch s;
+    s.marks.assign(g.cells(), 0);
+    for (const VoxelKey& k : voxels) s.marks[g.at(k)] = 1;
+    update_dense(board, g, s.marks, n, s);
 }
 
-void update_priorities_around(Blackboard& board, std::span<const VoxelKey> changed, int n) {
+void update_priorities_around(Blackboard& board, std::span<const VoxelKey> changed, int n, PriorityScratch* scratch) {
     if (changed.empty()) return;
     // The voxels updated are within n of a changed one, their
     // neighbourhoods within 2n.
@@ -207,15 +251,13 @@ void update_priorities_around(Blackboard& board, std::span<const VoxelKey> chang
         const std::vector<VoxelKey> near = within_neighbourhoods(board, changed, n);
         return update_sparse(board, near, n);
     }
-    const auto all = snapshot(board);
+    PriorityScratch own;
+    PriorityScratch& s = scratch ? *scratch : own;
     // The cells within n of a changed one: the same separable pass, on marks.
-    std::vector<char> marks(g.cells(), 0), pass(g.cells());
-    for (const VoxelKey& k : changed) marks[g.at(k)] = 1;
-    auto take = [](char& m, char o) { m = static_cast<char>(m | o); };
-    g.sweep(marks, pass, 0, n, take);
-    g.sweep(pass, marks, 1, n, take);
-    g.sweep(marks, pass, 2, n, take);
-    update_dense(board, all, g, pass, n);
+    s.marks.assign(g.cells(), 0);
+    for (const VoxelKey& k : changed) s.marks[g.at(k)] = 1;
+    g.cube_max(s.marks, s.marks_pass, n);
+    update_dense(board, g, s.marks_pass, n, s);
 }
 
 std::vector<VoxelKey> within_neighbourhoods(const Blackboard& board, std::span<const VoxelKey> changed, int n) {

@@ -61,10 +61,24 @@ void update_priorities(Blackboard& board, std::span<const VoxelKey> voxels, int 
 /// gives.
 std::vector<VoxelKey> within_neighbourhoods(const Blackboard& board, std::span<const VoxelKey> changed, int n);
 
+/// The dense grid's arrays, kept from one update to the next: a run's
+/// manager keeps one, so that its updates allocate (and the system clears
+/// fresh pages) only when the grid grows.
+struct PriorityScratch {
+    /// A grid cell's neighbourhood maxima (zero where no voxel is).
+    struct Cell {
+        double psi_c = 0.0, theta = 0.0, samples = 0.0;
+    };
+    std::vector<Cell> cells, pass;
+    std::vector<char> marks, marks_pass;
+};
+
 /// What update_priorities(board, within_neighbourhoods(board, changed, n), n)
 /// does, to the last bit, in a few passes over a dense grid of the board
 /// rather than a list of keys (the sparse way where the grid would be too
 /// large): after a commit, only the `changed` voxels' inputs differ.
-void update_priorities_around(Blackboard& board, std::span<const VoxelKey> changed, int n);
+/// `scratch`, when given, lends its arrays.
+void update_priorities_around(Blackboard& board, std::span<const VoxelKey> changed, int n,
+                              PriorityScratch* scratch = nullptr);
 
 }  // namespace smarticles::blackboard

@@ -440,7 +440,7 @@ private:
         // The terms are local (maxima over the neighbourhood, §3.3): only
         // the voxels with a changed one within n take new ones.
         if (!changed_.empty())
-            blackboard::update_priorities_around(board_, changed_, opt_.neighbourhood);
+            blackboard::update_priorities_around(board_, changed_, opt_.neighbourhood, &priority_scratch_);
         priorities_s_ += since(t0);
         progress(0.15 + 0.7 * static_cast<double>(tasks_.done()) /
                             static_cast<double>(std::max<std::size_t>(1, tasks_.size())),
@@ -552,6 +552,7 @@ private:
     std::vector<FeatureLine> lines_;
     std::vector<std::vector<agents::Decision>> decisions_;
     std::vector<VoxelKey> changed_;  // the voxels the last commit changed, sorted
+    blackboard::PriorityScratch priority_scratch_;
     tbb::enumerable_thread_specific<std::unique_ptr<field::Evaluator>> evaluators_;
     double choose_s_ = 0.0, run_s_ = 0.0, commit_s_ = 0.0, priorities_s_ = 0.0;  // where the tracing stage's time goes (-v)
 };
