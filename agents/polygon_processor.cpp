@@ -42,6 +42,21 @@ public:
         return at->second;
     }
 
+    /// Records that the edge from p to q has no discontinuity, without a
+    /// search, where the normal at q is what the curvature at both ends
+    /// predicts (bends_smoothly, within half the confirmation angle): a
+    /// smooth bend. A discontinuity turns the normal by its dihedral angle
+    /// more, and one of less than the confirmation angle is not confirmed.
+    void rule_out_smooth(const SamplePoint& p, const glm::dmat3& hp, const SamplePoint& q, const glm::dmat3& hq,
+                         const PolygonRoleContext& c) {
+        if (gradient_angle(p.gradient, q.gradient) <= c.crease_angle) return;  // never searched
+        if (!bends_smoothly({p.position, p.value, p.gradient}, hp, {q.position, q.value, q.gradient}, hq,
+                            0.5 * c.confirm_angle))
+            return;
+        Map::accessor at;
+        if (map_.insert(at, Key{p.position, q.position})) at->second = std::nullopt;
+    }
+
     static std::optional<glm::dvec3> search(field::Evaluator& ev, const SamplePoint& p, const SamplePoint& q,
                                             const PolygonRoleContext& c) {
         const double precision = 1e-3 * glm::length(q.position - p.position);
@@ -285,6 +300,20 @@ RoughFeatures process_polygons(const field::Field& field, Blackboard& board, con
     context.crease_steps = options.crease_steps;
     EdgeDiscontinuities discontinuities;
     context.discontinuities = &discontinuities;
+    // The smooth bends first, from the Hessians the polygoniser took at the
+    // vertices: their edges are not searched by any role.
+    tbb::parallel_for(std::size_t{0}, keys.size(), [&](std::size_t i) {
+        board.read(keys[i], [&](const Voxel& v) {
+            if (v.vertex_hessians.size() != v.vertices.size()) return;
+            for (const blackboard::Triangle& t : v.triangles)
+                for (int e = 0; e < 3; ++e) {
+                    std::uint32_t a = t.v[e], b = t.v[(e + 1) % 3];
+                    if (v.vertex_edges[b] < v.vertex_edges[a]) std::swap(a, b);  // as the scans order it
+                    discontinuities.rule_out_smooth(v.vertices[a], v.vertex_hessians[a], v.vertices[b],
+                                                    v.vertex_hessians[b], context);
+                }
+        });
+    });
     // The first team: one smarticle per registered role, all scanning at once.
     std::vector<std::unique_ptr<Role>> roles;
     for (const BehaviourInfo* info : registry.polygon_roles())

@@ -150,6 +150,27 @@ bool turns_smoothly(const SurfacePoint& p, const glm::dmat3& hp, const SurfacePo
     return gradient_cosine(predicted, nq) > std::cos(tolerance);
 }
 
+bool bends_smoothly(const SurfacePoint& p, const glm::dmat3& hp, const SurfacePoint& q, const glm::dmat3& hq,
+                    double tolerance) {
+    const glm::dvec3 chord = q.position - p.position;
+    const double gp = glm::length(p.gradient), gq = glm::length(q.gradient);
+    if (!(gp > 0.0 && gq > 0.0)) return false;
+    const glm::dvec3 np = p.gradient / gp, nq = q.gradient / gq;
+    const glm::dvec3 axis = glm::cross(np, nq);
+    const double angle = std::atan2(glm::length(axis), glm::dot(np, nq));
+    // The normal's rotation rate along the chord's tangent at one end.
+    auto rate = [&](const glm::dvec3& n, const glm::dmat3& h, double g) {
+        const glm::dvec3 t = unit_or_zero(chord - glm::dot(chord, n) * n);
+        const glm::dvec3 v = h * t;
+        return glm::cross(n, (v - glm::dot(v, n) * n) / g);
+    };
+    const double half = 0.5 * angle;
+    const double arc = glm::length(chord) * (half > 1e-6 ? half / std::sin(half) : 1.0);
+    const glm::dvec3 predicted = 0.5 * arc * (rate(np, hp, gp) + rate(nq, hq, gq));
+    const glm::dvec3 rotation = angle > 0.0 ? (angle / glm::length(axis)) * axis : glm::dvec3(0.0);
+    return glm::length(rotation - predicted) < tolerance;
+}
+
 std::optional<Discontinuity> find_discontinuity(field::Evaluator& ev, const SurfacePoint& a0, const SurfacePoint& b0,
                                                 double confirm_angle, double precision, int surface_steps,
                                                 int max_steps) {

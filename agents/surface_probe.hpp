@@ -107,6 +107,18 @@ inline bool resembles(const glm::dvec3& m, const glm::dvec3& a, const glm::dvec3
 bool turns_smoothly(const SurfacePoint& p, const glm::dmat3& hp, const SurfacePoint& q, const glm::dmat3& hq,
                     double tolerance);
 
+/// Whether the normal turns from p to q as the surface's curvature at both
+/// ends predicts, within `tolerance` radians, over a chord too long for
+/// turns_smoothly's trapezoid (a voxel's mesh edge over a turn of 30° or
+/// more). The normal's rotation, as a vector (axis times angle), is
+/// compared with the average at the ends of its rate n × (P H t / |∇f|)
+/// along the chord's unit tangent t there, times the arc length (the chord
+/// over sinc of half the angle, as on a circle): exact on a sphere or a
+/// cylinder whatever the chord. A discontinuity between them rotates the
+/// normal by its dihedral angle more.
+bool bends_smoothly(const SurfacePoint& p, const glm::dmat3& hp, const SurfacePoint& q, const glm::dmat3& hq,
+                    double tolerance);
+
 /// The straddle function t(p, q) of §5.6.2: the gradients differ by more
 /// than the threshold angle.
 inline bool straddles(const glm::dvec3& ga, const glm::dvec3& gb, double threshold) {

@@ -37,6 +37,13 @@ struct Corner {
     glm::dvec3 gradient;
 };
 
+// A grid edge's crossing: the vertex's sample and the Hessian there (zero
+// without the curvature).
+struct Crossing {
+    SamplePoint sample;
+    glm::dmat3 hessian{0.0};
+};
+
 class Run {
 public:
     Run(const field::Field& f, Blackboard& b, const PolygoniserOptions& o) : field_(f), board_(b), opt_(o) {}
@@ -132,7 +139,7 @@ private:
 
     // The crossing on an edge, always computed from its lower end point so
     // that it does not depend on which voxel asks.
-    SamplePoint crossing(field::Evaluator& ev, const GridEdge& e) const {
+    Crossing crossing(field::Evaluator& ev, const GridEdge& e) const {
         const Corner& ca = corners_.at(e.a);
         const Corner& cb = corners_.at(e.b);
         const glm::dvec3 pa = point_of(e.a), pb = point_of(e.b), edge = pb - pa;
@@ -198,7 +205,7 @@ private:
             s.mean_curvature = k.mean;
             s.gaussian_curvature = k.gaussian;
         }
-        return s;
+        return {s, hessian};
     }
 
     // Calls fn for every tetrahedron edge whose end points straddle iso
@@ -231,7 +238,7 @@ private:
                                     " surface voxels (the voxel limit)");
         tbb::parallel_sort(need.begin(), need.end());
         need.erase(std::unique(need.begin(), need.end()), need.end());
-        std::vector<SamplePoint> crossings(need.size());
+        std::vector<Crossing> crossings(need.size());
         tbb::parallel_for(std::size_t{0}, need.size(),
                           [&](std::size_t i) { crossings[i] = crossing(local_evaluator(evs_, field_, counter_), need[i]); });
         for (std::size_t i = 0; i < need.size(); ++i) edges_.emplace(need[i], crossings[i]);
@@ -251,6 +258,7 @@ private:
                 vox.corners_inside = data.corners_inside;
                 vox.vertices = std::move(data.vertices);
                 vox.vertex_edges = std::move(data.vertex_edges);
+                vox.vertex_hessians = std::move(data.vertex_hessians);
                 vox.triangles = std::move(data.triangles);
                 vox.corner_stats = data.corner_stats;
                 vox.vertex_stats = data.vertex_stats;
@@ -301,8 +309,10 @@ private:
             const GridEdge e = grid_edge(corner_point(v, ca), corner_point(v, cb));
             for (std::uint32_t i = 0; i < out.vertex_edges.size(); ++i)
                 if (out.vertex_edges[i] == e) return i;
-            const SamplePoint& s = edges_.at(e);
+            const Crossing& x = edges_.at(e);
+            const SamplePoint& s = x.sample;
             out.vertices.push_back(s);
+            if (opt_.curvature) out.vertex_hessians.push_back(x.hessian);
             out.vertex_edges.push_back(e);
             if (opt_.curvature) out.vertex_stats.add(s.value, glm::length(s.gradient), s.mean_curvature);
             else out.vertex_stats.add(s.value, glm::length(s.gradient));
@@ -344,7 +354,7 @@ private:
     field::EvaluationCounter counter_;  // this polygonisation's evaluations
     std::unordered_set<VoxelKey, VoxelKeyHash> visited_;
     std::unordered_map<GridPoint, Corner> corners_;
-    std::unordered_map<GridEdge, SamplePoint, GridEdgeHash> edges_;
+    std::unordered_map<GridEdge, Crossing, GridEdgeHash> edges_;
     Evaluators evs_;
 };
 

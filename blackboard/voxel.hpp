@@ -87,6 +87,9 @@ struct Voxel {
     bool corners_sampled = false;
 
     std::vector<SamplePoint> vertices;       ///< polygon vertices
+    /// The field's Hessian at each vertex, when the polygoniser took the
+    /// curvature (empty otherwise).
+    std::vector<glm::dmat3> vertex_hessians;
     std::vector<GridEdge> vertex_edges;      ///< grid edge of each vertex
     std::vector<Triangle> triangles;
     std::vector<PathSegment> segments;

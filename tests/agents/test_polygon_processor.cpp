@@ -3,6 +3,7 @@
 
 #include "agents/polygon_processor.hpp"
 #include "blackboard/polygoniser.hpp"
+#include "tests/util/random_models.hpp"
 #include "tests/util/sphere_geometry.hpp"
 #include "tests/util/tree_builder.hpp"
 
@@ -178,4 +179,42 @@ TEST_CASE("process_polygons searches each mesh edge for a discontinuity once") {
     REQUIRE(points > 10);
     CHECK(points_both == 2 * points);
     CHECK(both == once);
+}
+
+TEST_CASE("process_polygons searches no edge that bends smoothly") {
+    // Dense ball unions have many mesh edges whose normals turn by more
+    // than the crease angle over one ball's own surface. Those whose turn
+    // is what the Hessians at their ends predict are not searched: the
+    // crease crossings found are among those a search of every wide edge
+    // finds (the same search on the same edge gives the same point), nearly
+    // all of them, at far fewer evaluations. The boards without Hessians
+    // search every wide edge.
+    for (const unsigned seed : {1u, 2u}) {
+        CAPTURE(seed);
+        const field::Model model = test::dense_cluster(150, seed);
+        const field::Field f(model);
+        auto run = [&](bool hessians) {
+            Blackboard board(f.bounds(), BlackboardOptions{64, 20});
+            polygonise(f, board);
+            if (!hessians)
+                for (const VoxelKey& k : board.keys()) board.update_existing(k, [](Voxel& v) { v.vertex_hessians.clear(); });
+            field::EvaluationCounter counter;
+            agents::PolygonProcessingOptions o;
+            o.counter = &counter;
+            const agents::RoughFeatures rough = agents::process_polygons(f, board, model.camera, o);
+            return std::pair{counter.total(), points_of(rough, FeatureKind::crease)};
+        };
+        const auto [all_evals, all_points] = run(false);
+        const auto [evals, points] = run(true);
+        CAPTURE(all_evals, evals, all_points.size(), points.size());
+        REQUIRE(all_points.size() > 500);
+        std::size_t among = 0;
+        for (const glm::dvec3& p : points)
+            among += std::find(all_points.begin(), all_points.end(), p) != all_points.end();
+        CHECK(among == points.size());
+        // Measured 0.990 and 0.981: the crossings not found lie within a
+        // voxel of one found on the same crease.
+        CHECK(static_cast<double>(points.size()) >= 0.97 * static_cast<double>(all_points.size()));
+        CHECK(static_cast<double>(evals) <= 0.8 * static_cast<double>(all_evals));  // measured 0.74 and 0.76
+    }
 }

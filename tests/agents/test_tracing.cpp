@@ -464,3 +464,93 @@ TEST_CASE("turns_smoothly tells a smooth bend from a crease between two surface 
         CHECK(crease == 3);
     }
 }
+
+TEST_CASE("bends_smoothly tells a smooth bend from a crease over a wide turn") {
+    // What polygon processing asks of a mesh edge whose normals turn by 30°
+    // or more: on one ball of a two-ball union, arcs of 30°–100° in random
+    // planes bend smoothly; across the crease circle, with each end 10°–40°
+    // of its ball away from it, they do not (the dihedral angle, 5° to 160°
+    // here, is the extra turn). The trapezoid of turns_smoothly, fine for a
+    // tracer's steps, misses most of these smooth bends.
+    const double tolerance = 0.5 * 0.0524;  // half the polygon processor's confirmation angle
+    const double deg = std::numbers::pi / 180.0;
+    for (const double half : {0.447, 0.1, 0.02}) {
+        CAPTURE(half);
+        test::TreeBuilder b;
+        b.op(field::NodeKind::union_, {b.point({-half, 0, 0}, 1.0), b.point({half, 0, 0}, 1.0)});
+        const field::Model m = b.model();
+        const field::Field f(m);
+        field::Evaluator ev(f, field::Restriction::full);
+        const glm::dvec3 ca(-half, 0, 0), cb(half, 0, 0);
+        auto at = [&](const glm::dvec3& x, glm::dmat3& h) {
+            const field::Sample s = ev.sample(x, h);
+            REQUIRE(std::abs(s.value - f.iso()) < 1e-9);
+            return SurfacePoint{x, s.value, s.gradient};
+        };
+        std::mt19937 rng(static_cast<unsigned>(half * 1000) + 7u);
+        std::normal_distribution<double> g(0.0, 1.0);
+        std::uniform_real_distribution<double> wide(30.0, 100.0), aside(10.0, 40.0);
+        int arcs = 0, smooth = 0, trapezoid = 0;
+        while (arcs < 50) {
+            // Along a random great circle of A, all of it on A's own surface
+            // (outside B).
+            const glm::dvec3 u = glm::normalize(glm::dvec3(g(rng), g(rng), g(rng)));
+            const glm::dvec3 t = glm::normalize(glm::cross(u, glm::dvec3(g(rng), g(rng), g(rng))));
+            const double a = wide(rng) * deg;
+            auto arc = [&](double s) { return ca + kIsoRadius * (std::cos(s * a) * u + std::sin(s * a) * t); };
+            bool outside = true;
+            for (int k = 0; k <= 16; ++k) outside = outside && glm::length(arc(k / 16.0) - cb) > kIsoRadius;
+            if (!outside) continue;
+            ++arcs;
+            glm::dmat3 hp, hq;
+            const SurfacePoint p = at(arc(0.0), hp), q = at(arc(1.0), hq);
+            smooth += agents::bends_smoothly(p, hp, q, hq, tolerance);
+            trapezoid += agents::turns_smoothly(p, hp, q, hq, tolerance);
+        }
+        CAPTURE(trapezoid);
+        CHECK(smooth == 50);
+        CHECK(trapezoid < 25);
+        // Across the crease: a point of the crease circle, each end an arc
+        // of its own ball away from it, in a random direction off the
+        // circle's tangent plane side.
+        const double rho = std::sqrt(kIsoRadius * kIsoRadius - half * half);
+        int crease = 0;
+        for (int i = 0; i < 50; ++i) {
+            const double phi = 2.0 * std::numbers::pi * std::uniform_real_distribution<double>(0.0, 1.0)(rng);
+            const glm::dvec3 c(0.0, rho * std::cos(phi), rho * std::sin(phi));
+            auto away = [&](const glm::dvec3& centre, double side) {
+                // Rotate c − centre about the centre, towards −x for A and +x
+                // for B, by 10°–40°, tilted up to 45° along the circle.
+                const glm::dvec3 r = glm::normalize(c - centre);
+                const glm::dvec3 along = glm::normalize(glm::cross(glm::dvec3(1, 0, 0), r));
+                glm::dvec3 dir = glm::normalize(glm::dvec3(side, 0, 0) - glm::dot(glm::dvec3(side, 0, 0), r) * r);
+                dir = glm::normalize(dir + std::uniform_real_distribution<double>(-1.0, 1.0)(rng) * along);
+                const double a = aside(rng) * deg;
+                return centre + kIsoRadius * (std::cos(a) * r + std::sin(a) * dir);
+            };
+            glm::dmat3 hp, hq;
+            const SurfacePoint p = at(away(ca, -1.0), hp), q = at(away(cb, 1.0), hq);
+            crease += !agents::bends_smoothly(p, hp, q, hq, tolerance);
+        }
+        CHECK(crease == 50);
+    }
+    // Around a capsule's cylinder, arcs of 30°–100° of its circles.
+    test::TreeBuilder b;
+    b.line({0, 0, -2}, {0, 0, 2}, 1.0);
+    const field::Model m = b.model();
+    const field::Field f(m);
+    field::Evaluator ev(f, field::Restriction::full);
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<double> phi(0.0, 2.0 * std::numbers::pi), wide(30.0, 100.0), z(-1.0, 1.0);
+    int smooth = 0;
+    for (int i = 0; i < 50; ++i) {
+        const double a = phi(rng), d = wide(rng) * deg, h = z(rng);
+        glm::dmat3 hp, hq;
+        const glm::dvec3 x(kIsoRadius * std::cos(a), kIsoRadius * std::sin(a), h);
+        const glm::dvec3 y(kIsoRadius * std::cos(a + d), kIsoRadius * std::sin(a + d), h);
+        const field::Sample sp = ev.sample(x, hp), sq = ev.sample(y, hq);
+        REQUIRE(std::abs(sp.value - f.iso()) < 1e-9);
+        smooth += agents::bends_smoothly({x, sp.value, sp.gradient}, hp, {y, sq.value, sq.gradient}, hq, tolerance);
+    }
+    CHECK(smooth == 50);
+}
