@@ -239,7 +239,9 @@ private:
     void add_small_feature_seeds(const BehaviourInfo& b, const std::vector<glm::dvec3>& points,
                                  const std::vector<double>& scales) {
         for (std::size_t q = 0; q < points.size(); ++q) {
-            tasks_.refine_around(&b, points[q], std::min(voxel_, 10.0 * scales[q]), scales[q]);
+            for (const FeatureKind k : {FeatureKind::silhouette, FeatureKind::crease, FeatureKind::curvature})
+                if (const BehaviourInfo* t = behaviours_.tracer_for(k))
+                    tasks_.refine_around(t, points[q], std::min(voxel_, 10.0 * scales[q]), scales[q]);
             tasks_.add(b, points[q], scales[q]);
         }
     }

@@ -19,6 +19,8 @@
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <functional>
 #include <memory>
@@ -609,4 +611,56 @@ TEST_CASE("the crease seeds' pulls onto a tie start only where both operands rea
     CHECK(seeds.pairs == 164);
     CHECK(seeds.points.size() >= 900);
     CHECK(evals <= 425'000);
+}
+
+TEST_CASE("the bundled heart's coronary vessels get their curvature lines at the default settings") {
+    // Each vessel is a blend of eight capsules, 0.07 from the skeleton to
+    // the surface, lying on the body: the mean curvature changes sign along
+    // both flanks, where the tube's bulge meets the valley of its blend.
+    // The rough polygonisation's voxels are about 0.24 across: the
+    // curvature candidates there would trace the flanks at the run's step,
+    // three times the vessel's width, and lose them. The capsules' seeds
+    // refine every tracer's candidates around them, the curvature
+    // tracer's too. Measured: 256 of the 308 tenths of the skeletons have a
+    // curvature point beside them (the candidates at the run's step: 18;
+    // a --res 80 run: 270).
+    const field::LoadResult loaded = field::load_model_file(SMARTICLES_SOURCE_DIR "/models/heart.json");
+    const field::Field f(loaded.model);
+    // The coronary capsules, from the model's tree.
+    std::vector<Segment> vessels;
+    const field::BlobTree& tree = loaded.model.tree;
+    for (std::uint32_t i = 0; i < tree.nodes.size(); ++i) {
+        const field::Node& n = tree.nodes[i];
+        if (n.attr != "coronary artery") continue;
+        for (const std::uint32_t c : n.children)
+            vessels.push_back({tree.nodes[c].prim.p0, tree.nodes[c].prim.p1});
+    }
+    REQUIRE(vessels.size() == 28);
+    const engine::RunResult r = engine::run(loaded.model, f);
+    std::vector<std::array<char, 11>> covered(vessels.size(), std::array<char, 11>{});
+    field::Evaluator ev(f, field::Restriction::full);
+    std::size_t beside = 0;
+    for (const glm::dvec3& p : traced_points(r, FeatureKind::curvature)) {
+        double best = 0.25;
+        std::size_t which = vessels.size();
+        double at = 0.0;
+        for (std::size_t v = 0; v < vessels.size(); ++v) {
+            const glm::dvec3 ab = vessels[v].b - vessels[v].a;
+            const double t = std::clamp(glm::dot(p - vessels[v].a, ab) / glm::dot(ab, ab), 0.0, 1.0);
+            const double d = glm::length(p - (vessels[v].a + t * ab));
+            if (d < best) {
+                best = d;
+                which = v;
+                at = t;
+            }
+        }
+        if (which == vessels.size()) continue;
+        ++beside;
+        covered[which][static_cast<std::size_t>(10.0 * at)] = 1;
+        REQUIRE(std::abs(ev.sample(p).value - f.iso()) <= 1e-6);
+    }
+    std::size_t tenths = 0;
+    for (const auto& c : covered) tenths += static_cast<std::size_t>(std::count(c.begin(), c.end(), 1));
+    CAPTURE(beside, tenths);
+    CHECK(tenths >= 231);  // three quarters of 28 × 11
 }
