@@ -462,7 +462,7 @@ private:
         }
         std::vector<const FeatureLine*> lines;
         for (const OutputLine& l : result_.lines) lines.push_back(&l.line);
-        const Visibility visibility(field_, model_.camera, 0.2 * voxel_);
+        const Visibility visibility(field_, model_.camera, 0.2 * voxel_, &occluders());
         std::vector<std::vector<bool>> visible = visible_points(
             visibility, lines, [this]() -> field::Evaluator& { return evaluator(); },
             // Budgets leave the lines traced so far their visibility; only
@@ -474,6 +474,13 @@ private:
         spdlog::debug("manager: visibility of {} lines in {:.3f} s", lines.size(), stage_time());
     }
 
+    // The rough mesh's triangles in a BVH, for the visibility test's ray
+    // casts (built at its first use).
+    const field::TriangleBvh& occluders() {
+        if (!occluders_) occluders_ = mesh_occluders(board_, field_.embree_config());
+        return *occluders_;
+    }
+
     // Strokes, stipples and colour accents (§5.4–5.5, chapter 6), once the
     // outlines are traced and their visibility known.
     void illustrate() {
@@ -483,7 +490,7 @@ private:
         std::vector<FeatureLine> traced;
         for (const OutputLine& l : result_.lines)
             if (l.line.stage == blackboard::Stage::traced) traced.push_back(l.line);
-        const Visibility visibility(field_, model_.camera, 0.2 * voxel_);
+        const Visibility visibility(field_, model_.camera, 0.2 * voxel_, &occluders());
         const IllustrationContext context{model_, field_, board_, traced_, behaviours_, pool_, visibility, ts_.step,
                                           voxel_, opt_.seed, stats().tasks, opt_.resolution, &evaluations_, traced,
                                           [this]() -> field::Evaluator& { return evaluator(); },
@@ -555,6 +562,7 @@ private:
     std::vector<std::vector<agents::Decision>> decisions_;
     std::vector<VoxelKey> changed_;  // the voxels the last commit changed, sorted
     blackboard::PriorityScratch priority_scratch_;
+    std::unique_ptr<field::TriangleBvh> occluders_;
     tbb::enumerable_thread_specific<std::unique_ptr<field::Evaluator>> evaluators_;
     double choose_s_ = 0.0, run_s_ = 0.0, commit_s_ = 0.0, priorities_s_ = 0.0;  // where the tracing stage's time goes (-v)
 };

@@ -4,6 +4,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <iterator>
@@ -17,8 +18,9 @@ namespace {
 constexpr double kSkipWindow = 16.0;
 }  // namespace
 
-Visibility::Visibility(const field::Field& field, const field::Camera& camera, double step)
-    : field_(field), camera_(camera), step_(step), offset_(1e-3 * step) {}
+Visibility::Visibility(const field::Field& field, const field::Camera& camera, double step,
+                       const field::TriangleBvh* occluders)
+    : field_(field), camera_(camera), step_(step), offset_(1e-3 * step), occluders_(occluders) {}
 
 bool Visibility::visible(field::Evaluator& ev, const glm::dvec3& p) const {
     const glm::dvec3 to_eye = camera_.orthographic ? -camera_.view_vector(p) : camera_.eye - p;
@@ -31,6 +33,22 @@ bool Visibility::visible(field::Evaluator& ev, const glm::dvec3& p) const {
         else if (d[a] < 0.0) t_exit = std::min(t_exit, (box.lo[a] - p[a]) / d[a]);
     }
     const double iso = field_.iso();
+    // Where the rough mesh has the ray pass inside it (from a hit entering
+    // it to the next hit, or a step beyond the entry when none follows),
+    // one sample between: the field above iso there hides the point. Most
+    // hidden points of a model are hidden so, for one evaluation instead of
+    // a march; elsewhere the march decides as before.
+    if (occluders_) {
+        field::TriangleBvh::Hit hits[5];
+        const std::size_t n = occluders_->hits(p, d, offset_, t_exit, hits);
+        int probes = 0;
+        for (std::size_t k = 0; k < n && probes < 2; ++k) {
+            if (!hits[k].entering) continue;
+            const double t = k + 1 < n ? 0.5 * (hits[k].t + hits[k + 1].t) : std::min(hits[k].t + step_, t_exit);
+            if (ev.value(p + t * d) > iso) return false;
+            ++probes;
+        }
+    }
     // Only where the ray is inside some primitive's support can it meet the
     // surface: elsewhere the field is zero. The stretches come from one
     // Embree query; merged, samples outside them are not taken.
@@ -124,6 +142,19 @@ bool Visibility::visible(field::Evaluator& ev, const glm::dvec3& p) const {
         }
     }
     return true;
+}
+
+std::unique_ptr<field::TriangleBvh> mesh_occluders(const blackboard::Blackboard& board,
+                                                   const std::string& embree_config) {
+    std::vector<glm::dvec3> vertices;
+    std::vector<std::array<std::uint32_t, 3>> triangles;
+    for (const blackboard::VoxelKey& k : board.keys())
+        board.read(k, [&](const blackboard::Voxel& v) {
+            const auto base = static_cast<std::uint32_t>(vertices.size());
+            for (const blackboard::SamplePoint& s : v.vertices) vertices.push_back(s.position);
+            for (const blackboard::Triangle& t : v.triangles) triangles.push_back({base + t.v[0], base + t.v[1], base + t.v[2]});
+        });
+    return std::make_unique<field::TriangleBvh>(vertices, triangles, embree_config);
 }
 
 std::vector<std::vector<bool>> visible_points(const Visibility& visibility,

@@ -41,7 +41,7 @@ double median(std::vector<double> v) {
 
 }  // namespace
 
-Field::Field(const Model& model, FieldOptions options) : iso_(model.iso) {
+Field::Field(const Model& model, FieldOptions options) : iso_(model.iso), embree_config_(options.embree_config) {
     if (!(iso_ > 0.0)) throw std::invalid_argument("iso must be positive");
     const BlobTree& tree = model.tree;
     validate(tree);

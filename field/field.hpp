@@ -63,6 +63,9 @@ public:
     Field& operator=(const Field&) = delete;
 
     [[nodiscard]] double iso() const { return iso_; }
+    /// The Embree device configuration it was compiled with (FieldOptions),
+    /// for other BVHs of the same run.
+    [[nodiscard]] const std::string& embree_config() const { return embree_config_; }
     /// Bounds of where the field may exceed 0 (so of its surface).
     [[nodiscard]] const Box& bounds() const { return bounds_; }
     /// Bounds of where any primitive is non-zero.
@@ -153,6 +156,7 @@ private:
     Tape compile(std::span<const std::uint32_t> active_preorder) const;
 
     double iso_;
+    std::string embree_config_;
     Box bounds_, support_;
     std::vector<Box> node_bounds_;
     std::vector<FlatNode> flat_;

@@ -1,4 +1,5 @@
 #include "field/detail/primitive_bvh.hpp"
+#include "field/triangle_bvh.hpp"
 
 #include <embree3/rtcore.h>
 #include <spdlog/spdlog.h>
@@ -140,17 +141,31 @@ void release_device(RTCDevice device) {
         }
 }
 
+// The configuration asked for, or the build's default.
+std::string configuration(const std::string& device_config) {
+#ifdef SMARTICLES_EMBREE_DEVICE_CONFIG
+    return device_config.empty() ? SMARTICLES_EMBREE_DEVICE_CONFIG : device_config;
+#else
+    return device_config;
+#endif
+}
+
+// Commits a scene on the calling thread alone: no worker of the caller's
+// arenas runs a piece of the build. Embree is not instrumented, so the
+// parts of oneTBB inlined into it (the build's wait) would hide from
+// ThreadSanitizer how the caller waits for those workers; and the builds
+// here (a few thousand boxes or triangles) take a millisecond or so anyway.
+void commit_alone(RTCScene scene) {
+    tbb::task_arena alone(1, 1);
+    alone.execute([&] { rtcCommitScene(scene); });
+}
+
 }  // namespace
 
 PrimitiveBvh::PrimitiveBvh(std::vector<Box> bounds, const std::string& device_config)
     : bounds_(std::move(bounds)) {
-#ifdef SMARTICLES_EMBREE_DEVICE_CONFIG
-    const std::string config = device_config.empty() ? SMARTICLES_EMBREE_DEVICE_CONFIG : device_config;
-#else
-    const std::string& config = device_config;
-#endif
     const std::lock_guard lock(embree_mutex());
-    device_ = acquire_device(config);
+    device_ = acquire_device(configuration(device_config));
     try {
         scene_ = rtcNewScene(device_);
         check(device_, "rtcNewScene");
@@ -162,13 +177,7 @@ PrimitiveBvh::PrimitiveBvh(std::vector<Box> bounds, const std::string& device_co
         rtcCommitGeometry(geom);
         rtcAttachGeometry(scene_, geom);
         rtcReleaseGeometry(geom);
-        // On the calling thread alone: no worker of the caller's arenas runs
-        // a piece of the build. Embree is not instrumented, so the parts of
-        // oneTBB inlined into it (the build's wait) would hide from
-        // ThreadSanitizer how the caller waits for those workers; and the
-        // build of a few thousand boxes takes a millisecond anyway.
-        tbb::task_arena alone(1, 1);
-        alone.execute([&] { rtcCommitScene(scene_); });
+        commit_alone(scene_);
         check(device_, "building the primitive BVH");
     } catch (...) {
         if (scene_) rtcReleaseScene(scene_);
@@ -236,3 +245,92 @@ void PrimitiveBvh::ray_intervals(const glm::dvec3& o, const glm::dvec3& d, doubl
 }
 
 }  // namespace smarticles::field::detail
+
+namespace smarticles::field {
+
+using detail::acquire_device;
+using detail::check;
+using detail::commit_alone;
+using detail::configuration;
+using detail::embree_mutex;
+using detail::release_device;
+
+TriangleBvh::TriangleBvh(std::span<const glm::dvec3> vertices, std::span<const std::array<std::uint32_t, 3>> triangles,
+                         const std::string& device_config)
+    : triangles_(triangles.size()) {
+    for (const auto& t : triangles)
+        for (const std::uint32_t i : t)
+            if (i >= vertices.size())
+                throw std::invalid_argument("triangle BVH: vertex index " + std::to_string(i) + " out of range (" +
+                                            std::to_string(vertices.size()) + " vertices)");
+    const std::lock_guard lock(embree_mutex());
+    device_ = acquire_device(configuration(device_config));
+    try {
+        scene_ = rtcNewScene(device_);
+        check(device_, "rtcNewScene");
+        if (!triangles.empty()) {
+            RTCGeometry geom = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
+            auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                                  3 * sizeof(float), vertices.size()));
+            auto* ix = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                                      3 * sizeof(unsigned), triangles.size()));
+            check(device_, "rtcSetNewGeometryBuffer");
+            for (std::size_t i = 0; i < vertices.size(); ++i)
+                for (int a = 0; a < 3; ++a) v[3 * i + a] = static_cast<float>(vertices[i][a]);
+            for (std::size_t i = 0; i < triangles.size(); ++i)
+                for (int a = 0; a < 3; ++a) ix[3 * i + a] = triangles[i][a];
+            rtcCommitGeometry(geom);
+            rtcAttachGeometry(scene_, geom);
+            rtcReleaseGeometry(geom);
+        }
+        commit_alone(scene_);
+        check(device_, "building the triangle BVH");
+    } catch (...) {
+        if (scene_) rtcReleaseScene(scene_);
+        release_device(device_);
+        throw;
+    }
+}
+
+TriangleBvh::~TriangleBvh() {
+    const std::lock_guard lock(embree_mutex());
+    if (scene_) rtcReleaseScene(scene_);
+    if (device_) release_device(device_);
+}
+
+std::size_t TriangleBvh::hits(const glm::dvec3& o, const glm::dvec3& d, double t_min, double t_max,
+                              std::span<Hit> out) const {
+    if (triangles_ == 0) return 0;
+    RTCIntersectContext context;
+    rtcInitIntersectContext(&context);
+    std::size_t n = 0;
+    double from = t_min;
+    while (n < out.size() && from < t_max) {
+        RTCRayHit rh;
+        rh.ray.org_x = static_cast<float>(o.x);
+        rh.ray.org_y = static_cast<float>(o.y);
+        rh.ray.org_z = static_cast<float>(o.z);
+        rh.ray.dir_x = static_cast<float>(d.x);
+        rh.ray.dir_y = static_cast<float>(d.y);
+        rh.ray.dir_z = static_cast<float>(d.z);
+        rh.ray.tnear = static_cast<float>(from);
+        rh.ray.tfar = static_cast<float>(std::min(t_max, 1e30));
+        rh.ray.time = 0.0f;
+        rh.ray.mask = 0xffffffffu;
+        rh.ray.id = 0;
+        rh.ray.flags = 0;
+        rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+        rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+        rtcIntersect1(scene_, &context, &rh);
+        if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) break;
+        const double t = rh.ray.tfar;
+        const glm::dvec3 ng(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z);
+        out[n++] = {t, glm::dot(ng, d) < 0.0};
+        // On past this hit (a float's width further at least).
+        from = std::max(static_cast<double>(std::nextafter(static_cast<float>(t), std::numeric_limits<float>::infinity())),
+                        t + 1e-6 * (1.0 + std::abs(t)));
+    }
+    return n;
+}
+
+}  // namespace smarticles::field

@@ -3,6 +3,7 @@
 // follow the work, the commit's key order under concurrent writes, hidden
 // line removal's fine march near occluders, per-run evaluation counts.
 
+#include "blackboard/polygoniser.hpp"
 #include "blackboard/priority.hpp"
 #include "engine/batch.hpp"
 #include "engine/commit.hpp"
@@ -464,25 +465,75 @@ TEST_CASE("the visibility march samples a ray only inside the primitives' suppor
     }
 }
 
+namespace {
+
+// The points of a run's lines, and the step its visibility test marches.
+struct DrawnPoints {
+    std::vector<glm::dvec3> points;
+    double step = 0.0;
+};
+DrawnPoints drawn_points(const field::Field& f, const engine::RunResult& r) {
+    DrawnPoints out;
+    for (const auto& l : r.lines) out.points.insert(out.points.end(), l.line.points.begin(), l.line.points.end());
+    out.step = 0.2 * blackboard::Blackboard(f.bounds(), {64, engine::EngineOptions{}.resolution}).voxel_size();
+    return out;
+}
+
+}  // namespace
+
 TEST_CASE("on a union of 150 balls the visibility march's slope bound is the steepest ball's, not the sum") {
     // Inside a dense union a ray is in the supports of many balls at once.
     // The field is their maximum, as steep as the steepest of them: with
     // that bound (Field::slope_bound) a sample far below iso skips several
     // steps where the sum of the balls' bounds would skip hardly any. The
     // answers are the same (only samples the bound shows below iso are
-    // left out); the cost per point drawn is what changes. Measured 12.1
-    // and 12.9 evaluations per point, 21.9 and 23.6 with the sum.
+    // left out); the cost per point drawn is what changes. The march alone
+    // (no rough mesh to look at first): measured 12.1 and 12.9 evaluations
+    // per point, 21.9 and 23.6 with the sum.
     for (const unsigned seed : {1150u, 7u}) {
         CAPTURE(seed);
         const field::Model m = test::dense_cluster(150, seed);
         const field::Field f(m);
-        const engine::RunResult r = engine::run(m, f);
-        std::size_t points = 0;
-        for (const auto& l : r.lines) points += l.line.points.size();
-        const double per_point =
-            static_cast<double>(r.stats.stage(engine::RunStage::visibility).field_evals) / static_cast<double>(points);
-        CAPTURE(points, per_point);
-        REQUIRE(points > 5000);
+        const DrawnPoints d = drawn_points(f, engine::run(m, f));
+        const engine::Visibility vis(f, m.camera, d.step);
+        field::Evaluator ev(f, field::Restriction::full);
+        for (const glm::dvec3& p : d.points) vis.visible(ev, p);
+        const double per_point = static_cast<double>(ev.evaluations()) / static_cast<double>(d.points.size());
+        CAPTURE(d.points.size(), per_point);
+        REQUIRE(d.points.size() > 5000);
         CHECK(per_point <= 16.0);
+    }
+}
+
+TEST_CASE("the rough mesh's ray casts show where a point's occluder is: one sample proves it hidden") {
+    // Most points drawn on a dense union are hidden by balls in front. A ray
+    // cast against the rough mesh says where it passes inside: one sample of
+    // the field there, above iso, proves the point hidden, where the march
+    // would take one sample after another to reach it. The mesh decides
+    // nothing: the answers are those of the march alone, point for point,
+    // and the cost is what changes. Measured 0.48 and 0.50 of the march's
+    // evaluations.
+    for (const unsigned seed : {1150u, 7u}) {
+        CAPTURE(seed);
+        const field::Model m = test::dense_cluster(150, seed);
+        const field::Field f(m);
+        const DrawnPoints d = drawn_points(f, engine::run(m, f));
+        blackboard::Blackboard board(f.bounds(), {64, engine::EngineOptions{}.resolution});
+        blackboard::polygonise(f, board);
+        const auto mesh = engine::mesh_occluders(board);
+        REQUIRE(mesh->size() > 5000);
+        const engine::Visibility march(f, m.camera, d.step), looking(f, m.camera, d.step, mesh.get());
+        field::Evaluator ev_march(f, field::Restriction::full), ev_looking(f, field::Restriction::full);
+        std::size_t same = 0, hidden = 0;
+        for (const glm::dvec3& p : d.points) {
+            const bool a = march.visible(ev_march, p), b = looking.visible(ev_looking, p);
+            same += a == b;
+            hidden += !a;
+        }
+        const double ratio = static_cast<double>(ev_looking.evaluations()) / static_cast<double>(ev_march.evaluations());
+        CAPTURE(d.points.size(), hidden, ev_march.evaluations(), ev_looking.evaluations(), ratio);
+        CHECK(same == d.points.size());
+        CHECK(hidden > d.points.size() / 2);
+        CHECK(ratio <= 0.65);
     }
 }
