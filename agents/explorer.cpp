@@ -32,7 +32,7 @@ public:
 
     std::optional<SurfacePoint> begin(Team& team, const glm::dvec3& start) override {
         field::Evaluator& ev = team.evaluator();
-        const SurfacePoint s0 = correct_to_surface(ev, start, s_.surface_steps);
+        const SurfacePoint s0 = correct_to_surface(ev, start, s_.surface_steps, 1e-12, &hessian_);
         if (std::abs(s0.value - ev.field().iso()) > 1e-6) return std::nullopt;  // not near the surface
         // An explorer samples where no path went: it crosses lines and its
         // own path freely, and stops where paths sampled before.
@@ -42,11 +42,13 @@ public:
         c.stop_in_sampled = true;
         team[0].start(s0);
         s0_ = p_ = s0;
+        start_hessian_ = hessian_;
         return s0;
     }
     void turn(Team& team) override {
         team[0].jump(s0_);
         p_ = s0_;
+        hessian_ = start_hessian_;
         prev_ = glm::dvec3(0.0);
         walked_ = 0.0;
         sign_ = -1.0;
@@ -67,7 +69,7 @@ public:
         if (glm::dot(prev_, prev_) > 0.0 ? glm::dot(d_, prev_) < 0.0 : sign_ < 0.0) d_ = -d_;
         glm::dvec3 x = p_.position + step_ * d_;
         x.y = s0_.position.y;
-        prop.point = prop.line_point = correct_to_surface(ev, x, s_.surface_steps);
+        prop.point = prop.line_point = correct_to_surface(ev, x, s_.surface_steps, 1e-12, &next_hessian_);
         prop.converged = std::abs(prop.point.value - ev.field().iso()) < 1e-6 &&
                          glm::length(prop.point.position - p_.position) < 3.0 * step_;
         return prop;
@@ -75,8 +77,12 @@ public:
     void moved(Team& team, std::span<const Proposal> props) override {
         const SurfacePoint& q = props[0].point;
         Smarticle& sm = team[0];
-        // Feature points along the path (§5.6).
-        if (straddles(p_.gradient, q.gradient, s_.step_straddle_angle)) {
+        // Feature points along the path (§5.6). Where the normal at q is
+        // what the curvature at both ends predicts, the surface bends
+        // smoothly: no discontinuity is looked for (as the silhouette
+        // tracer does).
+        if (straddles(p_.gradient, q.gradient, s_.step_straddle_angle) &&
+            !turns_smoothly(p_, hessian_, q, next_hessian_, 0.5 * s_.confirm_angle)) {
             if (auto c = find_discontinuity(team.evaluator(), p_, q, s_.confirm_angle, s_.precision, s_.surface_steps))
                 sm.notice({c->point.position, FeatureKind::crease});
         } else {
@@ -90,6 +96,7 @@ public:
         walked_ += glm::length(q.position - p_.position);
         prev_ = d_;
         p_ = q;
+        hessian_ = next_hessian_;
     }
 
 private:
@@ -97,6 +104,7 @@ private:
     const TraceSettings& s_;
     double length_, step_;
     SurfacePoint s0_, p_;
+    glm::dmat3 start_hessian_{0.0}, hessian_{0.0}, next_hessian_{0.0};  // the Hessians at s0_, p_ and the proposal
     glm::dvec3 prev_{0.0}, d_{0.0};
     double walked_ = 0.0;
     double sign_ = 1.0;

@@ -41,15 +41,16 @@ double crease_length(const field::Evaluator& ev) { return 1e-12 * ev.field().bou
 
 }  // namespace
 
-SurfacePoint correct_to_surface(field::Evaluator& ev, glm::dvec3 p, int steps, double tolerance) {
+SurfacePoint correct_to_surface(field::Evaluator& ev, glm::dvec3 p, int steps, double tolerance, glm::dmat3* hessian) {
     const double iso = ev.field().iso();
-    field::Sample s = ev.sample(p);
+    auto sample = [&](const glm::dvec3& x) { return hessian ? ev.sample(x, *hessian) : ev.sample(x); };
+    field::Sample s = sample(p);
     for (int i = 0; i < steps && std::abs(s.value - iso) >= tolerance; ++i) {
         const double g2 = glm::dot(s.gradient, s.gradient);
         if (!(g2 > 0.0)) break;
         const SurfacePoint before{p, s.value, s.gradient};
         p -= ((s.value - iso) / g2) * s.gradient;
-        s = ev.sample(p);
+        s = sample(p);
         // In a concave crease (the groove where two blended parts meet)
         // Newton zigzags from one part into the other and closes in on the
         // crease only slowly: the gradient turns away and the residual
@@ -57,7 +58,10 @@ SurfacePoint correct_to_surface(field::Evaluator& ev, glm::dvec3 p, int steps, d
         if (gradient_cosine(before.gradient, s.gradient) < kZigzagCosine &&
             std::abs(s.value - iso) > 0.5 * std::abs(before.value - iso)) {
             const auto c = crease_newton(ev, p, before, {p, s.value, s.gradient}, steps - i, crease_length(ev));
-            if (c && std::abs(c->value - iso) < std::abs(s.value - iso)) return *c;
+            if (c && std::abs(c->value - iso) < std::abs(s.value - iso)) {
+                if (hessian) *hessian = glm::dmat3(0.0);
+                return *c;
+            }
             break;
         }
     }

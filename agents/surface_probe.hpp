@@ -24,7 +24,11 @@ struct SurfacePoint {
 /// Where Newton zigzags (in a concave crease the gradient turns by more
 /// than 45° while the residual does not halve), the rest of the steps are
 /// Newton steps for the crease line itself, onto both parts at once.
-SurfacePoint correct_to_surface(field::Evaluator& ev, glm::dvec3 p, int steps, double tolerance = 1e-12);
+/// `hessian`, when given, receives the Hessian at the point returned,
+/// taken with its sample at no extra evaluation (zero where the point is
+/// the crease Newton's, whose samples take none).
+SurfacePoint correct_to_surface(field::Evaluator& ev, glm::dvec3 p, int steps, double tolerance = 1e-12,
+                                glm::dmat3* hessian = nullptr);
 
 /// The least step s onto two planes at once, g1·s = r1 and g2·s = r2 (a
 /// Newton step for two equations in three unknowns); nothing where the

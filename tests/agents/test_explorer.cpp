@@ -9,6 +9,8 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <numbers>
+#include <vector>
 
 using namespace smarticles;
 
@@ -84,5 +86,64 @@ TEST_CASE("an explorer's history holds curvature; it identifies the zeros of H a
         const double v = std::atan2(z.z, rho - kRing);
         CHECK(std::cos(v) == Approx(-kRing / (2.0 * kTube)).margin(0.02));
         CHECK(std::hypot(rho - kRing, z.z) == Approx(kTube).margin(1e-3));  // on the surface, up to the chord
+    }
+}
+
+TEST_CASE("an explorer searches for a discontinuity only where the curvature does not explain the turn") {
+    // Around a small ball each half step turns the normal by about 14°, more
+    // than the 7.5° at which a step may straddle a discontinuity; the
+    // Hessians at the step's ends predict that turn, so no search runs and
+    // a step costs its surface correction alone. Across two such balls'
+    // union the path meets their crease circle: there the normals turn by
+    // the dihedral angle more, the search runs and the explorer identifies
+    // a crease point on the circle. Three offsets of the second ball.
+    const double R = 0.44, r = kIsoRadius * R;  // surface radius 0.2
+    for (const double gap : {0.15, 0.2, 0.25}) {
+        CAPTURE(gap);
+        for (const bool two : {false, true}) {
+            CAPTURE(two);
+            test::TreeBuilder b;
+            const auto a = b.point({0, 0, 0}, R);
+            if (two) b.op(field::NodeKind::union_, {a, b.point({gap, 0, 0.05}, R)});
+            field::Model m = b.model();
+            m.camera.eye = {0.2, 0.3, 5.0};
+            m.camera.target = {0, 0, 0};
+            const field::Field f(m);
+            field::Evaluator ev(f, field::Restriction::full);
+            blackboard::Blackboard board(f.bounds(), {64, 20});
+            agents::TracedIndex traced(1.0);
+            agents::TraceSettings ts;
+            ts.step = 0.1;  // the explorer's half step turns 0.05 / 0.2 rad
+            ts.precision = 1e-7;
+            ts.flat_curvature = 0.02 / board.voxel_size();
+            const agents::Explorer explorer(m.camera, ts);
+            agents::Smarticle sm(1, board, traced, ev);
+            sm.kind = blackboard::FeatureKind::user;
+            sm.criteria.bounds = f.support();
+            sm.criteria.max_steps = 10000;
+            // From the far side of ball a, around it in the plane y = 0.
+            explorer.explore(sm, {-r, 0.0, 0.0}, 2.0 * std::numbers::pi * r);
+            const std::size_t steps = sm.history().size();
+            REQUIRE(steps > 20);
+            std::vector<glm::dvec3> creases;
+            for (const blackboard::VoxelKey& k : board.keys())
+                board.read(k, [&](const blackboard::Voxel& v) {
+                    for (const auto& [order, fp] : v.inbox.points)
+                        if (fp.kind == blackboard::FeatureKind::crease) creases.push_back(fp.position);
+                });
+            const double per_step = static_cast<double>(ev.evaluations()) / static_cast<double>(steps);
+            CAPTURE(steps, ev.evaluations(), per_step, creases.size());
+            if (!two) {
+                CHECK(creases.empty());
+                CHECK(per_step <= 6.0);  // measured 4.9; 10.6 with a search at every straddling step
+            } else {
+                REQUIRE(!creases.empty());
+                // On both spheres: |x| = r and |x − c| = r.
+                for (const glm::dvec3& p : creases) {
+                    CHECK(glm::length(p) == Approx(r).margin(1e-5));
+                    CHECK(glm::length(p - glm::dvec3(gap, 0, 0.05)) == Approx(r).margin(1e-5));
+                }
+            }
+        }
     }
 }
