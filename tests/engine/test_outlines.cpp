@@ -516,6 +516,7 @@ TEST_CASE("tracing a union of 150 balls costs a bounded number of evaluations pe
     // alone costs nothing here: 44.7 and 41.8.) Since Newton takes a sample
     // as its part's by its gradient, and runs where the sides are placed
     // again: 43.0 and 38.3.
+    double crease_cost = 0.0;
     for (const unsigned seed : {1150u, 7u}) {
         CAPTURE(seed);
         const field::Model m = test::dense_cluster(150, seed);
@@ -526,7 +527,22 @@ TEST_CASE("tracing a union of 150 balls costs a bounded number of evaluations pe
         CAPTURE(per_point, r.stats.points_kept);
         CHECK(r.stats.points_kept > 4000);
         CHECK(per_point <= 48.5);
+        std::uint64_t evals = 0, kept = 0;
+        for (const engine::TaskRecord& t : r.tasks)
+            if (t.behaviour == "crease") {
+                evals += t.field_evals;
+                kept += t.kept;
+            }
+        REQUIRE(kept > 1000);
+        crease_cost += static_cast<double>(evals) / static_cast<double>(kept) / 2.0;
     }
+    // The creases alone, on average over the two unions. A team whose
+    // search for the junction ahead found none does not search again at
+    // the shorter tries of the same step (only the third part's sample
+    // would differ): measured 67.2 evaluations per kept crease point (73.5
+    // and 61.0), 70.5 with a search at every try.
+    CAPTURE(crease_cost);
+    CHECK(crease_cost <= 69.0);
 }
 
 TEST_CASE("a whole run on one ball costs at most 10 000 evaluations") {
