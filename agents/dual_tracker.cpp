@@ -304,13 +304,7 @@ public:
         }
         // A side met a third part: the crease ends where the three meet, if
         // that is within reach ahead; else the team closes in as below.
-        // One junction search per step and scale: the search starts from
-        // the step's start and the three parts, which a shorter try of the
-        // same step does not change but for the third part's sample.
-        if (third && !junction_missed_) {
-            if (end_at_junction(ev, *third, props)) return Settled::ok;
-            junction_missed_ = true;
-        }
+        if (third && end_at_junction(ev, *third, props)) return Settled::ok;
         // The step halves where the feature turns fast (the straddle points
         // would leave it on the outside of the bend) or is lost.
         if (++tries_ < 5 && glm::dot(d_, d_) > 0.0) return Settled::retry;
@@ -324,7 +318,6 @@ public:
             return Settled::lost;
         }
         scale_ *= 0.25;
-        junction_missed_ = false;
         for (SurfacePoint* side : {&sides_.left, &sides_.right}) {
             const glm::dvec3 to_side = side->position - sides_.feature.position;
             const double l = glm::length(to_side);
@@ -338,7 +331,6 @@ public:
         dir_ = d_;
         sides_ = next_;
         tries_ = 0;
-        junction_missed_ = false;
         end_ = next_.feature;
     }
     void finish(Team& team, Termination why) override {
@@ -378,7 +370,6 @@ private:
         dir_ = dir;
         scale_ = 1.0;
         tries_ = 0;
-        junction_missed_ = false;
         end_ = start_.feature;
         junction_.reset();
     }
@@ -394,7 +385,6 @@ private:
     glm::dvec3 d0_{0.0}, dir_{0.0}, d_{0.0};
     double scale_ = 1.0;
     int tries_ = 0;
-    bool junction_missed_ = false;  ///< this step's junction search found none within reach
     /// The three parts' samples beside the junction where the crease ended.
     struct Junction3 {
         SurfacePoint parts[3];

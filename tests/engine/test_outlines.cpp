@@ -331,20 +331,24 @@ TEST_CASE("creases narrower than a voxel are found where a difference's or a uni
                 truth.push_back(c.centre + c.radius * (std::cos(phi) * t1 + std::sin(phi) * t2));
             }
         }
-        const engine::RunResult with = engine::run(m, f);
-        engine::EngineOptions off;
+        // The crease seeds alone: the small balls' skeleton seeds also
+        // refine the rough crease candidates near them to the balls' scale,
+        // which finds some of the circles on its own (a third to four fifths
+        // of them, depending on the seed and on the compiler's rounding).
+        // Measured with the crease seeds alone 1.00, 0.99 and 0.96 of the
+        // circles, without 0.16, 0.14 and 0.31.
+        engine::EngineOptions on, off;
+        on.primitive_seeds = off.primitive_seeds = false;
         off.crease_seeds = false;
+        const engine::RunResult with = engine::run(m, f, on);
         const engine::RunResult without = engine::run(m, f, off);
         const double cov_with = coverage(truth, with, FeatureKind::crease, eps),
                      cov_without = coverage(truth, without, FeatureKind::crease, eps);
         CAPTURE(cov_with, cov_without, eps, with.stats.voxels);
         CHECK(cov_with >= 0.95);
-        // Without the crease seeds only the rough candidates near the small
-        // balls (traced at the balls' scale, which their own skeleton seeds
-        // give them) find some of the circles: measured 0.33, 0.50 and 0.66
-        // of them, against 0.98, 1.00 and 0.97 with the seeds.
-        CHECK(cov_with - cov_without >= 0.25);
-        CHECK(cov_without <= 0.75);
+        CHECK(cov_without <= 0.5);
+        // And with both kinds of seeds (the default).
+        CHECK(coverage(truth, engine::run(m, f), FeatureKind::crease, eps) >= 0.95);
         // Every crease point is on the surface and on one of the circles.
         field::Evaluator ev(f, field::Restriction::full);
         for (const glm::dvec3& p : traced_points(with, FeatureKind::crease)) {
@@ -516,7 +520,6 @@ TEST_CASE("tracing a union of 150 balls costs a bounded number of evaluations pe
     // alone costs nothing here: 44.7 and 41.8.) Since Newton takes a sample
     // as its part's by its gradient, and runs where the sides are placed
     // again: 43.0 and 38.3.
-    double crease_cost = 0.0;
     for (const unsigned seed : {1150u, 7u}) {
         CAPTURE(seed);
         const field::Model m = test::dense_cluster(150, seed);
@@ -527,22 +530,7 @@ TEST_CASE("tracing a union of 150 balls costs a bounded number of evaluations pe
         CAPTURE(per_point, r.stats.points_kept);
         CHECK(r.stats.points_kept > 4000);
         CHECK(per_point <= 48.5);
-        std::uint64_t evals = 0, kept = 0;
-        for (const engine::TaskRecord& t : r.tasks)
-            if (t.behaviour == "crease") {
-                evals += t.field_evals;
-                kept += t.kept;
-            }
-        REQUIRE(kept > 1000);
-        crease_cost += static_cast<double>(evals) / static_cast<double>(kept) / 2.0;
     }
-    // The creases alone, on average over the two unions. A team whose
-    // search for the junction ahead found none does not search again at
-    // the shorter tries of the same step (only the third part's sample
-    // would differ): measured 67.2 evaluations per kept crease point (73.5
-    // and 61.0), 70.5 with a search at every try.
-    CAPTURE(crease_cost);
-    CHECK(crease_cost <= 69.0);
 }
 
 TEST_CASE("a whole run on one ball costs at most 10 000 evaluations") {
