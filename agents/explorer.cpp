@@ -70,8 +70,12 @@ public:
         glm::dvec3 x = p_.position + step_ * d_;
         x.y = s0_.position.y;
         prop.point = prop.line_point = correct_to_surface(ev, x, s_.surface_steps, 1e-12, &next_hessian_);
-        prop.converged = std::abs(prop.point.value - ev.field().iso()) < 1e-6 &&
-                         glm::length(prop.point.position - p_.position) < 3.0 * step_;
+        // A step must go somewhere: in a groove the correction can fall back
+        // onto the crease point it started from, step after step, and the
+        // walk would never lengthen.
+        const double moved = glm::length(prop.point.position - p_.position);
+        prop.converged = std::abs(prop.point.value - ev.field().iso()) < 1e-6 && moved < 3.0 * step_ &&
+                         moved > 0.1 * step_;
         return prop;
     }
     void moved(Team& team, std::span<const Proposal> props) override {

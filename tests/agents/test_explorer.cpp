@@ -147,3 +147,41 @@ TEST_CASE("an explorer searches for a discontinuity only where the curvature doe
         }
     }
 }
+
+TEST_CASE("an explorer that cannot get away from a groove's crease ends its walk") {
+    // Two balls' union, the explorer started on their crease circle where
+    // it is vertical: its plane's contour runs straight across the groove,
+    // and each step's surface correction falls back onto the crease point
+    // it started from. A step that goes nowhere ends the walk (before, the
+    // explorer stood there until its step limit: 10 000 steps here).
+    for (const double half : {0.2, 0.3, 0.4}) {
+        CAPTURE(half);
+        test::TreeBuilder b;
+        b.op(field::NodeKind::union_, {b.point({-half, 0, 0}, 1.0), b.point({half, 0, 0}, 1.0)});
+        field::Model m = b.model();
+        m.camera.eye = {0.2, 0.3, 5.0};
+        m.camera.target = {0, 0, 0};
+        const field::Field f(m);
+        field::Evaluator ev(f, field::Restriction::full);
+        blackboard::Blackboard board(f.bounds(), {64, 20});
+        agents::TracedIndex traced(1.0);
+        agents::TraceSettings ts;
+        ts.step = 0.5 * board.voxel_size();
+        ts.precision = 1e-7;
+        ts.flat_curvature = 0.02 / board.voxel_size();
+        const agents::Explorer explorer(m.camera, ts);
+        agents::Smarticle sm(1, board, traced, ev);
+        sm.kind = blackboard::FeatureKind::user;
+        sm.criteria.bounds = f.support();
+        sm.criteria.max_steps = 10000;
+        const double rho = std::sqrt(kIsoRadius * kIsoRadius - half * half);
+        const double length = 4.0 * ts.step;
+        explorer.explore(sm, {0.0, 0.0, rho}, length);
+        const std::size_t steps = sm.history().size();
+        CAPTURE(steps, ev.evaluations());
+        // Each way about length / (half a step) at most (the steps along the
+        // surface may be a little shorter), and the start: measured 11, 20
+        // and 20.
+        CHECK(steps <= 24);
+    }
+}
