@@ -67,7 +67,13 @@ public:
             return prop;
         }
         if (glm::dot(prev_, prev_) > 0.0 ? glm::dot(d_, prev_) < 0.0 : sign_ < 0.0) d_ = -d_;
-        glm::dvec3 x = p_.position + step_ * d_;
+        // A second-order prediction: the step along the tangent, and off it
+        // along the normal by what the curvature there bends the surface,
+        // h = −s² dᵀHd / (2|∇f|) (from f(p + s d + h n) = iso to second
+        // order), so that the correction starts closer to the surface.
+        const double g = glm::length(p_.gradient);
+        const double bend = g > 0.0 ? -step_ * step_ * glm::dot(d_, hessian_ * d_) / (2.0 * g * g) : 0.0;
+        glm::dvec3 x = p_.position + step_ * d_ + bend * p_.gradient;
         x.y = s0_.position.y;
         prop.point = prop.line_point = correct_to_surface(ev, x, s_.surface_steps, 1e-12, &next_hessian_);
         // A step must go somewhere: in a groove the correction can fall back

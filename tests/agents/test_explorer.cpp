@@ -135,7 +135,9 @@ TEST_CASE("an explorer searches for a discontinuity only where the curvature doe
             CAPTURE(steps, ev.evaluations(), per_step, creases.size());
             if (!two) {
                 CHECK(creases.empty());
-                CHECK(per_step <= 6.0);  // measured 4.9; 10.6 with a search at every straddling step
+                // Measured 3.9; 4.9 with a first-order prediction, 10.6 with a
+                // search at every straddling step.
+                CHECK(per_step <= 5.0);
             } else {
                 REQUIRE(!creases.empty());
                 // On both spheres: |x| = r and |x − c| = r.
