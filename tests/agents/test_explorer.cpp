@@ -32,27 +32,56 @@ TorusCurvature torus_curvature(const glm::dvec3& p) {
     return {(kRing + 2.0 * kTube * c) / (2.0 * kTube * (kRing + kTube * c)), c / (kTube * (kRing + kTube * c))};
 }
 
+
+// A model seen from (0.2, 0.3, 5) and an explorer smarticle on it, with
+// steps of `step` (0: half a voxel of a 20-voxel board).
+field::Model seen_from_front(field::Model m) {
+    m.camera.eye = {0.2, 0.3, 5.0};
+    m.camera.target = {0, 0, 0};
+    return m;
+}
+agents::TraceSettings explorer_settings(const blackboard::Blackboard& board, double step) {
+    agents::TraceSettings ts;
+    ts.step = step > 0.0 ? step : 0.5 * board.voxel_size();
+    ts.precision = 1e-7;
+    ts.flat_curvature = 0.02 / board.voxel_size();
+    return ts;
+}
+struct ExplorerScene {
+    explicit ExplorerScene(const test::TreeBuilder& b, double step = 0.0)
+        : m(seen_from_front(b.model())), f(m), ev(f, field::Restriction::full), board(f.bounds(), {64, 20}),
+          ts(explorer_settings(board, step)), explorer(m.camera, ts), sm(1, board, traced, ev) {
+        sm.kind = blackboard::FeatureKind::user;
+        sm.criteria.bounds = f.support();
+        sm.criteria.max_steps = 10000;
+    }
+    /// The points of a kind the explorer identified (in the voxels' inboxes).
+    [[nodiscard]] std::vector<glm::dvec3> identified(blackboard::FeatureKind kind) const {
+        std::vector<glm::dvec3> out;
+        for (const blackboard::VoxelKey& k : board.keys())
+            board.read(k, [&](const blackboard::Voxel& v) {
+                for (const auto& [order, fp] : v.inbox.points)
+                    if (fp.kind == kind) out.push_back(fp.position);
+            });
+        return out;
+    }
+    field::Model m;
+    field::Field f;
+    field::Evaluator ev;
+    blackboard::Blackboard board;
+    agents::TracedIndex traced{1.0};
+    agents::TraceSettings ts;
+    agents::Explorer explorer;
+    agents::Smarticle sm;
+};
+
 }  // namespace
 
 TEST_CASE("an explorer's history holds curvature; it identifies the zeros of H across a torus") {
     test::TreeBuilder b;
     b.circle({0, 0, 0}, {0, 0, 1}, kRing, 1.0);
-    field::Model m = b.model();
-    m.camera.eye = {0.2, 0.3, 5.0};
-    m.camera.target = {0, 0, 0};
-    const field::Field f(m);
-    field::Evaluator ev(f, field::Restriction::full);
-    blackboard::Blackboard board(f.bounds(), {64, 20});
-    agents::TracedIndex traced(1.0);
-    agents::TraceSettings ts;
-    ts.step = 0.5 * board.voxel_size();
-    ts.precision = 1e-7;
-    ts.flat_curvature = 0.02 / board.voxel_size();
-    const agents::Explorer explorer(m.camera, ts);
-    agents::Smarticle sm(1, board, traced, ev);
-    sm.kind = blackboard::FeatureKind::user;
-    sm.criteria.bounds = f.support();
-    sm.criteria.max_steps = 10000;
+    ExplorerScene scene(b);
+    auto& [m, f, ev, board, traced, ts, explorer, sm] = scene;
 
     // The explorer follows the horizontal plane through its start, y = 0,
     // which holds the torus's axis: from the outer equator it walks around
@@ -72,13 +101,8 @@ TEST_CASE("an explorer's history holds curvature; it identifies the zeros of H a
     CHECK(worst_k < 1e-5);
 
     // H = 0 where cos v = −R / 2r (the inner side of the tube).
-    std::vector<glm::dvec3> zeros;
     // What it identified it wrote into the voxels' inboxes.
-    for (const blackboard::VoxelKey& k : board.keys())
-        board.read(k, [&](const blackboard::Voxel& v) {
-            for (const auto& [order, fp] : v.inbox.points)
-                if (fp.kind == blackboard::FeatureKind::curvature) zeros.push_back(fp.position);
-        });
+    const std::vector<glm::dvec3> zeros = scene.identified(blackboard::FeatureKind::curvature);
     CAPTURE(zeros.size());
     REQUIRE(!zeros.empty());
     for (const glm::dvec3& z : zeros) {
@@ -105,32 +129,13 @@ TEST_CASE("an explorer searches for a discontinuity only where the curvature doe
             test::TreeBuilder b;
             const auto a = b.point({0, 0, 0}, R);
             if (two) b.op(field::NodeKind::union_, {a, b.point({gap, 0, 0.05}, R)});
-            field::Model m = b.model();
-            m.camera.eye = {0.2, 0.3, 5.0};
-            m.camera.target = {0, 0, 0};
-            const field::Field f(m);
-            field::Evaluator ev(f, field::Restriction::full);
-            blackboard::Blackboard board(f.bounds(), {64, 20});
-            agents::TracedIndex traced(1.0);
-            agents::TraceSettings ts;
-            ts.step = 0.1;  // the explorer's half step turns 0.05 / 0.2 rad
-            ts.precision = 1e-7;
-            ts.flat_curvature = 0.02 / board.voxel_size();
-            const agents::Explorer explorer(m.camera, ts);
-            agents::Smarticle sm(1, board, traced, ev);
-            sm.kind = blackboard::FeatureKind::user;
-            sm.criteria.bounds = f.support();
-            sm.criteria.max_steps = 10000;
+            ExplorerScene scene(b, 0.1);  // the explorer's half step turns 0.05 / 0.2 rad
+            auto& [m, f, ev, board, traced, ts, explorer, sm] = scene;
             // From the far side of ball a, around it in the plane y = 0.
             explorer.explore(sm, {-r, 0.0, 0.0}, 2.0 * std::numbers::pi * r);
             const std::size_t steps = sm.history().size();
             REQUIRE(steps > 20);
-            std::vector<glm::dvec3> creases;
-            for (const blackboard::VoxelKey& k : board.keys())
-                board.read(k, [&](const blackboard::Voxel& v) {
-                    for (const auto& [order, fp] : v.inbox.points)
-                        if (fp.kind == blackboard::FeatureKind::crease) creases.push_back(fp.position);
-                });
+            const std::vector<glm::dvec3> creases = scene.identified(blackboard::FeatureKind::crease);
             const double per_step = static_cast<double>(ev.evaluations()) / static_cast<double>(steps);
             CAPTURE(steps, ev.evaluations(), per_step, creases.size());
             if (!two) {
@@ -160,22 +165,8 @@ TEST_CASE("an explorer that cannot get away from a groove's crease ends its walk
         CAPTURE(half);
         test::TreeBuilder b;
         b.op(field::NodeKind::union_, {b.point({-half, 0, 0}, 1.0), b.point({half, 0, 0}, 1.0)});
-        field::Model m = b.model();
-        m.camera.eye = {0.2, 0.3, 5.0};
-        m.camera.target = {0, 0, 0};
-        const field::Field f(m);
-        field::Evaluator ev(f, field::Restriction::full);
-        blackboard::Blackboard board(f.bounds(), {64, 20});
-        agents::TracedIndex traced(1.0);
-        agents::TraceSettings ts;
-        ts.step = 0.5 * board.voxel_size();
-        ts.precision = 1e-7;
-        ts.flat_curvature = 0.02 / board.voxel_size();
-        const agents::Explorer explorer(m.camera, ts);
-        agents::Smarticle sm(1, board, traced, ev);
-        sm.kind = blackboard::FeatureKind::user;
-        sm.criteria.bounds = f.support();
-        sm.criteria.max_steps = 10000;
+        ExplorerScene scene(b);
+        auto& [m, f, ev, board, traced, ts, explorer, sm] = scene;
         const double rho = std::sqrt(kIsoRadius * kIsoRadius - half * half);
         const double length = 4.0 * ts.step;
         explorer.explore(sm, {0.0, 0.0, rho}, length);
