@@ -412,6 +412,26 @@ TEST_CASE("the dual tracker ends a crease of three balls on both triple points, 
     CHECK(per_point <= 60.0);
 }
 
+// Two balls of support radius 1, centres (±half, 0, 0), in a union; at()
+// samples a point of its surface with the Hessian there.
+struct TwoBalls {
+    explicit TwoBalls(double half) : ca(-half, 0, 0), cb(half, 0, 0), m(model(half)), f(m) {}
+    static field::Model model(double half) {
+        test::TreeBuilder b;
+        b.op(field::NodeKind::union_, {b.point({-half, 0, 0}, 1.0), b.point({half, 0, 0}, 1.0)});
+        return b.model();
+    }
+    SurfacePoint at(const glm::dvec3& x, glm::dmat3& h) {
+        const field::Sample s = ev.sample(x, h);
+        REQUIRE(std::abs(s.value - f.iso()) < 1e-9);
+        return SurfacePoint{x, s.value, s.gradient};
+    }
+    glm::dvec3 ca, cb;
+    field::Model m;
+    field::Field f;
+    field::Evaluator ev{f, field::Restriction::full};
+};
+
 TEST_CASE("turns_smoothly tells a smooth bend from a crease between two surface points") {
     // Two balls' union, their centres 2·half apart: each ball's own surface
     // bends smoothly (the normals of two points an angle apart on a great
@@ -420,17 +440,8 @@ TEST_CASE("turns_smoothly tells a smooth bend from a crease between two surface 
     const double tolerance = 0.5 * 0.0524;  // what the silhouette tracer asks
     for (const double half : {0.447, 0.1, 0.02}) {
         CAPTURE(half);
-        test::TreeBuilder b;
-        b.op(field::NodeKind::union_, {b.point({-half, 0, 0}, 1.0), b.point({half, 0, 0}, 1.0)});
-        const field::Model m = b.model();
-        const field::Field f(m);
-        field::Evaluator ev(f, field::Restriction::full);
-        const glm::dvec3 ca(-half, 0, 0), cb(half, 0, 0);
-        auto at = [&](const glm::dvec3& x, glm::dmat3& h) {
-            const field::Sample s = ev.sample(x, h);
-            REQUIRE(std::abs(s.value - f.iso()) < 1e-9);
-            return SurfacePoint{x, s.value, s.gradient};
-        };
+        TwoBalls balls(half);
+        const glm::dvec3 &ca = balls.ca, &cb = balls.cb;
         // On ball A's far side (x < −half), arcs of 3°–25° in random planes.
         std::mt19937 rng(static_cast<unsigned>(half * 1000));
         std::normal_distribution<double> g(0.0, 1.0);
@@ -442,7 +453,7 @@ TEST_CASE("turns_smoothly tells a smooth bend from a crease between two surface 
             const double a = angle(rng) * std::numbers::pi / 180.0;
             const glm::dvec3 v = std::cos(a) * u + std::sin(a) * t;
             glm::dmat3 hp, hq;
-            const SurfacePoint p = at(ca + kIsoRadius * u, hp), q = at(ca + kIsoRadius * v, hq);
+            const SurfacePoint p = balls.at(ca + kIsoRadius * u, hp), q = balls.at(ca + kIsoRadius * v, hq);
             smooth += agents::turns_smoothly(p, hp, q, hq, tolerance);
         }
         CHECK(smooth == 50);
@@ -457,8 +468,8 @@ TEST_CASE("turns_smoothly tells a smooth bend from a crease between two surface 
             const glm::dvec3 ua = glm::normalize(c - ca), ub = glm::normalize(c - cb);
             const glm::dvec3 off(0, 0, 1);
             glm::dmat3 hp, hq;
-            const SurfacePoint p = at(ca + kIsoRadius * glm::normalize(ua - s * glm::dvec3(1, 0, 0) + 0.1 * s * off), hp);
-            const SurfacePoint q = at(cb + kIsoRadius * glm::normalize(ub + s * glm::dvec3(1, 0, 0)), hq);
+            const SurfacePoint p = balls.at(ca + kIsoRadius * glm::normalize(ua - s * glm::dvec3(1, 0, 0) + 0.1 * s * off), hp);
+            const SurfacePoint q = balls.at(cb + kIsoRadius * glm::normalize(ub + s * glm::dvec3(1, 0, 0)), hq);
             crease += !agents::turns_smoothly(p, hp, q, hq, tolerance);
         }
         CHECK(crease == 3);
@@ -476,17 +487,8 @@ TEST_CASE("bends_smoothly tells a smooth bend from a crease over a wide turn") {
     const double deg = std::numbers::pi / 180.0;
     for (const double half : {0.447, 0.1, 0.02}) {
         CAPTURE(half);
-        test::TreeBuilder b;
-        b.op(field::NodeKind::union_, {b.point({-half, 0, 0}, 1.0), b.point({half, 0, 0}, 1.0)});
-        const field::Model m = b.model();
-        const field::Field f(m);
-        field::Evaluator ev(f, field::Restriction::full);
-        const glm::dvec3 ca(-half, 0, 0), cb(half, 0, 0);
-        auto at = [&](const glm::dvec3& x, glm::dmat3& h) {
-            const field::Sample s = ev.sample(x, h);
-            REQUIRE(std::abs(s.value - f.iso()) < 1e-9);
-            return SurfacePoint{x, s.value, s.gradient};
-        };
+        TwoBalls balls(half);
+        const glm::dvec3 &ca = balls.ca, &cb = balls.cb;
         std::mt19937 rng(static_cast<unsigned>(half * 1000) + 7u);
         std::normal_distribution<double> g(0.0, 1.0);
         std::uniform_real_distribution<double> wide(30.0, 100.0), aside(10.0, 40.0);
@@ -503,7 +505,7 @@ TEST_CASE("bends_smoothly tells a smooth bend from a crease over a wide turn") {
             if (!outside) continue;
             ++arcs;
             glm::dmat3 hp, hq;
-            const SurfacePoint p = at(arc(0.0), hp), q = at(arc(1.0), hq);
+            const SurfacePoint p = balls.at(arc(0.0), hp), q = balls.at(arc(1.0), hq);
             smooth += agents::bends_smoothly(p, hp, q, hq, tolerance);
             trapezoid += agents::turns_smoothly(p, hp, q, hq, tolerance);
         }
@@ -529,7 +531,7 @@ TEST_CASE("bends_smoothly tells a smooth bend from a crease over a wide turn") {
                 return centre + kIsoRadius * (std::cos(a) * r + std::sin(a) * dir);
             };
             glm::dmat3 hp, hq;
-            const SurfacePoint p = at(away(ca, -1.0), hp), q = at(away(cb, 1.0), hq);
+            const SurfacePoint p = balls.at(away(ca, -1.0), hp), q = balls.at(away(cb, 1.0), hq);
             crease += !agents::bends_smoothly(p, hp, q, hq, tolerance);
         }
         CHECK(crease == 50);
