@@ -89,6 +89,7 @@ struct PolygonRoleContext {
     double flat_curvature = 0.0;    ///< |H| (and √|K|) below this is flat: no sign to change (1/length)
     int surface_steps = 8;
     int crease_steps = 24;
+    bool shallow_creases = true;  ///< see PolygonProcessingOptions::shallow_creases
     /// The discontinuities found on mesh edges so far in this scan, shared
     /// by every role and voxel (null: each search is made where asked).
     EdgeDiscontinuities* discontinuities = nullptr;
@@ -100,6 +101,13 @@ struct PolygonRoleContext {
     /// curvature roles ask about every crease edge their sign changes on.
     std::optional<glm::dvec3> discontinuity(field::Evaluator& ev, const blackboard::SamplePoint& p,
                                             const blackboard::SamplePoint& q) const;
+    /// Whether the edge from p to q may cross a discontinuity: its end
+    /// points' gradients differ by more than crease_angle, or by less but
+    /// not as the curvature at its ends predicts (a shallow crease, whose
+    /// dihedral angle with the surface's own turn stays under crease_angle;
+    /// known only from the shared searches' record of the vertices'
+    /// Hessians).
+    bool wide(const blackboard::SamplePoint& p, const blackboard::SamplePoint& q) const;
 };
 
 /// A polygon-processing role (§3.6.4, §5.3): the smarticle of the first team

@@ -42,19 +42,35 @@ public:
         return at->second;
     }
 
-    /// Records that the edge from p to q has no discontinuity, without a
-    /// search, where the normal at q is what the curvature at both ends
-    /// predicts (bends_smoothly, within half the confirmation angle): a
-    /// smooth bend. A discontinuity turns the normal by its dihedral angle
-    /// more, and one of less than the confirmation angle is not confirmed.
-    void rule_out_smooth(const SamplePoint& p, const glm::dmat3& hp, const SamplePoint& q, const glm::dmat3& hq,
-                         const PolygonRoleContext& c) {
-        if (gradient_angle(p.gradient, q.gradient) <= c.crease_angle) return;  // never searched
-        if (!bends_smoothly({p.position, p.value, p.gradient}, hp, {q.position, q.value, q.gradient}, hq,
-                            0.5 * c.confirm_angle))
-            return;
-        Map::accessor at;
-        if (map_.insert(at, Key{p.position, q.position})) at->second = std::nullopt;
+    /// Sorts the edge from p to q by how its normal bends against what the
+    /// curvature at both ends predicts (bend_mismatch): a discontinuity
+    /// turns the normal by its dihedral angle more.
+    /// - A wide edge (its normals more than the crease angle apart) that
+    ///   bends as predicted, within half the confirmation angle, is
+    ///   recorded as having no discontinuity, without a search (a smooth
+    ///   bend; a discontinuity of less than the confirmation angle is not
+    ///   confirmed anyway).
+    /// - A narrow one that bends more than twice the confirmation angle
+    ///   off the prediction is marked to be searched as if it were wide: a
+    ///   shallow crease (two balls that overlap far, whose normals meet at
+    ///   20°) seldom turns an edge's normals by the crease angle.
+    void classify(const SamplePoint& p, const glm::dmat3& hp, const SamplePoint& q, const glm::dmat3& hq,
+                  const PolygonRoleContext& c) {
+        const double mismatch =
+            bend_mismatch({p.position, p.value, p.gradient}, hp, {q.position, q.value, q.gradient}, hq);
+        const Key key{p.position, q.position};
+        if (gradient_angle(p.gradient, q.gradient) > c.crease_angle) {
+            Map::accessor at;
+            if (mismatch < 0.5 * c.confirm_angle && map_.insert(at, key)) at->second = std::nullopt;
+        } else if (c.shallow_creases && mismatch > 2.0 * c.confirm_angle) {
+            Shallow::accessor at;
+            shallow_.insert(at, key);
+        }
+    }
+    /// Whether classify() marked the edge from p to q as a narrow one to search.
+    bool shallow(const SamplePoint& p, const SamplePoint& q) const {
+        Shallow::const_accessor at;
+        return shallow_.find(at, Key{p.position, q.position});
     }
 
     static std::optional<glm::dvec3> search(field::Evaluator& ev, const SamplePoint& p, const SamplePoint& q,
@@ -85,13 +101,19 @@ private:
         static bool equal(const Key& a, const Key& b) { return a.p == b.p && a.q == b.q; }
     };
     using Map = tbb::concurrent_hash_map<Key, std::optional<glm::dvec3>, KeyHash>;
+    using Shallow = tbb::concurrent_hash_map<Key, bool, KeyHash>;
     Map map_;
+    Shallow shallow_;
 };
 
 std::optional<glm::dvec3> PolygonRoleContext::discontinuity(field::Evaluator& ev, const SamplePoint& p,
                                                             const SamplePoint& q) const {
     if (discontinuities) return discontinuities->find(ev, p, q, *this);
     return EdgeDiscontinuities::search(ev, p, q, *this);
+}
+
+bool PolygonRoleContext::wide(const SamplePoint& p, const SamplePoint& q) const {
+    return gradient_angle(p.gradient, q.gradient) > crease_angle || (discontinuities && discontinuities->shallow(p, q));
 }
 
 namespace {
@@ -298,10 +320,12 @@ RoughFeatures process_polygons(const field::Field& field, Blackboard& board, con
     context.flat_curvature = options.flat_curvature_scale / field.bounds().diagonal();
     context.surface_steps = options.surface_steps;
     context.crease_steps = options.crease_steps;
+    context.shallow_creases = options.shallow_creases;
     EdgeDiscontinuities discontinuities;
     context.discontinuities = &discontinuities;
-    // The smooth bends first, from the Hessians the polygoniser took at the
-    // vertices: their edges are not searched by any role.
+    // The smooth bends and the shallow creases first, from the Hessians the
+    // polygoniser took at the vertices: the smooth bends' edges are not
+    // searched by any role, the shallow creases' are as if they were wide.
     tbb::parallel_for(std::size_t{0}, keys.size(), [&](std::size_t i) {
         board.read(keys[i], [&](const Voxel& v) {
             if (v.vertex_hessians.size() != v.vertices.size()) return;
@@ -309,8 +333,8 @@ RoughFeatures process_polygons(const field::Field& field, Blackboard& board, con
                 for (int e = 0; e < 3; ++e) {
                     std::uint32_t a = t.v[e], b = t.v[(e + 1) % 3];
                     if (v.vertex_edges[b] < v.vertex_edges[a]) std::swap(a, b);  // as the scans order it
-                    discontinuities.rule_out_smooth(v.vertices[a], v.vertex_hessians[a], v.vertices[b],
-                                                    v.vertex_hessians[b], context);
+                    discontinuities.classify(v.vertices[a], v.vertex_hessians[a], v.vertices[b],
+                                             v.vertex_hessians[b], context);
                 }
         });
     });

@@ -29,6 +29,10 @@ struct PolygonProcessingOptions {
     double confirm_angle_deg = 3.0;  ///< ... confirmed when the bisection's final bracket keeps this angle
     int crease_steps = 24;           ///< bisection steps for a crease crossing
     int surface_steps = 8;           ///< cap on Newton steps back to the surface (SPEC §2.4)
+    /// Also search the narrow edges (normals less than the crease angle
+    /// apart) whose normal does not bend as the vertices' curvature
+    /// predicts: shallow creases.
+    bool shallow_creases = true;
     /// A vertex is flat (its sign of H means nothing) when |H| is below this
     /// over the model's bounding-box diagonal and |K| below its square; an
     /// edge with a flat end has no sign change. Scaled to the model, so the

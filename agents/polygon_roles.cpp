@@ -24,9 +24,7 @@ protected:
     std::optional<glm::dvec3> discontinuity(field::Evaluator& ev, const SamplePoint& p, const SamplePoint& q) const {
         return c_.discontinuity(ev, p, q);
     }
-    bool wide(const SamplePoint& p, const SamplePoint& q) const {
-        return gradient_angle(p.gradient, q.gradient) > c_.crease_angle;
-    }
+    bool wide(const SamplePoint& p, const SamplePoint& q) const { return c_.wide(p, q); }
     // The zero of a scalar with values s0 at p and s1 at q, unless the edge
     // crosses a crease (then the crossing is the crease's).
     std::optional<glm::dvec3> zero(field::Evaluator& ev, const SamplePoint& p, const SamplePoint& q, double s0,

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 namespace smarticles::agents {
 
@@ -154,11 +155,10 @@ bool turns_smoothly(const SurfacePoint& p, const glm::dmat3& hp, const SurfacePo
     return gradient_cosine(predicted, nq) > std::cos(tolerance);
 }
 
-bool bends_smoothly(const SurfacePoint& p, const glm::dmat3& hp, const SurfacePoint& q, const glm::dmat3& hq,
-                    double tolerance) {
+double bend_mismatch(const SurfacePoint& p, const glm::dmat3& hp, const SurfacePoint& q, const glm::dmat3& hq) {
     const glm::dvec3 chord = q.position - p.position;
     const double gp = glm::length(p.gradient), gq = glm::length(q.gradient);
-    if (!(gp > 0.0 && gq > 0.0)) return false;
+    if (!(gp > 0.0 && gq > 0.0)) return std::numbers::pi;
     const glm::dvec3 np = p.gradient / gp, nq = q.gradient / gq;
     const glm::dvec3 axis = glm::cross(np, nq);
     const double angle = std::atan2(glm::length(axis), glm::dot(np, nq));
@@ -172,7 +172,7 @@ bool bends_smoothly(const SurfacePoint& p, const glm::dmat3& hp, const SurfacePo
     const double arc = glm::length(chord) * (half > 1e-6 ? half / std::sin(half) : 1.0);
     const glm::dvec3 predicted = 0.5 * arc * (rate(np, hp, gp) + rate(nq, hq, gq));
     const glm::dvec3 rotation = angle > 0.0 ? (angle / glm::length(axis)) * axis : glm::dvec3(0.0);
-    return glm::length(rotation - predicted) < tolerance;
+    return glm::length(rotation - predicted);
 }
 
 std::optional<Discontinuity> find_discontinuity(field::Evaluator& ev, const SurfacePoint& a0, const SurfacePoint& b0,

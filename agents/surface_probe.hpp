@@ -119,9 +119,14 @@ bool turns_smoothly(const SurfacePoint& p, const glm::dmat3& hp, const SurfacePo
 /// along the chord's unit tangent t there, times the arc length (the chord
 /// over sinc of half the angle, as on a circle): exact on a sphere or a
 /// cylinder whatever the chord. A discontinuity between them rotates the
-/// normal by its dihedral angle more.
-bool bends_smoothly(const SurfacePoint& p, const glm::dmat3& hp, const SurfacePoint& q, const glm::dmat3& hq,
-                    double tolerance);
+/// normal by its dihedral angle more. bend_mismatch is the length of the
+/// difference between the two rotation vectors (radians; π where a
+/// gradient vanishes).
+double bend_mismatch(const SurfacePoint& p, const glm::dmat3& hp, const SurfacePoint& q, const glm::dmat3& hq);
+inline bool bends_smoothly(const SurfacePoint& p, const glm::dmat3& hp, const SurfacePoint& q, const glm::dmat3& hq,
+                           double tolerance) {
+    return bend_mismatch(p, hp, q, hq) < tolerance;
+}
 
 /// The straddle function t(p, q) of §5.6.2: the gradients differ by more
 /// than the threshold angle.

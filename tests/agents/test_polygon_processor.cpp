@@ -8,6 +8,8 @@
 #include "tests/util/tree_builder.hpp"
 
 #include <catch2/catch.hpp>
+#include <numbers>
+#include <set>
 #include <tbb/global_control.h>
 #include <tbb/task_arena.h>
 
@@ -201,6 +203,7 @@ TEST_CASE("process_polygons searches no edge that bends smoothly") {
             field::EvaluationCounter counter;
             agents::PolygonProcessingOptions o;
             o.counter = &counter;
+            o.shallow_creases = false;  // narrow edges searched: the rule below
             const agents::RoughFeatures rough = agents::process_polygons(f, board, model.camera, o);
             return std::pair{counter.total(), points_of(rough, FeatureKind::crease)};
         };
@@ -216,5 +219,45 @@ TEST_CASE("process_polygons searches no edge that bends smoothly") {
         // voxel of one found on the same crease.
         CHECK(static_cast<double>(points.size()) >= 0.97 * static_cast<double>(all_points.size()));
         CHECK(static_cast<double>(evals) <= 0.8 * static_cast<double>(all_evals));  // measured 0.74 and 0.76
+    }
+}
+
+TEST_CASE("process_polygons finds a shallow crease whose edges turn by less than the crease angle") {
+    // Two balls that overlap far meet on a circle where their normals are
+    // only 2·asin(d / 2r) apart (18° to 26° here): few mesh edges across it
+    // turn by the crease angle (30°), but every one bends off what the
+    // curvature at its ends predicts by the dihedral angle. The crossings
+    // found lie on the circle, all the way round.
+    for (const double d : {0.14, 0.17, 0.2}) {
+        CAPTURE(d);
+        test::TreeBuilder b;
+        const glm::dvec3 ca(-0.5 * d, 0.03, -0.02), cb(0.5 * d, 0.03, -0.02);
+        b.op(field::NodeKind::union_, {b.point(ca, 1.0), b.point(cb, 1.0)});
+        field::Model model = b.model();
+        model.camera.eye = {0.3, 0.2, 4.0};
+        const field::Field f(model);
+        const double r = kIsoRadius, rho = std::sqrt(r * r - 0.25 * d * d);
+        const glm::dvec3 centre = 0.5 * (ca + cb);
+        auto sectors = [&](bool shallow) {
+            Blackboard board(f.bounds(), BlackboardOptions{64, 20});
+            polygonise(f, board);
+            agents::PolygonProcessingOptions o;
+            o.shallow_creases = shallow;
+            const auto points = points_of(agents::process_polygons(f, board, model.camera, o), FeatureKind::crease);
+            // Each crossing on the circle; the twelve sectors it falls in.
+            std::set<int> hit;
+            for (const glm::dvec3& p : points) {
+                const glm::dvec3 q = p - centre;
+                CHECK(std::abs(q.x) < 1e-3);
+                CHECK(std::abs(std::hypot(q.y, q.z) - rho) < 1e-3);
+                const double a = std::atan2(q.z, q.y) + std::numbers::pi;
+                hit.insert(std::min(11, static_cast<int>(a / (std::numbers::pi / 6.0))));
+            }
+            return hit.size();
+        };
+        const std::size_t with = sectors(true), without = sectors(false);
+        CAPTURE(with, without);
+        CHECK(with == 12);
+        CHECK(without <= 3);  // measured 0 for each distance
     }
 }

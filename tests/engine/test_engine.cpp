@@ -23,6 +23,19 @@ namespace {
 
 const double kIsoRadius = std::sqrt(1.0 - std::cbrt(0.5));
 
+// Sanitizer builds: one seed of each random cluster, at the looser targets.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+constexpr bool kSanitized = true;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+constexpr bool kSanitized = true;
+#else
+constexpr bool kSanitized = false;
+#endif
+#else
+constexpr bool kSanitized = false;
+#endif
+
 struct SphereModel {
     field::Model model;
     std::vector<test::Sphere> union_spheres;  ///< the spheres whose union is the surface
@@ -142,7 +155,9 @@ struct Targets {
     double silhouette = 0.97;  ///< ... of silhouettes on their visible parts
 };
 
-void check_model(const SphereModel& s, Targets targets = {}) {
+/// Checks a run on the model against its closed-form creases and
+/// silhouettes; returns their coverages (crease, silhouette).
+std::pair<double, double> check_model(const SphereModel& s, Targets targets = {}) {
     const field::Field f(s.model);
     const engine::RunResult r = engine::run(s.model, f);
     field::Evaluator ev(f, field::Restriction::full);
@@ -175,6 +190,7 @@ void check_model(const SphereModel& s, Targets targets = {}) {
     CHECK(worst_f <= 1e-4);
     CHECK(worst_nv <= 1e-3);
     CHECK(static_cast<double>(agree) >= 0.99 * static_cast<double>(points));
+    return {crease.coverage, sil.coverage};
 }
 
 }  // namespace
@@ -200,10 +216,30 @@ TEST_CASE("engine::run traces a sphere with a spherical bite") {
 
 TEST_CASE("engine::run traces random clusters of spheres") {
     // Nearly tangent spheres make deep grooves (normals up to 170° apart)
-    // with crease circles smaller than a voxel, and third spheres come close
-    // to creases: the hard cases for the dual tracker.
-    SECTION("12 spheres") { check_model(random_cluster(12, 112)); }
-    SECTION("40 spheres") { check_model(random_cluster(40, 140)); }
+    // with crease circles smaller than a voxel, spheres that overlap far
+    // make shallow creases (normals 20° apart), and third spheres come
+    // close to creases: the hard cases for the dual tracker. Three seeds of
+    // each size; the sanitizer builds (another compiler, another rounding,
+    // other paths through these cases) check one of each.
+    struct Case {
+        int n;
+        std::vector<unsigned> seeds;
+    };
+    const std::vector<Case> cases = kSanitized ? std::vector<Case>{{12, {112}}, {40, {140}}}
+                                               : std::vector<Case>{{12, {112, 12, 5}}, {40, {140, 40, 9}}, {150, {150, 7, 3}}};
+    for (const Case& c : cases) {
+        double crease = 0.0, silhouette = 0.0;
+        for (const unsigned seed : c.seeds) {
+            CAPTURE(c.n, seed);
+            const auto [cr, sil] = check_model(random_cluster(c.n, seed), kSanitized ? Targets{} : Targets{0.96, 0.96});
+            crease += cr / c.seeds.size();
+            silhouette += sil / c.seeds.size();
+        }
+        CAPTURE(c.n, crease, silhouette);
+        if (kSanitized) continue;
+        CHECK(crease >= 0.98);
+        CHECK(silhouette >= 0.98);
+    }
 }
 
 TEST_CASE("engine::run gives the same features.json for 1, 2 and 8 threads") {
@@ -267,3 +303,4 @@ TEST_CASE("engine::run ends the three creases of three spheres on their two trip
         CHECK(worst_end < 1e-6);
     }
 }
+
