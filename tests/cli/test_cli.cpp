@@ -8,6 +8,7 @@
 #include "tests/cli/cli_process.hpp"
 #include "tests/cli/pdf_check.hpp"
 #include "tests/render/xml_check.hpp"
+#include "tests/util/sanitized.hpp"
 
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
@@ -31,17 +32,7 @@ using smarticles::test::run_cli;
 namespace {
 
 // Sanitizer builds run the CLI several times slower: smaller runs there.
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-constexpr bool kSanitized = true;
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
-constexpr bool kSanitized = true;
-#else
-constexpr bool kSanitized = false;
-#endif
-#else
-constexpr bool kSanitized = false;
-#endif
+using smarticles::test::kSanitized;
 
 // ThreadSanitizer's runtime defers a signal that arrives while a thread
 // blocks in a call it does not treat as blocking (open() of a named pipe

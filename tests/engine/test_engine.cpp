@@ -5,6 +5,7 @@
 
 #include "engine/features_json.hpp"
 #include "engine/manager.hpp"
+#include "tests/util/sanitized.hpp"
 #include "tests/util/sphere_geometry.hpp"
 #include "tests/util/tree_builder.hpp"
 
@@ -24,17 +25,7 @@ namespace {
 const double kIsoRadius = std::sqrt(1.0 - std::cbrt(0.5));
 
 // Sanitizer builds: one seed of each random cluster, at the looser targets.
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
-constexpr bool kSanitized = true;
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
-constexpr bool kSanitized = true;
-#else
-constexpr bool kSanitized = false;
-#endif
-#else
-constexpr bool kSanitized = false;
-#endif
+using smarticles::test::kSanitized;
 
 struct SphereModel {
     field::Model model;
