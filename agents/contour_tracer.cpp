@@ -28,7 +28,7 @@ ContourTracer::Contour ContourTracer::contour(field::Evaluator& ev, const glm::d
     Contour out;
     glm::dmat3& hessian = out.hessian;
     const field::Sample s = ev.sample(x, hessian);
-    out.point = {x, s.value, s.gradient};
+    out.point = SurfacePoint::at(x, s);
     // h = ∇f·w, w = x − eye (or the viewing direction): zero where n·V is.
     const glm::dvec3 w = camera_.orthographic ? camera_.view_vector(x) : x - camera_.eye;
     out.h = glm::dot(s.gradient, w);

@@ -122,16 +122,11 @@ std::optional<Discontinuity> DualTracker::locate(field::Evaluator& ev, const Sur
         SurfacePoint na = step_off(ev, x, ga, gb, h, 0, junction);
         SurfacePoint nb = step_off(ev, x, gb, ga, h, 0, junction);
         // Off the surface the other part may be the larger beside the
-        // crease: a sample is its part's by its gradient, whichever side it
-        // was taken on. A part with no fresh sample keeps its last plane;
+        // crease: a sample is its part's by its Sample::part (or its
+        // gradient, part_of), whichever side it was taken on. A part with no fresh sample keeps its last plane;
         // one that is neither part's (near a corner a third part takes over
         // a little further on) ends the search.
-        auto part_of = [&](const SurfacePoint& n) {
-            const double to_left = gradient_angle(n.gradient, left.gradient);
-            const double to_right = gradient_angle(n.gradient, right.gradient);
-            if (std::min(to_left, to_right) > kMaxSideTurn) return -1;
-            return to_left <= to_right ? 0 : 1;
-        };
+        auto part_of = [&](const SurfacePoint& n) { return agents::part_of(n, left, right, kMaxSideTurn); };
         int pa = part_of(na), pb = part_of(nb);
         // Both on one part: the other part's sample again, further out on
         // its side (past where the first part still dominates).
@@ -162,7 +157,7 @@ std::optional<Discontinuity> DualTracker::locate(field::Evaluator& ev, const Sur
         at = ev.sample(x);
     }
     if (std::abs(at.value - iso) > 1e-8) return std::nullopt;
-    return Discontinuity{{x, at.value, at.gradient}, a, b};
+    return Discontinuity{SurfacePoint::at(x, at), a, b};
 }
 
 std::optional<Discontinuity> DualTracker::locate_or_bisect(field::Evaluator& ev, const SurfacePoint& left,
@@ -237,12 +232,11 @@ public:
         const double step = scale_ * s_.step * std::ldexp(1.0, -tries_);
         bool converged = false;
         DualTracker::Sides next = sides_;
-        // A side that landed on a third part (its gradient far from both
-        // sides'): the crease ends ahead, where the three parts meet.
+        // A side that landed on a third part (part_of): the crease ends
+        // ahead, where the three parts meet.
         std::optional<SurfacePoint> third;
         auto on_third = [&](const SurfacePoint& moved) {
-            return gradient_angle(moved.gradient, sides_.left.gradient) > kMaxSideTurn &&
-                   gradient_angle(moved.gradient, sides_.right.gradient) > kMaxSideTurn;
+            return part_of(moved, sides_.left, sides_.right, kMaxSideTurn) < 0;
         };
         if (glm::dot(d_, d_) > 0.0) {
             next.left = props[0].point;
@@ -257,8 +251,8 @@ public:
             // the intersection of two of its tangent planes, or bisect
             // nothing).
             std::optional<Discontinuity> f;
-            const bool own_parts = resembles(next.left.gradient, sides_.left.gradient, sides_.right.gradient) &&
-                                   resembles(next.right.gradient, sides_.right.gradient, sides_.left.gradient);
+            const bool own_parts = part_of(next.left, sides_.left, sides_.right, std::numbers::pi) == 0 &&
+                                   part_of(next.right, sides_.left, sides_.right, std::numbers::pi) == 1;
             if (!third && own_parts && straddles(next.left.gradient, next.right.gradient, s_.confirm_angle))
                 f = t_.locate_or_bisect(ev, next.left, next.right, sides_.junction);
             if (!f && !third) {
@@ -287,8 +281,8 @@ public:
                 // follow the crease it shares with that part.
                 if (on_third(f->left)) third = f->left;
                 else if (on_third(f->right)) third = f->right;
-                const bool same_parts = gradient_angle(f->left.gradient, sides_.left.gradient) <= kMaxSideTurn &&
-                                        gradient_angle(f->right.gradient, sides_.right.gradient) <= kMaxSideTurn;
+                const bool same_parts = on_part(f->left, sides_.left, sides_.right, kMaxSideTurn) &&
+                                        on_part(f->right, sides_.right, sides_.left, kMaxSideTurn);
                 // ... and the feature point went forward (at a corner, the
                 // crease found between the sides may be the one behind).
                 const glm::dvec3 advance = next.feature.position - sides_.feature.position;
@@ -409,7 +403,7 @@ void DualTracker::cross_back(field::Evaluator& ev, const SurfacePoint& from_left
                              SurfacePoint& left, SurfacePoint& right) const {
     const glm::dvec3 across = from_left.position - from_right.position;
     auto crossed = [](const SurfacePoint& moved, const SurfacePoint& own, const SurfacePoint& other) {
-        return gradient_angle(moved.gradient, other.gradient) < gradient_angle(moved.gradient, own.gradient);
+        return part_of(moved, own, other, std::numbers::pi) == 1;
     };
     for (int k = 0; k < 2 && crossed(left, from_left, from_right); ++k)
         left = correct_to_surface(ev, left.position + across, s_.surface_steps);
@@ -427,7 +421,7 @@ void DualTracker::notice_branches(Smarticle& sm, const SurfacePoint& junction, c
         const bool into_other = glm::dot(dir, parts[1 - k].gradient) > 0.0;
         if (into_other == (kind == Junction::groove)) dir = -dir;
         if (glm::dot(dir, dir) > 0.0)
-            sm.notice({junction.position + 0.5 * s_.step * dir, FeatureKind::crease});
+            sm.notice({junction.position + s_.step * dir, FeatureKind::crease});
     }
 }
 

@@ -20,10 +20,13 @@
 //
 // In a deep groove the moved straddle points fall onto one part: then they
 // are placed again, each in its own part's tangent plane perpendicular to D,
-// κ from the predicted feature point. A step whose sides' gradients turn by
-// more than 30° is refused (a third part close by took a side), so that the
-// team does not follow another crease. Where a side landed on a third part
-// (its gradient more than 30° from both sides'), the crease ends where the
+// κ from the predicted feature point. Which part a sample is on is its
+// field::Sample::part where the two sides' parts differ in it (the creases
+// of unions, intersections and differences), and its gradient elsewhere (a
+// crease within one part, as a sharp Ricci blend makes: within 30° of a
+// side's). A step whose sides leave their parts (a third part close by
+// took a side) is refused, so that the team does not follow another
+// crease. Where a side landed on a third part, the crease ends where the
 // three parts meet: that junction is found by Newton's method for the three
 // surfaces (triple_junction) and is the line's last point, so that the
 // creases meeting there all end on one point; the two creases the third
@@ -97,8 +100,10 @@ public:
     /// The same where the crease ended at the junction of its two parts
     /// (parts[0], parts[1]) with a third (parts[2]): the creases the third
     /// shares with each of them leave the junction along the cross products
-    /// of their gradients, and a point on each, half a step out, is noticed
-    /// without a probe.
+    /// of their gradients, and a point on each, a step out, is noticed
+    /// without a probe (a step, not less: the two creases that end at the
+    /// junction cover points around it, so that a point nearer would be
+    /// taken as traced).
     void notice_branches(Smarticle& sm, const SurfacePoint& junction, const SurfacePoint (&parts)[3],
                          Junction kind) const;
     const TraceSettings& settings() const { return s_; }

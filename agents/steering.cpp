@@ -81,7 +81,7 @@ SurfacePoint onto_surface_and_plane(field::Evaluator& ev, glm::dvec3 x, const gl
         x += ((r1 - gn * r2) / det) * s.gradient + ((gg * r2 - gn * r1) / det) * n;
         s = ev.sample(x);
     }
-    return {x, s.value, s.gradient};
+    return SurfacePoint::at(x, s);
 }
 
 }  // namespace

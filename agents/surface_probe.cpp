@@ -30,7 +30,7 @@ std::optional<SurfacePoint> crease_newton(field::Evaluator& ev, glm::dvec3 p, Su
         if (!step) break;
         p += *step;
         const field::Sample s = ev.sample(p);
-        last = SurfacePoint{p, s.value, s.gradient};
+        last = SurfacePoint::at(p, s);
         if (glm::length(*step) <= length) break;
         (resembles(s.gradient, a.gradient, b.gradient) ? a : b) = *last;
     }
@@ -49,7 +49,7 @@ SurfacePoint correct_to_surface(field::Evaluator& ev, glm::dvec3 p, int steps, d
     for (int i = 0; i < steps && std::abs(s.value - iso) >= tolerance; ++i) {
         const double g2 = glm::dot(s.gradient, s.gradient);
         if (!(g2 > 0.0)) break;
-        const SurfacePoint before{p, s.value, s.gradient};
+        const SurfacePoint before = SurfacePoint::at(p, s);
         p -= ((s.value - iso) / g2) * s.gradient;
         s = sample(p);
         // In a concave crease (the groove where two blended parts meet)
@@ -58,7 +58,7 @@ SurfacePoint correct_to_surface(field::Evaluator& ev, glm::dvec3 p, int steps, d
         // stays. The point on the surface there is on the crease.
         if (gradient_cosine(before.gradient, s.gradient) < kZigzagCosine &&
             std::abs(s.value - iso) > 0.5 * std::abs(before.value - iso)) {
-            const auto c = crease_newton(ev, p, before, {p, s.value, s.gradient}, steps - i, crease_length(ev));
+            const auto c = crease_newton(ev, p, before, SurfacePoint::at(p, s), steps - i, crease_length(ev));
             if (c && std::abs(c->value - iso) < std::abs(s.value - iso)) {
                 if (hessian) *hessian = glm::dmat3(0.0);
                 return *c;
@@ -66,7 +66,7 @@ SurfacePoint correct_to_surface(field::Evaluator& ev, glm::dvec3 p, int steps, d
             break;
         }
     }
-    return {p, s.value, s.gradient};
+    return SurfacePoint::at(p, s);
 }
 
 void tangent_basis(const glm::dvec3& g, glm::dvec3& t1, glm::dvec3& t2) {
@@ -138,7 +138,7 @@ std::optional<TripleJunction> triple_junction(field::Evaluator& ev, const Surfac
     if (moved > 0.1 * precision) return std::nullopt;
     const field::Sample at = ev.sample(x);
     if (std::abs(at.value - iso) > 1e-8) return std::nullopt;
-    return TripleJunction{{x, at.value, at.gradient}, {s[0], s[1], s[2]}};
+    return TripleJunction{SurfacePoint::at(x, at), {s[0], s[1], s[2]}};
 }
 
 bool turns_smoothly(const SurfacePoint& p, const glm::dmat3& hp, const SurfacePoint& q, const glm::dmat3& hq,

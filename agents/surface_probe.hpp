@@ -7,6 +7,7 @@
 #include <glm/glm.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <optional>
 
@@ -17,6 +18,9 @@ struct SurfacePoint {
     glm::dvec3 position{0.0};
     double value = 0.0;
     glm::dvec3 gradient{0.0};
+    std::uint64_t part = 0;  ///< field::Sample::part
+
+    static SurfacePoint at(const glm::dvec3& p, const field::Sample& s) { return {p, s.value, s.gradient, s.part}; }
 };
 
 /// Surface correction (SPEC §2.4's reading of eq 2.23): Newton steps
@@ -100,6 +104,26 @@ inline double gradient_cosine(const glm::dvec3& a, const glm::dvec3& b) {
 /// Whether m's gradient is nearer a's than b's (in angle).
 inline bool resembles(const glm::dvec3& m, const glm::dvec3& a, const glm::dvec3& b) {
     return gradient_cosine(m, a) > gradient_cosine(m, b);
+}
+
+/// Whether m is on own's part of the crease between the parts of own and
+/// other: where those two are told apart by Sample::part (a crease of a
+/// union, intersection or difference), by the part alone, whatever the
+/// angles; else (a crease within one part, as a sharp Ricci blend makes)
+/// by its gradient, within `max_turn` of own's.
+inline bool on_part(const SurfacePoint& m, const SurfacePoint& own, const SurfacePoint& other, double max_turn) {
+    if (own.part != other.part) return m.part == own.part;
+    return gradient_cosine(m.gradient, own.gradient) >= std::cos(max_turn);
+}
+
+/// Which of the parts of a and b m is on: 0 for a's, 1 for b's, -1 for
+/// neither (a third part). By Sample::part where a and b differ in it;
+/// else by the gradient, the nearer of the two within `max_turn`.
+inline int part_of(const SurfacePoint& m, const SurfacePoint& a, const SurfacePoint& b, double max_turn) {
+    if (a.part != b.part) return m.part == a.part ? 0 : m.part == b.part ? 1 : -1;
+    const double ca = gradient_cosine(m.gradient, a.gradient), cb = gradient_cosine(m.gradient, b.gradient);
+    if (std::max(ca, cb) < std::cos(max_turn)) return -1;
+    return ca >= cb ? 0 : 1;
 }
 
 /// Whether the unit normal at q is, within `tolerance` radians, what the

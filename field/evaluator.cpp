@@ -39,6 +39,17 @@ glm::dmat3 hessian_to_world(const glm::dmat3& h, const glm::dvec3& g, const glm:
     return out;
 }
 
+// A selected operand's contribution to Sample::part (splitmix64's finaliser
+// of its node id, so that XORs of different sets do not collide in practice).
+std::uint64_t choice(std::uint32_t node) {
+    std::uint64_t z = (static_cast<std::uint64_t>(node) + 1) * 0x9E3779B97F4A7C15ull;
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+}
+// The part inside a difference where its subtrahends' omitted operands win.
+constexpr std::uint64_t kSubtrahendsAbsent = 0x5A17C0DEull;
+
 }  // namespace
 
 template <bool kHessian>
@@ -81,7 +92,7 @@ Sample Evaluator::walk(const Tape& tape, const glm::dvec3& p, std::vector<Contri
                 v = detail::primitive_value(prims[ins.arg], ps[ptop].q, g);
             }
             // ∇_p f = Jᵀ ∇_q f (g * J is the row vector gᵀ J).
-            vs[top++] = {v, ptop == 0 ? g : g * ps[ptop].jac};
+            vs[top++] = {v, ptop == 0 ? g : g * ps[ptop].jac, 0, ins.node};
             if (contributions && v != 0.0) contributions->push_back({ins.arg, v});
             break;
         }
@@ -128,17 +139,20 @@ Sample Evaluator::walk(const Tape& tape, const glm::dvec3& p, std::vector<Contri
                 const glm::dmat3 h(hd + hxx, hxy, hxz, hxy, hd + hyy, hyz, hxz, hyz, hd + hzz);
                 hs[top] = ptop == 0 ? h : hessian_to_world(h, g, ps[ptop].jac, ss[ptop].q2, ss[ptop].curved);
             }
-            vs[top++] = {v, ptop == 0 ? g : g * ps[ptop].jac};
+            vs[top++] = {v, ptop == 0 ? g : g * ps[ptop].jac, 0, ins.node};
             break;
         }
         case Opcode::blend: {
             const std::size_t base = top - ins.count;
             ValueEntry* a = vs + base;
+            if (a[0].v == 0.0) a[0].part = 0;
             for (std::uint32_t i = 1; i < ins.count; ++i) {
                 a[0].v += a[i].v;
                 a[0].g += a[i].g;
+                if (a[i].v != 0.0) a[0].part ^= a[i].part;
                 if constexpr (kHessian) hs[base] += hs[base + i];
             }
+            a[0].node = ins.node;
             top -= ins.count - 1;
             break;
         }
@@ -155,9 +169,13 @@ Sample Evaluator::walk(const Tape& tape, const glm::dvec3& p, std::vector<Contri
                     if constexpr (kHessian) hs[base] = hs[base + i];
                 }
             if ((ins.flags & kHasInactive) && (is_max ? 0.0 > a[0].v : 0.0 < a[0].v)) {
-                a[0] = {0.0, glm::dvec3(0.0)};
+                a[0] = {0.0, glm::dvec3(0.0), 0, 0};
                 if constexpr (kHessian) hs[base] = glm::dmat3(0.0);
             }
+            // Where every operand is 0 (none reaches the point) the choice
+            // would depend on which ones the tape kept: none is made.
+            a[0].part = a[0].v == 0.0 ? 0 : a[0].part ^ choice(a[0].node);
+            a[0].node = ins.node;
             top -= ins.count - 1;
             break;
         }
@@ -165,7 +183,7 @@ Sample Evaluator::walk(const Tape& tape, const glm::dvec3& p, std::vector<Contri
             // min(f0, 2·iso − f1, 2·iso − f2, ...) (SPEC §2.2, seed erratum of eq 2.7)
             const std::size_t base = top - ins.count;
             ValueEntry* a = vs + base;
-            ValueEntry best{0.0, glm::dvec3(0.0)};
+            ValueEntry best{0.0, glm::dvec3(0.0), 0, 0};
             [[maybe_unused]] glm::dmat3 best_h(0.0);
             std::uint32_t first = 0;
             if (!(ins.flags & kBaseInactive)) {
@@ -175,14 +193,18 @@ Sample Evaluator::walk(const Tape& tape, const glm::dvec3& p, std::vector<Contri
             for (std::uint32_t i = first; i < ins.count; ++i) {
                 const double v = two_iso - a[i].v;
                 if (v < best.v) {
-                    best = {v, -a[i].g};
+                    best = {v, -a[i].g, a[i].part, a[i].node};
                     if constexpr (kHessian) best_h = -hs[base + i];
                 }
             }
+            // A subtrahend of value 0 selected is the same as an omitted one.
+            if (best.v == two_iso && best.g == glm::dvec3(0.0)) best.part = kSubtrahendsAbsent ^ choice(ins.node);
+            else best.part = best.v == 0.0 ? 0 : best.part ^ choice(best.node);
             if ((ins.flags & kHasInactive) && two_iso < best.v) {
-                best = {two_iso, glm::dvec3(0.0)};
+                best = {two_iso, glm::dvec3(0.0), kSubtrahendsAbsent ^ choice(ins.node), 0};
                 if constexpr (kHessian) best_h = glm::dmat3(0.0);
             }
+            best.node = ins.node;
             if (ins.count == 0) {
                 if constexpr (kHessian) hs[top] = best_h;
                 vs[top++] = best;
@@ -209,8 +231,12 @@ Sample Evaluator::walk(const Tape& tape, const glm::dvec3& p, std::vector<Contri
                     if (a[i].v > 0.0) sum += std::pow(a[i].v / m, n);
                 const double f = m * std::pow(sum, 1.0 / n);
                 glm::dvec3 g(0.0);
+                std::uint64_t part = 0;
                 for (std::uint32_t i = 0; i < ins.count; ++i)
-                    if (a[i].v > 0.0) g += std::pow(a[i].v / f, n - 1.0) * a[i].g;
+                    if (a[i].v > 0.0) {
+                        g += std::pow(a[i].v / f, n - 1.0) * a[i].g;
+                        part ^= a[i].part;
+                    }
                 if constexpr (kHessian) {
                     glm::dmat3 h(0.0), outer(0.0);
                     for (std::uint32_t i = 0; i < ins.count; ++i) {
@@ -224,9 +250,9 @@ Sample Evaluator::walk(const Tape& tape, const glm::dvec3& p, std::vector<Contri
                     }
                     hs[base] = h + ((n - 1.0) / f) * (outer - glm::outerProduct(g, g));
                 }
-                a[0] = {f, g};
+                a[0] = {f, g, part, ins.node};
             } else {
-                a[0] = {0.0, glm::dvec3(0.0)};
+                a[0] = {0.0, glm::dvec3(0.0), 0, ins.node};
                 if constexpr (kHessian) hs[base] = glm::dmat3(0.0);
             }
             top -= ins.count - 1;
@@ -266,7 +292,7 @@ Sample Evaluator::walk(const Tape& tape, const glm::dvec3& p, std::vector<Contri
     }
     assert(top == 1 && ptop == 0);
     if constexpr (kHessian) *hessian = 0.5 * (hs[0] + glm::transpose(hs[0]));
-    return {vs[0].v, vs[0].g};
+    return {vs[0].v, vs[0].g, vs[0].part};
 }
 
 template Sample Evaluator::walk<false>(const Tape&, const glm::dvec3&, std::vector<Contribution>*, glm::dmat3*);

@@ -34,10 +34,21 @@
 
 namespace smarticles::field {
 
-/// Value and gradient of the field at a point.
+/// Value and gradient of the field at a point, and the smooth part of the
+/// field it is on.
+///
+/// `part` names the choices the tree's unions, intersections and
+/// differences make at the point: each one that selects an operand (a
+/// non-zero value) adds that operand's node, blends and Ricci blends gather
+/// their non-zero operands' choices, and the set is hashed (an XOR of mixed
+/// node ids, 0 for a field with no such operator). Two samples with the same
+/// part are on one smooth piece of the field; a crease separates samples of
+/// different parts. It does not depend on the restriction: pruned tapes
+/// keep every node's id.
 struct Sample {
     double value = 0.0;
     glm::dvec3 gradient{0.0};
+    std::uint64_t part = 0;
 };
 
 /// @brief Differential geometry of the iso-surface through a point.
@@ -175,7 +186,7 @@ private:
     std::uint64_t own_count_ = 0;
     std::uint64_t regions_built_ = 0;
 
-    struct ValueEntry { double v; glm::dvec3 g; };
+    struct ValueEntry { double v; glm::dvec3 g; std::uint64_t part; std::uint32_t node; };
     struct PointEntry { glm::dvec3 q; glm::dmat3 jac; };
     /// Second derivatives ∂²q_i/∂p² of a point-stack entry (Hessian walks).
     struct PointSecond { glm::dmat3 q2[3]; bool curved; };

@@ -281,7 +281,7 @@ Tape Field::compile(std::span<const std::uint32_t> active) const {
     auto close = [&](Open& o) {
         const FlatNode& n = flat_[o.node];
         if (is_warp(n.kind)) {
-            tape.code.push_back({Opcode::warp_pop, 0, n.arg, 0});
+            tape.code.push_back({Opcode::warp_pop, 0, n.arg, 0, o.node});
             --points;
             return;
         }
@@ -298,12 +298,12 @@ Tape Field::compile(std::span<const std::uint32_t> active) const {
                 tape.points.primitive.push_back(p);
             }
             const auto count = static_cast<std::uint32_t>(o.points.size());
-            tape.code.push_back({Opcode::point_blend, 0, begin, count});
+            tape.code.push_back({Opcode::point_blend, 0, begin, count, o.node});
             push_value();
             operands = operands - count + 1;
             if (operands == 1) return;  // the point_blend is the whole blend
         }
-        Instruction ins{Opcode::blend, 0, n.arg, operands};
+        Instruction ins{Opcode::blend, 0, n.arg, operands, o.node};
         switch (n.kind) {
         case NodeKind::blend: ins.op = Opcode::blend; break;
         case NodeKind::union_: ins.op = Opcode::union_; break;
@@ -335,12 +335,12 @@ Tape Field::compile(std::span<const std::uint32_t> active) const {
             open.back().points.push_back(n.arg);
             ++tape.primitives;
         } else if (is_primitive(n.kind)) {
-            tape.code.push_back({Opcode::prim, 0, n.arg, 0});
+            tape.code.push_back({Opcode::prim, 0, n.arg, 0, idx});
             ++tape.primitives;
             push_value();
         } else {
             if (is_warp(n.kind)) {
-                tape.code.push_back({Opcode::warp_push, 0, n.arg, 0});
+                tape.code.push_back({Opcode::warp_push, 0, n.arg, 0, idx});
                 tape.max_points = std::max(tape.max_points, ++points);
             }
             Open o;

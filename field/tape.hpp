@@ -21,12 +21,16 @@ enum class Opcode : std::uint8_t {
 
 /// One instruction. `count` operands are popped from the value stack by
 /// operators; `arg` indexes the primitive or warp tables (operators: the
-/// Ricci exponent table).
+/// Ricci exponent table); `node` is the tree node (preorder index) whose
+/// value the instruction pushes, the same in every pruned tape, so that the
+/// operand a union, intersection or difference selects is known by its
+/// node wherever it is evaluated (Sample::part).
 struct Instruction {
     Opcode op;
     std::uint8_t flags = 0;
     std::uint32_t arg = 0;
     std::uint32_t count = 0;
+    std::uint32_t node = 0;
 };
 
 /// Instruction flags of pruned operators.

@@ -338,7 +338,9 @@ TEST_CASE("triple_junction finds where three balls meet, and the creases that le
                 CHECK(agents::gradient_angle(j->parts[k].gradient, t.centres[k] - j->parts[k].position) < 1e-6);
 
             // The creases ball 2 shares with balls 0 and 1 leave the junction
-            // on the arcs outside the remaining ball.
+            // on the arcs outside the remaining ball: a point on each tangent
+            // a step out, off the curved crease by far less than the probes
+            // of a team that starts there reach (a step).
             agents::Smarticle sm(1, board, traced, ev);
             tracker.notice_branches(sm, j->point, j->parts, agents::Junction::groove);
             REQUIRE(sm.noticed_points().size() == 2);
@@ -346,9 +348,9 @@ TEST_CASE("triple_junction finds where three balls meet, and the creases that le
                 const glm::dvec3 p = sm.noticed_points()[k].position;
                 CAPTURE(k, p.x, p.y, p.z);
                 CHECK(sm.noticed_points()[k].kind == blackboard::FeatureKind::crease);
-                CHECK(crease_distance(p, t.centres[k], t.centres[2]) < 0.05 * ts.step);
+                CHECK(crease_distance(p, t.centres[k], t.centres[2]) < 0.1 * ts.step);
                 CHECK(glm::length(p - t.centres[1 - k]) > kIsoRadius);
-                CHECK(glm::length(p - junction) == Approx(0.5 * ts.step).epsilon(0.01));
+                CHECK(glm::length(p - junction) == Approx(ts.step).epsilon(0.01));
             }
         }
     }
@@ -410,6 +412,44 @@ TEST_CASE("the dual tracker ends a crease of three balls on both triple points, 
     const double per_point = static_cast<double>(evals) / static_cast<double>(points);
     CAPTURE(evals, points, per_point);
     CHECK(per_point <= 60.0);
+}
+
+TEST_CASE("the dual tracker ends a crease where a third ball meets it at a shallow angle") {
+    // Balls a and b meet on the circle x = 0 (normals 53° apart); ball c,
+    // 0.12 from b, cuts the circle's arc y > 0.06 away, its normal 15° from
+    // b's where the three meet at (0, 0.06, ±z). A side of the team that
+    // steps onto c must not be taken for b's (by the angle alone it would
+    // be, and the team would go on along the crease of a and c): the
+    // crease ends on both triple points.
+    const glm::dvec3 a(-0.2, 0.0, 0.0), b(0.2, 0.0, 0.0), c(0.2, 0.12, 0.0);
+    const field::Model m = union_of({a, b, c});
+    const field::Field f(m);
+    blackboard::Blackboard board(f.bounds(), {64, 20});
+    agents::TracedIndex traced(1.0);
+    const agents::TraceSettings ts = test::trace_settings(f, board);
+    const agents::DualTracker tracker(m.camera, ts);
+    const double rho = std::sqrt(kIsoRadius * kIsoRadius - 0.04);
+    const double z = std::sqrt(rho * rho - 0.06 * 0.06);
+    REQUIRE(std::abs(glm::length(glm::dvec3(0, 0.06, z) - c) - kIsoRadius) < 1e-12);
+    for (const double phase : {0.0, 0.4, -0.5}) {
+        CAPTURE(phase);
+        field::Evaluator ev(f, field::Restriction::full);
+        const glm::dvec3 seed = rho * glm::dvec3(0.0, -std::cos(phase), std::sin(phase)) + glm::dvec3(0.002, 0, 0);
+        agents::Smarticle left(1, board, traced, ev), right(2, board, traced, ev);
+        left.criteria = right.criteria = ts.criteria;
+        left.kind = right.kind = blackboard::FeatureKind::crease;
+        std::mt19937_64 rng(5);
+        const agents::TraceOutcome o = tracker.trace(left, right, seed, rng);
+        REQUIRE(o.points.size() >= 4);
+        CHECK(o.forward == agents::Termination::feature_ended);
+        CHECK(o.backward == agents::Termination::feature_ended);
+        for (const SurfacePoint* end : {&o.points.front(), &o.points.back()})
+            CHECK(std::min(glm::length(end->position - glm::dvec3(0, 0.06, z)),
+                           glm::length(end->position - glm::dvec3(0, 0.06, -z))) < 1e-6);
+        double off = 0.0;
+        for (const SurfacePoint& p : o.points) off = std::max(off, crease_distance(p.position, a, b));
+        CHECK(off < 1e-6);
+    }
 }
 
 // Two balls of support radius 1, centres (±half, 0, 0), in a union; at()

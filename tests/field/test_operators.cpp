@@ -7,7 +7,9 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <map>
 #include <random>
+#include <set>
 
 using namespace smarticles;
 using test::TreeBuilder;
@@ -156,4 +158,61 @@ TEST_CASE("Evaluator::value warps move the surface as their forward maps say") {
             CHECK(ev.value({0, -s * r, z}) == Approx(0.5).margin(1e-12));
         }
     }
+}
+
+TEST_CASE("Sample::part names the operand each union, intersection and difference selects") {
+    // Two balls of support radius 1 blended with a third, that blend in a
+    // union with a fourth ball and cut by a fifth: the surface has a part
+    // per selection. Points on each part's own surface, away from the
+    // creases, must all carry one part and different parts differ.
+    TreeBuilder t;
+    const auto b0 = t.point({-0.3, 0, 0}, 1.0), b1 = t.point({0.3, 0, 0}, 1.0), b2 = t.point({0, 0.5, 0}, 1.0);
+    const auto blend = t.op(field::NodeKind::blend, {b0, b1});
+    const auto uni = t.op(field::NodeKind::union_, {blend, b2});
+    const auto bite = t.point({0, -0.3, 0.7}, 0.8);
+    t.op(field::NodeKind::difference, {uni, bite});
+    const field::Model m = t.model();
+    const field::Field f(m);
+    field::Evaluator full(f, field::Restriction::full), region(f, field::Restriction::region),
+        query(f, field::Restriction::point_query);
+    // The value of each part alone, to tell which one the field takes.
+    TreeBuilder tb, tc, td;
+    tb.op(field::NodeKind::blend, {tb.point({-0.3, 0, 0}, 1.0), tb.point({0.3, 0, 0}, 1.0)});
+    tc.point({0, 0.5, 0}, 1.0);
+    td.point({0, -0.3, 0.7}, 0.8);
+    const field::Field fb(tb.model()), fc(tc.model()), fd(td.model());
+    field::Evaluator eb(fb, field::Restriction::full), ec(fc, field::Restriction::full), ed(fd, field::Restriction::full);
+
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<double> u(-1.2, 1.2);
+    std::map<int, std::set<std::uint64_t>> parts;  // selection → the parts seen there
+    int margin_skipped = 0;
+    for (int i = 0; i < 20000; ++i) {
+        const glm::dvec3 p(u(rng), u(rng), u(rng));
+        const double vb = eb.value(p), vc = ec.value(p), vd = 2.0 * f.iso() - ed.value(p);
+        const double un = std::max(vb, vc);
+        const double v = std::min(un, vd);
+        if (v <= 0.0) continue;
+        // Far enough from every tie that rounding cannot flip a selection.
+        if (std::abs(vb - vc) < 1e-6 || std::abs(un - vd) < 1e-6) { ++margin_skipped; continue; }
+        const int selection = un <= vd ? (vb >= vc ? 0 : 1) : 2;
+        if (selection == 2 && vd == 2.0 * f.iso()) continue;  // deep inside, where the bite has no support
+        const field::Sample s = full.sample(p);
+        REQUIRE(std::abs(s.value - v) < 1e-12);
+        CHECK(region.sample(p).part == s.part);  // the pruned tapes keep the node ids
+        CHECK(query.sample(p).part == s.part);
+        parts[selection].insert(s.part);
+    }
+    CAPTURE(margin_skipped);
+    REQUIRE(parts.size() == 3);
+    for (const auto& [selection, seen] : parts) {
+        CAPTURE(selection);
+        CHECK(seen.size() == 1);
+    }
+    CHECK(*parts[0].begin() != *parts[1].begin());
+    CHECK(*parts[1].begin() != *parts[2].begin());
+    CHECK(*parts[0].begin() != *parts[2].begin());
+
+    // A blend alone makes no selection.
+    for (int i = 0; i < 200; ++i) CHECK(eb.sample(glm::dvec3(u(rng), u(rng), u(rng))).part == 0);
 }
