@@ -110,7 +110,11 @@ private:
     /// A candidate is covered when a traced line of its kind passes this
     /// close: rough creases are bisected onto the discontinuity, rough
     /// silhouettes and curvature points are interpolated along mesh edges.
-    double covered_radius(FeatureKind k) const { return k == FeatureKind::crease ? 0.3 * voxel_ : 1.0 * voxel_; }
+    /// Half a voxel, not more: the silhouettes of neighbouring parts may
+    /// run side by side a fraction of a voxel apart, and a whole voxel took
+    /// one part's silhouette for the other's (on a union of 40 balls, 3 %
+    /// of the visible silhouette was never traced).
+    double covered_radius(FeatureKind k) const { return k == FeatureKind::crease ? 0.3 * voxel_ : 0.5 * voxel_; }
 
     field::Evaluator& evaluator() {
         auto& ev = evaluators_.local();

@@ -209,9 +209,11 @@ TEST_CASE("engine::run traces random clusters of spheres") {
     // Nearly tangent spheres make deep grooves (normals up to 170° apart)
     // with crease circles smaller than a voxel, spheres that overlap far
     // make shallow creases (normals 20° apart), and third spheres come
-    // close to creases: the hard cases for the dual tracker. Three seeds of
-    // each size; the sanitizer builds (another compiler, another rounding,
-    // other paths through these cases) check one of each.
+    // close to creases, at shallow angles to a side's part: the hard cases
+    // for the dual tracker; the silhouettes of neighbouring spheres run side
+    // by side. Three seeds of each size, each at 0.97 and their mean at
+    // 0.985; the sanitizer builds (another compiler, another rounding,
+    // other paths through these cases) check one of each at 0.97.
     struct Case {
         int n;
         std::vector<unsigned> seeds;
@@ -222,14 +224,14 @@ TEST_CASE("engine::run traces random clusters of spheres") {
         double crease = 0.0, silhouette = 0.0;
         for (const unsigned seed : c.seeds) {
             CAPTURE(c.n, seed);
-            const auto [cr, sil] = check_model(random_cluster(c.n, seed), kSanitized ? Targets{} : Targets{0.96, 0.96});
+            const auto [cr, sil] = check_model(random_cluster(c.n, seed), kSanitized ? Targets{} : Targets{0.97, 0.97});
             crease += cr / c.seeds.size();
             silhouette += sil / c.seeds.size();
         }
         CAPTURE(c.n, crease, silhouette);
         if (kSanitized) continue;
-        CHECK(crease >= 0.98);
-        CHECK(silhouette >= 0.98);
+        CHECK(crease >= 0.985);
+        CHECK(silhouette >= 0.985);
     }
 }
 
