@@ -92,7 +92,8 @@ std::optional<DualTracker::Sides> DualTracker::first_straddle(field::Evaluator& 
 }
 
 std::optional<Discontinuity> DualTracker::locate(field::Evaluator& ev, const SurfacePoint& left,
-                                                const SurfacePoint& right, Junction junction) const {
+                                                const SurfacePoint& right, Junction junction, bool* smooth) const {
+    if (smooth) *smooth = false;
     constexpr int kIterations = 8;
     const double iso = ev.field().iso();
     const double bracket = glm::length(right.position - left.position);
@@ -144,7 +145,10 @@ std::optional<Discontinuity> DualTracker::locate(field::Evaluator& ev, const Sur
     // Converged on planes of both parts from samples beside x (not on one
     // part's plane and another's from further back).
     if (moved > 0.1 * s_.precision || !both) return std::nullopt;
-    if (gradient_angle(a.gradient, b.gradient) < s_.confirm_angle) return std::nullopt;  // smooth after all
+    if (gradient_angle(a.gradient, b.gradient) < s_.confirm_angle) {  // smooth after all
+        if (smooth) *smooth = true;
+        return std::nullopt;
+    }
     field::Sample at = ev.sample(x);
     // The planes' meeting point is off the surface by their linearisation
     // error (samples up to 16 h out on a tight part): a Newton step or two
@@ -162,8 +166,11 @@ std::optional<Discontinuity> DualTracker::locate(field::Evaluator& ev, const Sur
 
 std::optional<Discontinuity> DualTracker::locate_or_bisect(field::Evaluator& ev, const SurfacePoint& left,
                                                           const SurfacePoint& right, Junction junction) const {
-    if (straddles(left.gradient, right.gradient, s_.confirm_angle))
-        if (auto f = locate(ev, left, right, junction)) return f;
+    if (straddles(left.gradient, right.gradient, s_.confirm_angle)) {
+        bool smooth = false;
+        if (auto f = locate(ev, left, right, junction, &smooth)) return f;
+        if (smooth) return std::nullopt;
+    }
     return find_discontinuity(ev, left, right, s_.confirm_angle, s_.precision, s_.surface_steps);
 }
 

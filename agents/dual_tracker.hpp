@@ -87,10 +87,13 @@ public:
     /// then bisects.
     /// The result's left and right are the last samples of the two parts
     /// (beside the point, not on the surface).
+    /// `smooth`, when given, tells whether it settled on both parts' planes
+    /// there and found them meeting at less than the confirmation angle.
     std::optional<Discontinuity> locate(field::Evaluator& ev, const SurfacePoint& left, const SurfacePoint& right,
-                                        Junction junction) const;
+                                        Junction junction, bool* smooth = nullptr) const;
     /// locate() where the two points straddle at the confirmation angle,
-    /// and bisection (find_discontinuity) where it finds nothing.
+    /// and bisection (find_discontinuity) where it finds nothing, unless
+    /// locate() found the two parts meeting smoothly there.
     std::optional<Discontinuity> locate_or_bisect(field::Evaluator& ev, const SurfacePoint& left,
                                                   const SurfacePoint& right, Junction junction) const;
     void identify_silhouette(Smarticle& sm, const SurfacePoint& a, const SurfacePoint& b) const;

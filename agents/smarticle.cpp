@@ -19,15 +19,41 @@ TracedIndex::Key TracedIndex::key(FeatureKind kind, const glm::dvec3& p) const {
 }
 
 void TracedIndex::add(FeatureKind kind, const glm::dvec3& p, const glm::dvec3& tangent) {
-    cells_[key(kind, p)].push_back({p, tangent});
+    cells_[key(kind, p)].push_back({p, tangent, p});
 }
 
 void TracedIndex::add(FeatureKind kind, const std::vector<glm::dvec3>& points) {
     for (std::size_t i = 0; i < points.size(); ++i) {
         const glm::dvec3& a = points[i > 0 ? i - 1 : i];
         const glm::dvec3& b = points[i + 1 < points.size() ? i + 1 : i];
-        add(kind, points[i], unit_or_zero(b - a));
+        cells_[key(kind, points[i])].push_back({points[i], unit_or_zero(b - a), b});
+        longest_ = std::max(longest_, glm::length(b - points[i]));
     }
+}
+
+bool TracedIndex::near_line(FeatureKind kind, const glm::dvec3& p, double radius, const glm::dvec3& direction) const {
+    const glm::dvec3 d = unit_or_zero(direction);
+    const bool directed = glm::dot(d, d) > 0.0;
+    constexpr double kCos30 = 0.8660254037844387;
+    // A segment that passes within radius of p starts within radius plus
+    // the longest segment of it.
+    const double reach = radius + longest_;
+    const Key lo = key(kind, p - reach), hi = key(kind, p + reach);
+    for (std::int64_t k = lo.k; k <= hi.k; ++k)
+        for (std::int64_t j = lo.j; j <= hi.j; ++j)
+            for (std::int64_t i = lo.i; i <= hi.i; ++i) {
+                auto it = cells_.find({i, j, k, lo.kind});
+                if (it == cells_.end()) continue;
+                for (const Entry& e : it->second) {
+                    const glm::dvec3 ab = e.next - e.position;
+                    const double l2 = glm::dot(ab, ab);
+                    const double t = l2 > 0.0 ? std::clamp(glm::dot(p - e.position, ab) / l2, 0.0, 1.0) : 0.0;
+                    if (glm::length(e.position + t * ab - p) > radius) continue;
+                    if (!directed || glm::dot(e.tangent, e.tangent) == 0.0 || std::abs(glm::dot(e.tangent, d)) >= kCos30)
+                        return true;
+                }
+            }
+    return false;
 }
 
 bool TracedIndex::near(FeatureKind kind, const glm::dvec3& p, double radius, const glm::dvec3& direction) const {
@@ -181,8 +207,8 @@ Situation Smarticle::sense(const Proposal& proposal) const {
     s.mates_informed = mates_.empty() || (told_ && *told_ == p);
     s.noticed = noticed_.size();
     if (criteria.traced_radius > 0.0)
-        s.traced_nearby = traced_.near(kind, p, criteria.traced_radius,
-                                       history_.empty() ? glm::dvec3(0.0) : p - history_.back().position);
+        s.traced_nearby = traced_.near_line(kind, p, criteria.traced_radius,
+                                            history_.empty() ? glm::dvec3(0.0) : p - history_.back().position);
     if (criteria.rivals && !history_.empty()) s.rival_ahead = rival_ahead(proposal);
     if (!history_.empty() && criteria.loop_radius > 0.0) {
         const double to_start = glm::length(p - history_.front().position);

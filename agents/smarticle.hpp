@@ -49,6 +49,12 @@ public:
     /// 30°), so that a line meeting another at a junction is not taken for it.
     [[nodiscard]] bool near(FeatureKind kind, const glm::dvec3& p, double radius,
                             const glm::dvec3& direction = glm::dvec3(0.0)) const;
+    /// The same with the distance to the segments between a polyline's
+    /// points (add(kind, points)), not to its points: a point between two
+    /// of a line's points, a step apart, is as near it as it looks. With a
+    /// direction, only segments along it (within 30°) count.
+    [[nodiscard]] bool near_line(FeatureKind kind, const glm::dvec3& p, double radius,
+                                 const glm::dvec3& direction = glm::dvec3(0.0)) const;
     [[nodiscard]] double cell() const { return cell_; }
     [[nodiscard]] bool empty() const { return cells_.empty(); }
 
@@ -64,8 +70,10 @@ private:
     Key key(FeatureKind kind, const glm::dvec3& p) const;
     struct Entry {
         glm::dvec3 position, tangent;
+        glm::dvec3 next;  ///< the polyline's next point (position itself at its end or for a single point)
     };
     double cell_;
+    double longest_ = 0.0;  ///< the longest segment added
     std::unordered_map<Key, std::vector<Entry>, KeyHash> cells_;
 };
 

@@ -32,6 +32,8 @@ struct TraceSettings {
     /// at most; a snap that goes further has found another line.
     double seed_reach = 0.0;
     Criteria criteria;             ///< termination criteria (max steps, loop, traced, bounds)
+    /// criteria.traced_radius for the teams on creases (0: the same).
+    double crease_traced_radius = 0.0;
 };
 
 /// A traced outline: points on the surface along the feature.

@@ -65,6 +65,11 @@ agents::TraceSettings trace_settings(const EngineOptions& opt, double voxel, con
     ts.criteria.loop_radius = 1.5 * ts.step;
     ts.criteria.min_loop_length = 4.0 * ts.step;
     ts.criteria.traced_radius = 0.5 * ts.step;
+    // Crease points are exact (Newton onto both parts): a crease traced
+    // before is the one a team is on within a small part of a step, while
+    // the creases of a third part that passes close to it run beside it
+    // closer than half a step.
+    ts.crease_traced_radius = 0.15 * ts.step;
     ts.criteria.rival_margin = 0.25 * ts.step;
     ts.criteria.bounds = field.support().inflated(voxel);
     return ts;
@@ -329,6 +334,8 @@ private:
             s.kind = t.behaviour->kind;
             s.sample_curvature = t.behaviour->samples_curvature;
             s.criteria = ts.criteria;
+            if (s.kind == FeatureKind::crease && ts.crease_traced_radius > 0.0)
+                s.criteria.traced_radius = ts.crease_traced_radius;
             if (opt_.share_lines && t.behaviour->keeps_line) {
                 s.criteria.rivals = &rivals_[static_cast<std::size_t>(t.behaviour->kind)];
                 s.criteria.own_seed = t.seed;

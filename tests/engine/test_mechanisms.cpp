@@ -151,6 +151,26 @@ TEST_CASE("choose_batch skips candidates a committed line covers and keeps one t
     CHECK(!list[3].done);  // crowded out of this batch, left for the next
 }
 
+TEST_CASE("TracedIndex::near_line measures to a line's segments, near to its points") {
+    // A crease traced with points 0.2 apart along x, and another one 0.06
+    // beside it along the same direction: a team on the first between two
+    // of its points is 0.1 from the nearest but on the line; the second is
+    // not the first.
+    agents::TracedIndex traced(1.0);
+    std::vector<glm::dvec3> line;
+    for (int i = 0; i <= 10; ++i) line.push_back({0.2 * i, 0.0, 0.0});
+    traced.add(FeatureKind::crease, line);
+    const glm::dvec3 along(1, 0, 0);
+    const glm::dvec3 between(0.5, 0.001, 0.0);
+    CHECK(traced.near_line(FeatureKind::crease, between, 0.03, along));
+    CHECK_FALSE(traced.near(FeatureKind::crease, between, 0.03, along));
+    CHECK_FALSE(traced.near_line(FeatureKind::crease, {0.5, 0.06, 0.0}, 0.03, along));
+    CHECK_FALSE(traced.near_line(FeatureKind::crease, between, 0.03, {0, 1, 0}));  // crossing it
+    CHECK_FALSE(traced.near_line(FeatureKind::silhouette, between, 0.03, along));  // another kind
+    CHECK_FALSE(traced.near_line(FeatureKind::crease, {2.1, 0.0, 0.0}, 0.03, along));  // past its end
+    CHECK(traced.near_line(FeatureKind::crease, {2.02, 0.0, 0.0}, 0.03, along));
+}
+
 TEST_CASE("priorities follow the work: a voxel worked on falls back in the task list (§3.5.4)") {
     // Two neighbouring voxels, the first with more workload (ψᶜ 1 against 0.75).
     blackboard::Blackboard board(field::Box{{0, 0, 0}, {10, 10, 10}}, {64, 10});
