@@ -206,8 +206,10 @@ Situation Smarticle::sense(const Proposal& proposal) const {
     s.mates = mates_.size();
     s.mates_informed = mates_.empty() || (told_ && *told_ == p);
     s.noticed = noticed_.size();
+    // The line's point against the committed lines (a crease team's
+    // members walk beside theirs), with the member's own heading.
     if (criteria.traced_radius > 0.0)
-        s.traced_nearby = traced_.near_line(kind, p, criteria.traced_radius,
+        s.traced_nearby = traced_.near_line(kind, proposal.line_point.position, criteria.traced_radius,
                                             history_.empty() ? glm::dvec3(0.0) : p - history_.back().position);
     if (criteria.rivals && !history_.empty()) s.rival_ahead = rival_ahead(proposal);
     if (!history_.empty() && criteria.loop_radius > 0.0) {
