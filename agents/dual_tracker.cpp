@@ -123,10 +123,10 @@ std::optional<Discontinuity> DualTracker::locate(field::Evaluator& ev, const Sur
         SurfacePoint na = step_off(ev, x, ga, gb, h, 0, junction);
         SurfacePoint nb = step_off(ev, x, gb, ga, h, 0, junction);
         // Off the surface the other part may be the larger beside the
-        // crease: a sample is its part's by its Sample::part (or its
-        // gradient, part_of), whichever side it was taken on. A part with no fresh sample keeps its last plane;
-        // one that is neither part's (near a corner a third part takes over
-        // a little further on) ends the search.
+        // crease: a sample is the part's it is on (part_of), whichever side
+        // it was taken on. A part with no fresh sample keeps its last
+        // plane; one that is neither part's (near a corner a third part
+        // takes over a little further on) ends the search.
         auto part_of = [&](const SurfacePoint& n) { return agents::part_of(n, left, right, kMaxSideTurn); };
         int pa = part_of(na), pb = part_of(nb);
         // Both on one part: the other part's sample again, further out on

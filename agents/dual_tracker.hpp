@@ -68,9 +68,8 @@ public:
                double kappa, Junction junction) const;
     std::optional<Sides> first_straddle(field::Evaluator& ev, const glm::dvec3& seed, std::mt19937_64& rng) const;
     /// The crossing correction: a side that crossed the feature since the
-    /// step's start (its gradient now resembles the other side's more than
-    /// its own) goes back across it along the line between the straddle
-    /// points, at most twice.
+    /// step's start (it is now on the other side's part, part_of) goes back
+    /// across it along the line between the straddle points, at most twice.
     void cross_back(field::Evaluator& ev, const SurfacePoint& from_left, const SurfacePoint& from_right,
                     SurfacePoint& left, SurfacePoint& right) const;
     /// The feature point between two straddle points, one on each part:
