@@ -30,7 +30,7 @@ std::vector<FeatureLine> new_parts(const agents::TraceOutcome& o, FeatureKind ki
     constexpr std::size_t kMinRun = 3;
     std::vector<char> along(n, 0);
     for (std::size_t i = 0; i < n; ++i)
-        along[i] = traced.near(kind, o.points[i].position, radius,
+        along[i] = traced.near_line(kind, o.points[i].position, radius,
                                o.points[i + 1 < n ? i + 1 : i].position - o.points[i > 0 ? i - 1 : i].position);
     for (std::size_t i = 0; i < n;) {
         if (!along[i]) {

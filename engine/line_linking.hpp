@@ -10,7 +10,8 @@
 
 namespace smarticles::engine {
 
-/// The parts of a traced line that no line traced before runs along (two
+/// The parts of a traced line that no line traced before runs along, within
+/// `radius` of its segments (two
 /// smarticles of one iteration may have traced the same feature); lines that
 /// only cross or meet it (junctions, stretches of one line meeting) keep
 /// every point: only runs of three or more points along it are cut.

@@ -84,6 +84,7 @@ public:
           behaviours_(opt.behaviours ? *opt.behaviours : agents::builtin_behaviours()),
           board_(field.bounds(), {64, opt.resolution}), voxel_(board_.voxel_size()),
           traced_(std::max(covered_radius(FeatureKind::silhouette), 2.5 * voxel_ / opt.lod)),
+          barren_(voxel_),
           tasks_(voxel_), pool_(board_, traced_) {
         for (const UserTask& t : opt.tasks) user_behaviours_.push_back(&behaviours_.at(t.behaviour));
     }
@@ -111,6 +112,14 @@ public:
 
 private:
     RunStats& stats() { return result_.stats; }
+
+    /// How near a line traced before a task's line stops (and where its
+    /// points are cut away as traced twice): criteria.traced_radius, or on
+    /// creases crease_traced_radius.
+    static double traced_radius(const agents::TraceSettings& ts, FeatureKind k) {
+        return k == FeatureKind::crease && ts.crease_traced_radius > 0.0 ? ts.crease_traced_radius
+                                                                         : ts.criteria.traced_radius;
+    }
 
     /// A candidate is covered when a traced line of its kind passes this
     /// close: rough creases are bisected onto the discontinuity, rough
@@ -334,8 +343,7 @@ private:
             s.kind = t.behaviour->kind;
             s.sample_curvature = t.behaviour->samples_curvature;
             s.criteria = ts.criteria;
-            if (s.kind == FeatureKind::crease && ts.crease_traced_radius > 0.0)
-                s.criteria.traced_radius = ts.crease_traced_radius;
+            s.criteria.traced_radius = traced_radius(ts, s.kind);
             if (opt_.share_lines && t.behaviour->keeps_line) {
                 s.criteria.rivals = &rivals_[static_cast<std::size_t>(t.behaviour->kind)];
                 s.criteria.own_seed = t.seed;
@@ -368,7 +376,8 @@ private:
             std::vector<char> fresh(committed.points.size());
             tbb::parallel_for(std::size_t{0}, committed.points.size(), [&](std::size_t q) {
                 const blackboard::FeaturePoint& fp = committed.points[q];
-                fresh[q] = !traced_.near(fp.kind, fp.position, covered_radius(fp.kind));
+                fresh[q] = !traced_.near(fp.kind, fp.position, covered_radius(fp.kind)) &&
+                           !barren_.near(fp.kind, fp.position, 0.1 * voxel_);
             });
             for (std::size_t q = 0; q < committed.points.size(); ++q)
                 if (fresh[q])
@@ -406,13 +415,14 @@ private:
         // Against the lines traced so far, at this task's own step: two
         // small features closer than the run's step are both kept.
         std::size_t kept = 0;
-        for (FeatureLine& part : new_parts(r.outcome, t.behaviour->kind, traced_, t.settings->criteria.traced_radius)) {
+        for (FeatureLine& part : new_parts(r.outcome, t.behaviour->kind, traced_, traced_radius(*t.settings, t.behaviour->kind))) {
             kept += part.points.size();
             traced_.add(part.kind, part.points);
             if (opt_.on_line && !opt_.on_line(part)) stop_for("stopped");
             lines_.push_back(std::move(part));
         }
         result_.tasks.back().kept = kept;
+        if (kept == 0) barren_.add(t.behaviour->kind, t.seed);
         spdlog::debug("manager: task {} {} from ({:.3f}, {:.3f}, {:.3f}), phi {:.3f}, step {:.3g}: {} points ({} kept), {} evaluations, {}{} / {}",
                       t.number, t.behaviour->name, t.seed.x, t.seed.y, t.seed.z, t.priority, t.settings->step,
                       r.outcome.points.size(), kept, r.evals, r.outcome.closed ? "closed, " : "",
@@ -563,6 +573,10 @@ private:
     std::vector<VoxelKey> keys_;
     agents::TraceSettings ts_;
     agents::TracedIndex traced_;
+    /// The seeds of line-tracing tasks that kept no point: a point identified
+    /// there again is not a task again (a crease end noticed by each of the
+    /// tasks it starts would start them without end).
+    agents::TracedIndex barren_;
     TaskList tasks_;
     SmarticlePool pool_;
     const BehaviourInfo* explorer_ = nullptr;

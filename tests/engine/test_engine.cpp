@@ -211,8 +211,8 @@ TEST_CASE("engine::run traces random clusters of spheres") {
     // make shallow creases (normals 20° apart), and third spheres come
     // close to creases, at shallow angles to a side's part: the hard cases
     // for the dual tracker; the silhouettes of neighbouring spheres run side
-    // by side. Three seeds of each size: creases at 0.98 on each and 0.99
-    // on their mean, silhouettes at 0.975 and 0.985. The sanitizer
+    // by side. Three seeds of each size: creases at 0.99 on each,
+    // silhouettes at 0.975 on each and 0.985 on their mean. The sanitizer
     // builds (another compiler, another rounding, other paths through these
     // cases) check one of each at 0.97.
     struct Case {
@@ -222,16 +222,14 @@ TEST_CASE("engine::run traces random clusters of spheres") {
     const std::vector<Case> cases = kSanitized ? std::vector<Case>{{12, {112}}, {40, {140}}}
                                                : std::vector<Case>{{12, {112, 12, 5}}, {40, {140, 40, 9}}, {150, {150, 7, 3}}};
     for (const Case& c : cases) {
-        double crease = 0.0, silhouette = 0.0;
+        double silhouette = 0.0;
         for (const unsigned seed : c.seeds) {
             CAPTURE(c.n, seed);
-            const auto [cr, sil] = check_model(random_cluster(c.n, seed), kSanitized ? Targets{} : Targets{0.98, 0.975});
-            crease += cr / c.seeds.size();
+            const double sil = check_model(random_cluster(c.n, seed), kSanitized ? Targets{} : Targets{0.99, 0.975}).second;
             silhouette += sil / c.seeds.size();
         }
-        CAPTURE(c.n, crease, silhouette);
+        CAPTURE(c.n, silhouette);
         if (kSanitized) continue;
-        CHECK(crease >= 0.99);
         CHECK(silhouette >= 0.985);
     }
 }

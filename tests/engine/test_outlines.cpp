@@ -154,6 +154,26 @@ TEST_CASE("on the spiral shell, with its thousand small parts, each silhouette i
     CHECK(static_cast<double>(s.points_traced) <= 1.2 * static_cast<double>(s.points_kept));
 }
 
+TEST_CASE("on a dense union of 500 balls the creases are traced about once") {
+    // Balls of radius 1 in a cube of edge 7.9: many creases of third balls
+    // pass close to others. A crease team whose line's points all ran along
+    // lines traced before kept nothing, and the branches it noticed where it
+    // ended were the seeds of the tasks that had started it: without the
+    // cut at the team's own stopping radius and without the record of the
+    // seeds that kept nothing, 15 706 crease tasks traced 45 208 points to
+    // keep 6 993 (8.5 M evaluations instead of 1.6 M).
+    const field::Model m = test::with_default_camera(test::sphere_cluster(500, 1500, std::cbrt(500.0), 1.0));
+    const field::Field f(m);
+    const engine::RunResult r = engine::run(m, f);
+    const auto& s = r.stats;
+    std::size_t crease_tasks = 0;
+    for (const engine::TaskRecord& t : r.tasks) crease_tasks += t.behaviour == "crease";
+    CAPTURE(s.points_traced, s.points_kept, s.tasks, crease_tasks, s.field_evals);
+    REQUIRE(s.points_kept > 15000);
+    CHECK(static_cast<double>(s.points_traced) <= 1.2 * static_cast<double>(s.points_kept));
+    CHECK(crease_tasks < 2000);
+}
+
 TEST_CASE("primitives thinner than a voxel are found from their skeletons") {
     // A ball and four thin capsules beside it, seen along -z by a parallel
     // camera: each capsule's silhouette is two segments at the surface
