@@ -124,11 +124,12 @@ private:
     /// A candidate is covered when a traced line of its kind passes this
     /// close: rough creases are bisected onto the discontinuity, rough
     /// silhouettes and curvature points are interpolated along mesh edges.
-    /// Half a voxel, not more: the silhouettes of neighbouring parts may
-    /// run side by side a fraction of a voxel apart, and a whole voxel took
-    /// one part's silhouette for the other's (on a union of 40 balls, 3 %
-    /// of the visible silhouette was never traced).
-    double covered_radius(FeatureKind k) const { return k == FeatureKind::crease ? 0.3 * voxel_ : 0.5 * voxel_; }
+    /// (A whole voxel for silhouettes takes one ball's silhouette for its
+    /// neighbour's where the two run side by side closer than that: on a
+    /// union of 40 balls 3 % of the visible silhouette is never traced. Half
+    /// a voxel traces it, but at --res 80 the locomotive then lost 5 % of its
+    /// silhouettes, a long edge no task reached any more.)
+    double covered_radius(FeatureKind k) const { return k == FeatureKind::crease ? 0.3 * voxel_ : 1.0 * voxel_; }
 
     field::Evaluator& evaluator() {
         auto& ev = evaluators_.local();
