@@ -31,13 +31,13 @@ void TracedIndex::add(FeatureKind kind, const std::vector<glm::dvec3>& points) {
     }
 }
 
-bool TracedIndex::near_line(FeatureKind kind, const glm::dvec3& p, double radius, const glm::dvec3& direction) const {
+template <class Distance>
+bool TracedIndex::any_within(FeatureKind kind, const glm::dvec3& p, double radius, double reach,
+                             const glm::dvec3& direction, Distance distance) const {
     const glm::dvec3 d = unit_or_zero(direction);
     const bool directed = glm::dot(d, d) > 0.0;
     constexpr double kCos30 = 0.8660254037844387;
-    // A segment that passes within radius of p starts within radius plus
-    // the longest segment of it.
-    const double reach = radius + longest_;
+    // Only the cells the ball of `reach` around p overlaps.
     const Key lo = key(kind, p - reach), hi = key(kind, p + reach);
     for (std::int64_t k = lo.k; k <= hi.k; ++k)
         for (std::int64_t j = lo.j; j <= hi.j; ++j)
@@ -45,10 +45,7 @@ bool TracedIndex::near_line(FeatureKind kind, const glm::dvec3& p, double radius
                 auto it = cells_.find({i, j, k, lo.kind});
                 if (it == cells_.end()) continue;
                 for (const Entry& e : it->second) {
-                    const glm::dvec3 ab = e.next - e.position;
-                    const double l2 = glm::dot(ab, ab);
-                    const double t = l2 > 0.0 ? std::clamp(glm::dot(p - e.position, ab) / l2, 0.0, 1.0) : 0.0;
-                    if (glm::length(e.position + t * ab - p) > radius) continue;
+                    if (distance(e) > radius) continue;
                     if (!directed || glm::dot(e.tangent, e.tangent) == 0.0 || std::abs(glm::dot(e.tangent, d)) >= kCos30)
                         return true;
                 }
@@ -57,23 +54,18 @@ bool TracedIndex::near_line(FeatureKind kind, const glm::dvec3& p, double radius
 }
 
 bool TracedIndex::near(FeatureKind kind, const glm::dvec3& p, double radius, const glm::dvec3& direction) const {
-    const glm::dvec3 d = unit_or_zero(direction);
-    const bool directed = glm::dot(d, d) > 0.0;
-    constexpr double kCos30 = 0.8660254037844387;
-    // Only the cells the ball of `radius` around p overlaps (one to eight).
-    const Key lo = key(kind, p - radius), hi = key(kind, p + radius);
-    for (std::int64_t k = lo.k; k <= hi.k; ++k)
-        for (std::int64_t j = lo.j; j <= hi.j; ++j)
-            for (std::int64_t i = lo.i; i <= hi.i; ++i) {
-                auto it = cells_.find({i, j, k, lo.kind});
-                if (it == cells_.end()) continue;
-                for (const Entry& e : it->second) {
-                    if (glm::length(e.position - p) > radius) continue;
-                    if (!directed || glm::dot(e.tangent, e.tangent) == 0.0 || std::abs(glm::dot(e.tangent, d)) >= kCos30)
-                        return true;
-                }
-            }
-    return false;
+    return any_within(kind, p, radius, radius, direction, [&](const Entry& e) { return glm::length(e.position - p); });
+}
+
+bool TracedIndex::near_line(FeatureKind kind, const glm::dvec3& p, double radius, const glm::dvec3& direction) const {
+    // A segment that passes within radius of p starts within radius plus
+    // the longest segment of it.
+    return any_within(kind, p, radius, radius + longest_, direction, [&](const Entry& e) {
+        const glm::dvec3 ab = e.next - e.position;
+        const double l2 = glm::dot(ab, ab);
+        const double t = l2 > 0.0 ? std::clamp(glm::dot(p - e.position, ab) / l2, 0.0, 1.0) : 0.0;
+        return glm::length(e.position + t * ab - p);
+    });
 }
 
 std::string_view to_string(Action a) {

@@ -72,6 +72,11 @@ private:
         glm::dvec3 position, tangent;
         glm::dvec3 next;  ///< the polyline's next point (position itself at its end or for a single point)
     };
+    /// Whether an entry of the kind in the cells within `reach` of p is
+    /// within `radius` by `distance(entry)` and runs along `direction`.
+    template <class Distance>
+    bool any_within(FeatureKind kind, const glm::dvec3& p, double radius, double reach, const glm::dvec3& direction,
+                    Distance distance) const;
     double cell_;
     double longest_ = 0.0;  ///< the longest segment added
     std::unordered_map<Key, std::vector<Entry>, KeyHash> cells_;

@@ -297,6 +297,17 @@ double crease_distance(const glm::dvec3& p, const glm::dvec3& a, const glm::dvec
 }
 
 /// The three balls' union with what a team on it needs.
+/// A team of two on the crease nearest `seed`, traced with `tracker`.
+agents::TraceOutcome trace_crease(const agents::DualTracker& tracker, const agents::TraceSettings& ts,
+                                  blackboard::Blackboard& board, const agents::TracedIndex& traced,
+                                  field::Evaluator& ev, const glm::dvec3& seed, std::uint64_t rng_seed) {
+    agents::Smarticle left(1, board, traced, ev), right(2, board, traced, ev);
+    left.criteria = right.criteria = ts.criteria;
+    left.kind = right.kind = blackboard::FeatureKind::crease;
+    std::mt19937_64 rng(rng_seed);
+    return tracker.trace(left, right, seed, rng);
+}
+
 struct ThreeBalls {
     Triple t = triple(3);
     field::Model m = union_of(t.centres);
@@ -394,11 +405,7 @@ TEST_CASE("the dual tracker ends a crease of three balls on both triple points, 
         CAPTURE(tilt);
         field::Evaluator ev(f, field::Restriction::full);
         const glm::dvec3 seed = mid + rho * (std::cos(tilt) * out + std::sin(tilt) * glm::dvec3(0, 0, 1)) + 0.002 * u;
-        agents::Smarticle left(1, board, traced, ev), right(2, board, traced, ev);
-        left.criteria = right.criteria = ts.criteria;
-        left.kind = right.kind = blackboard::FeatureKind::crease;
-        std::mt19937_64 rng(11);
-        const agents::TraceOutcome o = tracker.trace(left, right, seed, rng);
+        const agents::TraceOutcome o = trace_crease(tracker, ts, board, traced, ev, seed, 11);
         REQUIRE(o.points.size() >= 4);
         CHECK(o.forward == agents::Termination::feature_ended);
         CHECK(o.backward == agents::Termination::feature_ended);
@@ -435,11 +442,7 @@ TEST_CASE("the dual tracker ends a crease where a third ball meets it at a shall
         CAPTURE(phase);
         field::Evaluator ev(f, field::Restriction::full);
         const glm::dvec3 seed = rho * glm::dvec3(0.0, -std::cos(phase), std::sin(phase)) + glm::dvec3(0.002, 0, 0);
-        agents::Smarticle left(1, board, traced, ev), right(2, board, traced, ev);
-        left.criteria = right.criteria = ts.criteria;
-        left.kind = right.kind = blackboard::FeatureKind::crease;
-        std::mt19937_64 rng(5);
-        const agents::TraceOutcome o = tracker.trace(left, right, seed, rng);
+        const agents::TraceOutcome o = trace_crease(tracker, ts, board, traced, ev, seed, 5);
         REQUIRE(o.points.size() >= 4);
         CHECK(o.forward == agents::Termination::feature_ended);
         CHECK(o.backward == agents::Termination::feature_ended);
