@@ -190,20 +190,24 @@ Sample Evaluator::walk(const Tape& tape, const glm::dvec3& p, std::vector<Contri
                 if constexpr (kHessian) best_h = hs[base];
                 best = a[first++];
             }
+            // A subtrahend of value 0 selected is the same as an omitted one:
+            // both give the part where no subtrahend reaches.
+            bool absent = false;
             for (std::uint32_t i = first; i < ins.count; ++i) {
                 const double v = two_iso - a[i].v;
                 if (v < best.v) {
                     best = {v, -a[i].g, a[i].part, a[i].node};
+                    absent = a[i].v == 0.0;
                     if constexpr (kHessian) best_h = -hs[base + i];
                 }
             }
-            // A subtrahend of value 0 selected is the same as an omitted one.
-            if (best.v == two_iso && best.g == glm::dvec3(0.0)) best.part = kSubtrahendsAbsent ^ choice(ins.node);
-            else best.part = best.v == 0.0 ? 0 : best.part ^ choice(best.node);
             if ((ins.flags & kHasInactive) && two_iso < best.v) {
-                best = {two_iso, glm::dvec3(0.0), kSubtrahendsAbsent ^ choice(ins.node), 0};
+                best = {two_iso, glm::dvec3(0.0), 0, 0};
+                absent = true;
                 if constexpr (kHessian) best_h = glm::dmat3(0.0);
             }
+            best.part = absent ? kSubtrahendsAbsent ^ choice(ins.node)
+                               : best.v == 0.0 ? 0 : best.part ^ choice(best.node);
             best.node = ins.node;
             if (ins.count == 0) {
                 if constexpr (kHessian) hs[top] = best_h;
