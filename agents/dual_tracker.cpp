@@ -174,12 +174,15 @@ std::optional<Discontinuity> DualTracker::locate_or_bisect(field::Evaluator& ev,
     return find_discontinuity(ev, left, right, s_.confirm_angle, s_.precision, s_.surface_steps);
 }
 
-void DualTracker::identify_silhouette(Smarticle& sm, const SurfacePoint& a, const SurfacePoint& b) const {
+void DualTracker::identify_silhouette(Smarticle& sm, const SurfacePoint& a, const SurfacePoint& b,
+                                      const SurfacePoint& other) const {
     const double sa = glm::dot(unit_or_zero(a.gradient), camera_.view_vector(a.position));
     const double sb = glm::dot(unit_or_zero(b.gradient), camera_.view_vector(b.position));
-    if ((sa < 0.0) != (sb < 0.0) && !straddles(a.gradient, b.gradient, s_.step_straddle_angle)) {
+    if ((sa < 0.0) == (sb < 0.0) || a.part != b.part) return;
+    const bool one_surface = a.part != other.part || !straddles(a.gradient, b.gradient, s_.step_straddle_angle);
+    if (one_surface) {
         const double t = sa / (sa - sb);
-        sm.notice({a.position + t * (b.position - a.position), FeatureKind::silhouette});
+        sm.notice({a.position + t * (b.position - a.position), FeatureKind::silhouette, common_part(a, b)});
     }
 }
 
@@ -327,8 +330,8 @@ public:
         return Settled::retry;
     }
     void moved(Team& team, std::span<const Proposal>) override {
-        t_.identify_silhouette(team[0], sides_.left, next_.left);
-        t_.identify_silhouette(team[1], sides_.right, next_.right);
+        t_.identify_silhouette(team[0], sides_.left, next_.left, sides_.right);
+        t_.identify_silhouette(team[1], sides_.right, next_.right, sides_.left);
         dir_ = d_;
         sides_ = next_;
         tries_ = 0;

@@ -95,7 +95,13 @@ public:
     /// locate() found the two parts meeting smoothly there.
     std::optional<Discontinuity> locate_or_bisect(field::Evaluator& ev, const SurfacePoint& left,
                                                   const SurfacePoint& right, Junction junction) const;
-    void identify_silhouette(Smarticle& sm, const SurfacePoint& a, const SurfacePoint& b) const;
+    /// A silhouette between a member's samples a and b on its side of the
+    /// crease. Where Sample::part tells the two sides apart (`other` is the
+    /// other side's sample), a and b on the side's part are on one smooth
+    /// surface however far the normal turns between them (a small crease
+    /// circle turns it by tens of degrees a step); else the normal must turn
+    /// by less than step_straddle_angle.
+    void identify_silhouette(Smarticle& sm, const SurfacePoint& a, const SurfacePoint& b, const SurfacePoint& other) const;
     /// Crease points on a ring one step around a point where a crease
     /// ended: the creases that branch there.
     void identify_branches(Smarticle& sm, const SurfacePoint& end) const;

@@ -100,7 +100,8 @@ public:
             const double a = glm::dot(unit_or_zero(p_.gradient), cam.view_vector(p_.position));
             const double b = glm::dot(unit_or_zero(q.gradient), cam.view_vector(q.position));
             if ((a < 0.0) != (b < 0.0))
-                sm.notice({p_.position + (a / (a - b)) * (q.position - p_.position), FeatureKind::silhouette});
+                sm.notice({p_.position + (a / (a - b)) * (q.position - p_.position), FeatureKind::silhouette,
+                           common_part(p_, q)});
         }
         e_.identify_curvature(sm);
         walked_ += glm::length(q.position - p_.position);

@@ -22,18 +22,19 @@ void TracedIndex::add(FeatureKind kind, const glm::dvec3& p, const glm::dvec3& t
     cells_[key(kind, p)].push_back({p, tangent, p});
 }
 
-void TracedIndex::add(FeatureKind kind, const std::vector<glm::dvec3>& points) {
+void TracedIndex::add(FeatureKind kind, const std::vector<glm::dvec3>& points, std::span<const std::uint64_t> parts) {
+    const bool with_parts = parts.size() == points.size();
     for (std::size_t i = 0; i < points.size(); ++i) {
         const glm::dvec3& a = points[i > 0 ? i - 1 : i];
         const glm::dvec3& b = points[i + 1 < points.size() ? i + 1 : i];
-        cells_[key(kind, points[i])].push_back({points[i], unit_or_zero(b - a), b});
+        cells_[key(kind, points[i])].push_back({points[i], unit_or_zero(b - a), b, with_parts ? parts[i] : 0, with_parts});
         longest_ = std::max(longest_, glm::length(b - points[i]));
     }
 }
 
 template <class Distance>
 bool TracedIndex::any_within(FeatureKind kind, const glm::dvec3& p, double radius, double reach,
-                             const glm::dvec3& direction, Distance distance) const {
+                             const glm::dvec3& direction, const std::optional<OnPart>& on, Distance distance) const {
     const glm::dvec3 d = unit_or_zero(direction);
     const bool directed = glm::dot(d, d) > 0.0;
     constexpr double kCos30 = 0.8660254037844387;
@@ -45,7 +46,9 @@ bool TracedIndex::any_within(FeatureKind kind, const glm::dvec3& p, double radiu
                 auto it = cells_.find({i, j, k, lo.kind});
                 if (it == cells_.end()) continue;
                 for (const Entry& e : it->second) {
-                    if (distance(e) > radius) continue;
+                    const double r = distance(e);
+                    if (r > radius) continue;
+                    if (on && e.has_part && e.part != on->part && r > on->other_radius) continue;
                     if (!directed || glm::dot(e.tangent, e.tangent) == 0.0 || std::abs(glm::dot(e.tangent, d)) >= kCos30)
                         return true;
                 }
@@ -53,14 +56,16 @@ bool TracedIndex::any_within(FeatureKind kind, const glm::dvec3& p, double radiu
     return false;
 }
 
-bool TracedIndex::near(FeatureKind kind, const glm::dvec3& p, double radius, const glm::dvec3& direction) const {
-    return any_within(kind, p, radius, radius, direction, [&](const Entry& e) { return glm::length(e.position - p); });
+bool TracedIndex::near(FeatureKind kind, const glm::dvec3& p, double radius, const glm::dvec3& direction,
+                       const std::optional<OnPart>& on) const {
+    return any_within(kind, p, radius, radius, direction, on, [&](const Entry& e) { return glm::length(e.position - p); });
 }
 
-bool TracedIndex::near_line(FeatureKind kind, const glm::dvec3& p, double radius, const glm::dvec3& direction) const {
+bool TracedIndex::near_line(FeatureKind kind, const glm::dvec3& p, double radius, const glm::dvec3& direction,
+                            const std::optional<OnPart>& on) const {
     // A segment that passes within radius of p starts within radius plus
     // the longest segment of it.
-    return any_within(kind, p, radius, radius + longest_, direction, [&](const Entry& e) {
+    return any_within(kind, p, radius, radius + longest_, direction, on, [&](const Entry& e) {
         const glm::dvec3 ab = e.next - e.position;
         const double l2 = glm::dot(ab, ab);
         const double t = l2 > 0.0 ? std::clamp(glm::dot(p - e.position, ab) / l2, 0.0, 1.0) : 0.0;
@@ -201,8 +206,12 @@ Situation Smarticle::sense(const Proposal& proposal) const {
     // The line's point against the committed lines (a crease team's
     // members walk beside theirs), with the member's own heading.
     if (criteria.traced_radius > 0.0)
-        s.traced_nearby = traced_.near_line(kind, proposal.line_point.position, criteria.traced_radius,
-                                            history_.empty() ? glm::dvec3(0.0) : p - history_.back().position);
+        s.traced_nearby = traced_.near_line(
+            kind, proposal.line_point.position, criteria.traced_radius,
+            history_.empty() ? glm::dvec3(0.0) : p - history_.back().position,
+            criteria.traced_other_part_radius
+                ? std::optional<OnPart>(OnPart{proposal.line_point.part, *criteria.traced_other_part_radius})
+                : std::nullopt);
     if (criteria.rivals && !history_.empty()) s.rival_ahead = rival_ahead(proposal);
     if (!history_.empty() && criteria.loop_radius > 0.0) {
         const double to_start = glm::length(p - history_.front().position);

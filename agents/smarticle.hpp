@@ -25,6 +25,7 @@
 #include <array>
 #include <cstdint>
 #include <optional>
+#include <span>
 #include <string_view>
 #include <unordered_map>
 #include <vector>
@@ -35,6 +36,17 @@ using blackboard::FeatureKind;
 using blackboard::SamplePoint;
 using blackboard::VoxelKey;
 
+/// Which traced points count for a query by the part of the surface they
+/// lie on (field::Sample::part): those of the query's part within the
+/// query's radius, those of other parts only within `other_radius`. The
+/// silhouettes of two balls running side by side closer than a voxel are
+/// two lines, not one traced twice; two lines of different parts that
+/// coincide (faces of two operands that touch) are still one.
+struct OnPart {
+    std::uint64_t part = 0;
+    double other_radius = 0.0;
+};
+
 /// A fine spatial grid of points on traced lines, by kind (§2.4.1's "fine
 /// spatial grid"): to tell whether a feature was traced already.
 class TracedIndex {
@@ -42,19 +54,23 @@ public:
     explicit TracedIndex(double cell = 1.0) : cell_(cell) {}
     /// Adds a point of a line with the line's unit tangent there (zero if unknown).
     void add(FeatureKind kind, const glm::dvec3& p, const glm::dvec3& tangent = glm::dvec3(0.0));
-    /// Adds a polyline's points with their tangents.
-    void add(FeatureKind kind, const std::vector<glm::dvec3>& points);
+    /// Adds a polyline's points with their tangents and, when given (one
+    /// per point), the parts they lie on. Points without a part count for
+    /// every query.
+    void add(FeatureKind kind, const std::vector<glm::dvec3>& points, std::span<const std::uint64_t> parts = {});
     /// Whether a point of the kind lies within `radius` of p (radius ≤ cell).
     /// With a direction, only points of lines running along it count (within
     /// 30°), so that a line meeting another at a junction is not taken for it.
     [[nodiscard]] bool near(FeatureKind kind, const glm::dvec3& p, double radius,
-                            const glm::dvec3& direction = glm::dvec3(0.0)) const;
+                            const glm::dvec3& direction = glm::dvec3(0.0),
+                            const std::optional<OnPart>& on = std::nullopt) const;
     /// The same with the distance to the segments between a polyline's
     /// points (add(kind, points)), not to its points: a point between two
     /// of a line's points, a step apart, is as near it as it looks. With a
     /// direction, only segments along it (within 30°) count.
     [[nodiscard]] bool near_line(FeatureKind kind, const glm::dvec3& p, double radius,
-                                 const glm::dvec3& direction = glm::dvec3(0.0)) const;
+                                 const glm::dvec3& direction = glm::dvec3(0.0),
+                                 const std::optional<OnPart>& on = std::nullopt) const;
     [[nodiscard]] double cell() const { return cell_; }
     [[nodiscard]] bool empty() const { return cells_.empty(); }
 
@@ -71,12 +87,15 @@ private:
     struct Entry {
         glm::dvec3 position, tangent;
         glm::dvec3 next;  ///< the polyline's next point (position itself at its end or for a single point)
+        std::uint64_t part = 0;
+        bool has_part = false;
     };
     /// Whether an entry of the kind in the cells within `reach` of p is
-    /// within `radius` by `distance(entry)` and runs along `direction`.
+    /// within `radius` by `distance(entry)`, runs along `direction` and
+    /// counts by `on`.
     template <class Distance>
     bool any_within(FeatureKind kind, const glm::dvec3& p, double radius, double reach, const glm::dvec3& direction,
-                    Distance distance) const;
+                    const std::optional<OnPart>& on, Distance distance) const;
     double cell_;
     double longest_ = 0.0;  ///< the longest segment added
     std::unordered_map<Key, std::vector<Entry>, KeyHash> cells_;
@@ -146,6 +165,9 @@ struct Criteria {
     double loop_radius = 0.0;     ///< closes a loop when back within this of the start
     double min_loop_length = 0.0; ///< ... after travelling at least this far
     double traced_radius = 0.0;   ///< stops within this of a committed line of its kind (0: never)
+    /// With a value: a committed line of another part than the line
+    /// point's (SurfacePoint::part) stops it only within this.
+    std::optional<double> traced_other_part_radius;
     bool stop_in_sampled = false; ///< stops on entering a voxel that paths sampled before
     /// Each stretch traced once: the seeds of the iteration's other tasks
     /// that trace this kind (null: none). A path stops where it is nearer

@@ -23,6 +23,13 @@ struct SurfacePoint {
     static SurfacePoint at(const glm::dvec3& p, const field::Sample& s) { return {p, s.value, s.gradient, s.part}; }
 };
 
+/// The part two samples share (a feature point found between them lies on
+/// it), or none when they differ.
+inline std::optional<std::uint64_t> common_part(const SurfacePoint& a, const SurfacePoint& b) {
+    if (a.part != b.part) return std::nullopt;
+    return a.part;
+}
+
 /// Surface correction (SPEC §2.4's reading of eq 2.23): Newton steps
 /// p ← p − (f − iso)∇f/|∇f|², at most `steps`, until |f − iso| < tolerance.
 /// Where Newton zigzags (in a concave crease the gradient turns by more

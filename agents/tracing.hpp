@@ -34,6 +34,11 @@ struct TraceSettings {
     Criteria criteria;             ///< termination criteria (max steps, loop, traced, bounds)
     /// criteria.traced_radius for the teams on creases (0: the same).
     double crease_traced_radius = 0.0;
+    /// For the teams on silhouettes: a committed silhouette of another part
+    /// (SurfacePoint::part) stops them only within this (0: every part
+    /// within criteria.traced_radius). Two balls' silhouettes run side by
+    /// side closer than half a step.
+    double silhouette_other_part_radius = 0.0;
 };
 
 /// A traced outline: points on the surface along the feature.

@@ -5,6 +5,7 @@
 #include <glm/glm.hpp>
 
 #include <cstdint>
+#include <optional>
 #include <string_view>
 #include <vector>
 
@@ -29,6 +30,9 @@ inline std::string_view to_string(Stage s) { return s == Stage::rough ? "rough" 
 struct FeaturePoint {
     glm::dvec3 position{0.0};
     FeatureKind kind = FeatureKind::silhouette;
+    /// The part of the surface it lies on (field::Sample::part), when the
+    /// samples it was found between agree on one.
+    std::optional<std::uint64_t> part = std::nullopt;
 };
 
 /// A polyline along a feature.

@@ -22,14 +22,21 @@ std::vector<Task> choose_batch(TaskList& list, const agents::TracedIndex& traced
             const std::size_t end = std::min(order.size(), q + kBlock);
             tbb::parallel_for(tbb::blocked_range<std::size_t>(q, end, 64), [&](const tbb::blocked_range<std::size_t>& r) {
                 for (std::size_t u = r.begin(); u != r.end(); ++u) {
-                    const Candidate& c = list[order[u]];
+                    Candidate& c = list[order[u]];
                     const blackboard::FeatureKind kind = c.behaviour->kind;
                     // A small feature's candidate: covered within three
                     // quarters of its step (2 × scale), so that one between
                     // two points of a line traced at that step counts.
                     const double radius = c.scale > 0.0 ? std::min(1.5 * c.scale, rules.covered_radius(kind))
                                                         : rules.covered_radius(kind);
-                    covered[u] = c.done ? 0 : static_cast<signed char>(traced.near(kind, c.point, radius));
+                    bool near = !c.done && traced.near(kind, c.point, radius);
+                    // A line passes; is it its own part's?
+                    if (near && rules.part_at && rules.other_part_radius)
+                        if (const std::optional<double> other = rules.other_part_radius(kind)) {
+                            if (!c.part) c.part = rules.part_at(c.point);
+                            near = traced.near(kind, c.point, radius, glm::dvec3(0.0), agents::OnPart{*c.part, *other});
+                        }
+                    covered[u] = static_cast<signed char>(near);
                 }
             });
         }

@@ -8,6 +8,7 @@
 #include "engine/task_list.hpp"
 
 #include <functional>
+#include <optional>
 #include <vector>
 
 namespace smarticles::engine {
@@ -35,6 +36,12 @@ struct BatchRules {
     double fill_exclusion = 0.25;  ///< ... or this one when filling again
     /// How close a committed line of the candidate's kind covers it.
     std::function<double(blackboard::FeatureKind)> covered_radius;
+    /// Where a candidate's kind tells parts apart (silhouettes): a line of
+    /// another part than the candidate's covers it only within this, and
+    /// `part_at` gives the part at a point (one field evaluation; the
+    /// candidate keeps it). Empty or nullopt: every part covers.
+    std::function<std::optional<double>(blackboard::FeatureKind)> other_part_radius;
+    std::function<std::uint64_t(const glm::dvec3&)> part_at;
 };
 
 /// Takes at most `limit` tasks from the list (marking them done) into a batch.

@@ -19,9 +19,9 @@ std::uint64_t cell_key(const glm::dvec3& p, double cell, int di, int dj, int dk)
 // Splits a traced line where it runs along lines traced before (two
 // smarticles of one iteration may have traced the same feature). Lines that
 // only cross or meet it (junctions) keep every point.
-std::vector<FeatureLine> new_parts(const agents::TraceOutcome& o, FeatureKind kind, const agents::TracedIndex& traced,
-                                   double radius) {
-    std::vector<FeatureLine> parts;
+std::vector<NewPart> new_parts(const agents::TraceOutcome& o, FeatureKind kind, const agents::TracedIndex& traced,
+                               double radius, std::optional<double> other_part_radius) {
+    std::vector<NewPart> parts;
     const std::size_t n = o.points.size();
     // A point runs along a traced line when one of its kind is within
     // `radius` and heads the same way; a run of fewer than kMinRun such
@@ -30,8 +30,11 @@ std::vector<FeatureLine> new_parts(const agents::TraceOutcome& o, FeatureKind ki
     constexpr std::size_t kMinRun = 3;
     std::vector<char> along(n, 0);
     for (std::size_t i = 0; i < n; ++i)
-        along[i] = traced.near_line(kind, o.points[i].position, radius,
-                               o.points[i + 1 < n ? i + 1 : i].position - o.points[i > 0 ? i - 1 : i].position);
+        along[i] = traced.near_line(
+            kind, o.points[i].position, radius,
+            o.points[i + 1 < n ? i + 1 : i].position - o.points[i > 0 ? i - 1 : i].position,
+            other_part_radius ? std::optional<agents::OnPart>(agents::OnPart{o.points[i].part, *other_part_radius})
+                              : std::nullopt);
     for (std::size_t i = 0; i < n;) {
         if (!along[i]) {
             ++i;
@@ -42,22 +45,30 @@ std::vector<FeatureLine> new_parts(const agents::TraceOutcome& o, FeatureKind ki
         if (j - i < kMinRun && j - i < n) std::fill(along.begin() + static_cast<std::ptrdiff_t>(i), along.begin() + static_cast<std::ptrdiff_t>(j), 0);
         i = j;
     }
-    FeatureLine cur{kind, blackboard::Stage::traced, false, {}};
+    NewPart cur{{kind, blackboard::Stage::traced, false, {}}, {}};
+    auto flush = [&] {
+        if (cur.line.points.size() >= 2) parts.push_back(cur);
+        cur.line.points.clear();
+        cur.surface_parts.clear();
+    };
     bool all_kept = true;
     for (std::size_t i = 0; i < n; ++i) {
         if (along[i]) {
             all_kept = false;
-            if (cur.points.size() >= 2) parts.push_back(cur);
-            cur.points.clear();
+            flush();
         } else {
-            cur.points.push_back(o.points[i].position);
+            cur.line.points.push_back(o.points[i].position);
+            cur.surface_parts.push_back(o.points[i].part);
         }
     }
-    if (cur.points.size() >= 2) parts.push_back(cur);
-    if (o.closed && all_kept && parts.size() == 1) parts[0].closed = true;
+    flush();
+    if (o.closed && all_kept && parts.size() == 1) parts[0].line.closed = true;
     // A closed line cut somewhere: its last part continues into its first.
     if (o.closed && !all_kept && parts.size() >= 2 && !along[0] && !along[n - 1]) {
-        parts.front().points.insert(parts.front().points.begin(), parts.back().points.begin(), parts.back().points.end());
+        NewPart& first = parts.front();
+        const NewPart& last = parts.back();
+        first.line.points.insert(first.line.points.begin(), last.line.points.begin(), last.line.points.end());
+        first.surface_parts.insert(first.surface_parts.begin(), last.surface_parts.begin(), last.surface_parts.end());
         parts.pop_back();
     }
     return parts;

@@ -6,17 +6,28 @@
 #include "agents/tracing.hpp"
 #include "blackboard/feature.hpp"
 
+#include <cstdint>
+#include <optional>
 #include <vector>
 
 namespace smarticles::engine {
+
+/// A piece of a traced line and the surface part of each of its points (SurfacePoint::part).
+struct NewPart {
+    blackboard::FeatureLine line;
+    std::vector<std::uint64_t> surface_parts;
+};
 
 /// The parts of a traced line that no line traced before runs along, within
 /// `radius` of its segments (two
 /// smarticles of one iteration may have traced the same feature); lines that
 /// only cross or meet it (junctions, stretches of one line meeting) keep
-/// every point: only runs of three or more points along it are cut.
-std::vector<blackboard::FeatureLine> new_parts(const agents::TraceOutcome& outcome, blackboard::FeatureKind kind,
-                                               const agents::TracedIndex& traced, double radius);
+/// every point: only runs of three or more points along it are cut. With
+/// `other_part_radius`, a line of another part than the point's runs along
+/// it only within that.
+std::vector<NewPart> new_parts(const agents::TraceOutcome& outcome, blackboard::FeatureKind kind,
+                               const agents::TracedIndex& traced, double radius,
+                               std::optional<double> other_part_radius = std::nullopt);
 
 /// Joins open lines of one kind whose ends are within `radius`, and within
 /// three steps (longest point spacings) of the coarser of the two lines, and

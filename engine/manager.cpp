@@ -70,6 +70,7 @@ agents::TraceSettings trace_settings(const EngineOptions& opt, double voxel, con
     // the creases of a third part that passes close to it run beside it
     // closer than half a step.
     ts.crease_traced_radius = 0.15 * ts.step;
+    ts.silhouette_other_part_radius = 0.15 * ts.step;
     ts.criteria.rival_margin = 0.25 * ts.step;
     ts.criteria.bounds = field.support().inflated(voxel);
     return ts;
@@ -121,6 +122,13 @@ private:
                                                                          : ts.criteria.traced_radius;
     }
 
+    /// How near a line of another part traced before a task's line stops
+    /// (and is cut away), when parts are told apart: on silhouettes.
+    static std::optional<double> other_part_radius(const agents::TraceSettings& ts, FeatureKind k) {
+        if (k != FeatureKind::silhouette || ts.silhouette_other_part_radius <= 0.0) return std::nullopt;
+        return ts.silhouette_other_part_radius;
+    }
+
     /// A candidate is covered when a traced line of its kind passes this
     /// close: rough creases are bisected onto the discontinuity, rough
     /// silhouettes and curvature points are interpolated along mesh edges.
@@ -130,6 +138,13 @@ private:
     /// a voxel traces it, but at --res 80 the locomotive then lost 5 % of its
     /// silhouettes, a long edge no task reached any more.)
     double covered_radius(FeatureKind k) const { return k == FeatureKind::crease ? 0.3 * voxel_ : 1.0 * voxel_; }
+
+    /// ... and a traced line of another part than the candidate's, when
+    /// parts are told apart (other_part_radius).
+    std::optional<double> candidate_other_part_radius(FeatureKind k) const {
+        if (!other_part_radius(ts_, k)) return std::nullopt;
+        return 0.15 * voxel_;
+    }
 
     field::Evaluator& evaluator() {
         auto& ev = evaluators_.local();
@@ -274,7 +289,9 @@ private:
         // Tasks of a batch share their lines (share_lines): each gets at
         // least six steps of its line.
         const BatchRules rules{opt_.batch, 16, 4.0 * voxel_, std::max(voxel_, 6.0 * ts_.step),
-                               [this](FeatureKind k) { return covered_radius(k); }};
+                               [this](FeatureKind k) { return covered_radius(k); },
+                               [this](FeatureKind k) { return candidate_other_part_radius(k); },
+                               [this](const glm::dvec3& p) { return evaluator().sample(p).part; }};
         const std::size_t left = opt_.max_tasks - stats().tasks;
         std::vector<Task> batch = choose_batch(tasks_, traced_, rules, left);
         const std::size_t affordable = batch.empty() && explorer_ ? explorers_affordable() : 0;
@@ -345,6 +362,7 @@ private:
             s.sample_curvature = t.behaviour->samples_curvature;
             s.criteria = ts.criteria;
             s.criteria.traced_radius = traced_radius(ts, s.kind);
+            s.criteria.traced_other_part_radius = other_part_radius(ts, s.kind);
             if (opt_.share_lines && t.behaviour->keeps_line) {
                 s.criteria.rivals = &rivals_[static_cast<std::size_t>(t.behaviour->kind)];
                 s.criteria.own_seed = t.seed;
@@ -377,13 +395,17 @@ private:
             std::vector<char> fresh(committed.points.size());
             tbb::parallel_for(std::size_t{0}, committed.points.size(), [&](std::size_t q) {
                 const blackboard::FeaturePoint& fp = committed.points[q];
-                fresh[q] = !traced_.near(fp.kind, fp.position, covered_radius(fp.kind)) &&
+                // A silhouette point of one part beside another part's line is fresh.
+                std::optional<agents::OnPart> on;
+                if (const std::optional<double> other = candidate_other_part_radius(fp.kind); other && fp.part)
+                    on = agents::OnPart{*fp.part, *other};
+                fresh[q] = !traced_.near(fp.kind, fp.position, covered_radius(fp.kind), glm::dvec3(0.0), on) &&
                            !barren_.near(fp.kind, fp.position, 0.1 * voxel_);
             });
             for (std::size_t q = 0; q < committed.points.size(); ++q)
                 if (fresh[q])
                     if (const BehaviourInfo* b = behaviours_.tracer_for(committed.points[q].kind))
-                        tasks_.add(*b, committed.points[q].position);
+                        tasks_.add(*b, committed.points[q].position, 0.0, committed.points[q].part);
         }
         stats().tasks += batch.size();
         ++stats().iterations;
@@ -416,11 +438,13 @@ private:
         // Against the lines traced so far, at this task's own step: two
         // small features closer than the run's step are both kept.
         std::size_t kept = 0;
-        for (FeatureLine& part : new_parts(r.outcome, t.behaviour->kind, traced_, traced_radius(*t.settings, t.behaviour->kind))) {
-            kept += part.points.size();
-            traced_.add(part.kind, part.points);
-            if (opt_.on_line && !opt_.on_line(part)) stop_for("stopped");
-            lines_.push_back(std::move(part));
+        const FeatureKind kind = t.behaviour->kind;
+        for (NewPart& part : new_parts(r.outcome, kind, traced_, traced_radius(*t.settings, kind),
+                                       other_part_radius(*t.settings, kind))) {
+            kept += part.line.points.size();
+            traced_.add(kind, part.line.points, part.surface_parts);
+            if (opt_.on_line && !opt_.on_line(part.line)) stop_for("stopped");
+            lines_.push_back(std::move(part.line));
         }
         result_.tasks.back().kept = kept;
         if (kept == 0) barren_.add(t.behaviour->kind, t.seed);

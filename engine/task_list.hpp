@@ -12,6 +12,7 @@
 
 #include <cstdint>
 #include <unordered_map>
+#include <optional>
 #include <vector>
 
 namespace smarticles::engine {
@@ -28,6 +29,9 @@ struct Candidate {
     /// The size of the feature it may lie on (0: a voxel's, the default):
     /// a traced line covers it within this distance.
     double scale = 0.0;
+    /// The part of the surface at its point (field::Sample::part), once a
+    /// choice needed it (BatchRules::part_at).
+    std::optional<std::uint64_t> part;
 };
 
 class TaskList {
@@ -35,7 +39,9 @@ public:
     /// @param cell the grid cell for mark_around (at least its radius)
     explicit TaskList(double cell) : cell_(cell) {}
 
-    void add(const agents::BehaviourInfo& behaviour, const glm::dvec3& p, double scale = 0.0);
+    /// @param part the part of the surface at p, when known (Candidate::part)
+    void add(const agents::BehaviourInfo& behaviour, const glm::dvec3& p, double scale = 0.0,
+             std::optional<std::uint64_t> part = std::nullopt);
     /// Reads every open candidate's Φ from the board and puts the open ones
     /// in the list's order (rank, Φ descending, age); drops the done ones.
     void refresh(const blackboard::Blackboard& board);

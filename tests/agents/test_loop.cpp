@@ -127,6 +127,30 @@ TEST_CASE("the loop decides the actions of §4.2 one by one, each with a reason"
     CHECK(a.log().actions[static_cast<std::size_t>(Action::identify_feature)] == 1);
 }
 
+TEST_CASE("a silhouette smarticle stops at a committed line of its own part, not at another part's beside it") {
+    // A committed silhouette of part 7 along x; the proposal's line point
+    // lies 0.06 beside it.
+    Scene s(one_sphere());
+    std::vector<glm::dvec3> line;
+    for (int i = 0; i <= 10; ++i) line.push_back({0.2 * i, 0.0, 0.0});
+    s.traced.add(blackboard::FeatureKind::silhouette, line, std::vector<std::uint64_t>(line.size(), 7));
+    agents::Smarticle a(1, *s.board, s.traced, *s.ev);
+    a.kind = blackboard::FeatureKind::silhouette;
+    a.criteria.traced_radius = 0.1;
+    a.start({{0.3, 0.06, 0.0}, 0.0, {0.0, 0.0, 1.0}, 9});
+    auto sees = [&](std::uint64_t part) {
+        Proposal p;
+        p.point = p.line_point = {{0.5, 0.06, 0.0}, 0.0, {0.0, 0.0, 1.0}, part};
+        return a.sense(p).traced_nearby;
+    };
+    CHECK(sees(9));  // parts not told apart: every line counts
+    a.criteria.traced_other_part_radius = 0.03;
+    CHECK_FALSE(sees(9));
+    CHECK(sees(7));
+    a.criteria.traced_other_part_radius = 0.07;  // the other part's line within reach
+    CHECK(sees(9));
+}
+
 TEST_CASE("a path that leaves a voxel reports its sub-segment there before it moves on") {
     Scene s(one_sphere());
     agents::Smarticle a(1, *s.board, s.traced, *s.ev), b(2, *s.board, s.traced, *s.ev);

@@ -455,6 +455,59 @@ TEST_CASE("the dual tracker ends a crease where a third ball meets it at a shall
     }
 }
 
+TEST_CASE("a crease team notices where each ball's silhouette leaves a small crease circle") {
+    // Balls at (±0.42, 0, 0) meet on a circle of radius 0.16 at x = 0; at a
+    // step of a quarter of the ball's radius the normal on either side turns
+    // by 15° a step, more than a step may turn across one surface. Told
+    // apart by their parts, each side's samples are on one ball, and each
+    // ball's silhouette crossing is noticed near where it leaves the crease
+    // (closed form: on the circle, (p − c) · (eye − p) = 0).
+    const glm::dvec3 a(-0.42, 0.0, 0.0), b(0.42, 0.0, 0.0);
+    const field::Model m = union_of({a, b});
+    const field::Field f(m);
+    blackboard::Blackboard board(f.bounds(), {64, 20});
+    agents::TracedIndex traced(1.0);
+    agents::TraceSettings ts = test::trace_settings(f, board);
+    ts.step = kIsoRadius / 4.0;
+    ts.criteria.loop_radius = 1.5 * ts.step;
+    ts.criteria.min_loop_length = 4.0 * ts.step;
+    const agents::DualTracker tracker(m.camera, ts);
+    const double rho = std::sqrt(kIsoRadius * kIsoRadius - 0.42 * 0.42);
+    auto on_circle = [&](double t) { return glm::dvec3(0.0, rho * std::cos(t), rho * std::sin(t)); };
+    // The closed-form crossings: sign changes of (p − c) · (eye − p) round
+    // the circle, bisected.
+    std::vector<glm::dvec3> crossings;
+    for (const glm::dvec3& c : {a, b}) {
+        auto g = [&](double t) { return glm::dot(on_circle(t) - c, m.camera.eye - on_circle(t)); };
+        constexpr int kN = 720;
+        for (int i = 0; i < kN; ++i) {
+            double lo = 2.0 * std::numbers::pi * i / kN, hi = 2.0 * std::numbers::pi * (i + 1) / kN;
+            if ((g(lo) < 0.0) == (g(hi) < 0.0)) continue;
+            for (int k = 0; k < 60; ++k) {
+                const double mid = 0.5 * (lo + hi);
+                ((g(mid) < 0.0) == (g(lo) < 0.0) ? lo : hi) = mid;
+            }
+            crossings.push_back(on_circle(lo));
+        }
+    }
+    REQUIRE(crossings.size() == 4);
+    field::Evaluator ev(f, field::Restriction::full);
+    const agents::TraceOutcome o = trace_crease(tracker, ts, board, traced, ev, on_circle(0.3) + glm::dvec3(0.002, 0, 0), 3);
+    REQUIRE(o.closed);
+    std::vector<glm::dvec3> noticed;
+    for (std::uint32_t sh = 0; sh < board.shard_count(); ++sh)
+        board.read_shard(sh, [&](const blackboard::Voxel& v) {
+            for (const auto& [key, fp] : v.inbox.points)
+                if (fp.kind == blackboard::FeatureKind::silhouette) noticed.push_back(fp.position);
+        });
+    for (const glm::dvec3& x : crossings) {
+        double nearest = 1e9;
+        for (const glm::dvec3& p : noticed) nearest = std::min(nearest, glm::length(p - x));
+        CAPTURE(x, nearest, noticed.size());
+        CHECK(nearest < 0.5 * ts.step);
+    }
+}
+
 // Two balls of support radius 1, centres (±half, 0, 0), in a union; at()
 // samples a point of its surface with the Hessian there.
 struct TwoBalls {

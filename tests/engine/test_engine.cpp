@@ -211,8 +211,8 @@ TEST_CASE("engine::run traces random clusters of spheres") {
     // make shallow creases (normals 20° apart), and third spheres come
     // close to creases, at shallow angles to a side's part: the hard cases
     // for the dual tracker; the silhouettes of neighbouring spheres run side
-    // by side. Three seeds of each size: creases at 0.99 on each,
-    // silhouettes at 0.96 on each and 0.98 on their mean. The sanitizer
+    // by side (told apart by their parts). Three or four seeds of each size, both
+    // at 0.99 on each. The sanitizer
     // builds (another compiler, another rounding, other paths through these
     // cases) check one of each at 0.97.
     struct Case {
@@ -220,18 +220,12 @@ TEST_CASE("engine::run traces random clusters of spheres") {
         std::vector<unsigned> seeds;
     };
     const std::vector<Case> cases = kSanitized ? std::vector<Case>{{12, {112}}, {40, {140}}}
-                                               : std::vector<Case>{{12, {112, 12, 5}}, {40, {140, 40, 9}}, {150, {150, 7, 3}}};
-    for (const Case& c : cases) {
-        double silhouette = 0.0;
+                                               : std::vector<Case>{{12, {112, 12, 5}}, {40, {140, 40, 9, 2}}, {150, {150, 7, 3}}};
+    for (const Case& c : cases)
         for (const unsigned seed : c.seeds) {
             CAPTURE(c.n, seed);
-            const double sil = check_model(random_cluster(c.n, seed), kSanitized ? Targets{} : Targets{0.99, 0.96}).second;
-            silhouette += sil / c.seeds.size();
+            check_model(random_cluster(c.n, seed), kSanitized ? Targets{} : Targets{0.99, 0.99});
         }
-        CAPTURE(c.n, silhouette);
-        if (kSanitized) continue;
-        CHECK(silhouette >= 0.98);
-    }
 }
 
 TEST_CASE("engine::run gives the same features.json for 1, 2 and 8 threads") {

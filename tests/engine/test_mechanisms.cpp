@@ -141,7 +141,7 @@ TEST_CASE("choose_batch skips candidates a committed line covers and keeps one t
     list.refresh(board);
     agents::TracedIndex traced(1.0);
     traced.add(FeatureKind::silhouette, std::vector<glm::dvec3>{{-1, 0, 0}, {0, 0, 0}, {1, 0, 0}});
-    engine::BatchRules rules{128, 1, 2.0, 0.25, [](FeatureKind) { return 0.5; }};
+    engine::BatchRules rules{128, 1, 2.0, 0.25, [](FeatureKind) { return 0.5; }, {}, {}};
     const std::vector<engine::Task> batch = engine::choose_batch(list, traced, rules, 100);
     std::vector<double> xs;
     for (const engine::Task& t : batch) xs.push_back(t.seed.x);
@@ -169,6 +169,80 @@ TEST_CASE("TracedIndex::near_line measures to a line's segments, near to its poi
     CHECK_FALSE(traced.near_line(FeatureKind::silhouette, between, 0.03, along));  // another kind
     CHECK_FALSE(traced.near_line(FeatureKind::crease, {2.1, 0.0, 0.0}, 0.03, along));  // past its end
     CHECK(traced.near_line(FeatureKind::crease, {2.02, 0.0, 0.0}, 0.03, along));
+}
+
+TEST_CASE("TracedIndex tells silhouettes of two parts running side by side apart") {
+    // Part 7's silhouette along x; part 9's runs beside it 0.06 away. A
+    // query on part 9 sees part 7's line only within other_radius; points
+    // added without parts count for every query.
+    agents::TracedIndex traced(1.0);
+    std::vector<glm::dvec3> line;
+    for (int i = 0; i <= 10; ++i) line.push_back({0.2 * i, 0.0, 0.0});
+    const std::vector<std::uint64_t> parts(line.size(), 7);
+    traced.add(FeatureKind::silhouette, line, parts);
+    const glm::dvec3 along(1, 0, 0), beside(0.5, 0.06, 0.0);
+    CHECK(traced.near_line(FeatureKind::silhouette, beside, 0.1, along));
+    CHECK(traced.near_line(FeatureKind::silhouette, beside, 0.1, along, agents::OnPart{7, 0.03}));
+    CHECK_FALSE(traced.near_line(FeatureKind::silhouette, beside, 0.1, along, agents::OnPart{9, 0.03}));
+    CHECK(traced.near_line(FeatureKind::silhouette, {0.5, 0.02, 0.0}, 0.1, along, agents::OnPart{9, 0.03}));
+    CHECK_FALSE(traced.near(FeatureKind::silhouette, {0.4, 0.06, 0.0}, 0.1, {}, agents::OnPart{9, 0.03}));
+    CHECK(traced.near(FeatureKind::silhouette, {0.4, 0.06, 0.0}, 0.1, {}, agents::OnPart{7, 0.03}));
+    traced.add(FeatureKind::silhouette, std::vector<glm::dvec3>{{5, 0, 0}, {5.2, 0, 0}});
+    CHECK(traced.near_line(FeatureKind::silhouette, {5.1, 0.06, 0.0}, 0.1, along, agents::OnPart{9, 0.03}));
+}
+
+TEST_CASE("choose_batch counts a line of another part as covering a candidate only close by") {
+    // Two balls' silhouettes side by side: the traced one of part 1 along
+    // y = 0, candidates at y = 0.3 of part 2 (not covered) and of part 1
+    // (covered), and one of part 2 at y = 0.01 (on the line: covered).
+    const agents::BehaviourRegistry& reg = agents::builtin_behaviours();
+    const agents::BehaviourInfo& sil = reg.at("silhouette");
+    engine::TaskList list(1.0);
+    list.add(sil, {0.0, 0.3, 0});
+    list.add(sil, {5.0, 0.3, 0});
+    list.add(sil, {10.0, 0.01, 0});
+    blackboard::Blackboard board(field::Box{{-1, -1, -1}, {30, 1, 1}}, {64, 10});
+    list.refresh(board);
+    agents::TracedIndex traced(1.0);
+    std::vector<glm::dvec3> line;
+    for (int i = -2; i <= 22; ++i) line.push_back({0.5 * i, 0.0, 0.0});
+    traced.add(FeatureKind::silhouette, line, std::vector<std::uint64_t>(line.size(), 1));
+    std::size_t asked = 0;
+    engine::BatchRules rules{128, 1, 2.0, 0.25, [](FeatureKind) { return 0.5; },
+                             [](FeatureKind k) { return k == FeatureKind::silhouette ? std::optional<double>(0.05) : std::nullopt; },
+                             [&](const glm::dvec3& p) {
+                                 ++asked;
+                                 return p.x == 5.0 ? std::uint64_t{1} : std::uint64_t{2};
+                             }};
+    const std::vector<engine::Task> batch = engine::choose_batch(list, traced, rules, 100);
+    REQUIRE(batch.size() == 1);
+    CHECK(batch[0].seed.x == 0.0);
+    CHECK(asked == 3);
+    CHECK(list[1].done);
+    CHECK(list[2].done);
+}
+
+TEST_CASE("new_parts keeps a silhouette of another part beside one traced before") {
+    // A line traced before, of part 1, along y = 0; a new line 0.05 beside
+    // it: cut away as traced twice when its points are of part 1, kept
+    // whole when they are of part 2, and cut again where it comes within
+    // the other part's radius.
+    agents::TracedIndex traced(1.0);
+    std::vector<glm::dvec3> line;
+    for (int i = 0; i <= 10; ++i) line.push_back({0.1 * i, 0.0, 0.0});
+    traced.add(FeatureKind::silhouette, line, std::vector<std::uint64_t>(line.size(), 1));
+    auto beside = [](std::uint64_t part, double y) {
+        agents::TraceOutcome o;
+        for (int i = 0; i <= 10; ++i) o.points.push_back({{0.1 * i, y, 0.0}, 0.0, {0, 1, 0}, part});
+        return o;
+    };
+    CHECK(engine::new_parts(beside(1, 0.05), FeatureKind::silhouette, traced, 0.1, 0.02).empty());
+    const std::vector<engine::NewPart> kept = engine::new_parts(beside(2, 0.05), FeatureKind::silhouette, traced, 0.1, 0.02);
+    REQUIRE(kept.size() == 1);
+    CHECK(kept[0].line.points.size() == 11);
+    CHECK(kept[0].surface_parts == std::vector<std::uint64_t>(11, 2));
+    CHECK(engine::new_parts(beside(2, 0.01), FeatureKind::silhouette, traced, 0.1, 0.02).empty());
+    CHECK(engine::new_parts(beside(2, 0.05), FeatureKind::silhouette, traced, 0.1).empty());  // parts not told apart
 }
 
 TEST_CASE("priorities follow the work: a voxel worked on falls back in the task list (§3.5.4)") {
