@@ -209,7 +209,7 @@ public:
         start_ = *sides;
         d0_ = unit_or_zero(glm::cross(sides->left.gradient, sides->right.gradient));
         reset(d0_);
-        return sides->feature;
+        return on_both(sides->feature, sides->left, sides->right);
     }
     void turn(Team& team) override {
         team[0].jump(start_.left);
@@ -302,7 +302,7 @@ public:
         if (converged) {
             props[0].point = next.left;
             props[1].point = next.right;
-            props[0].line_point = props[1].line_point = next.feature;
+            props[0].line_point = props[1].line_point = on_both(next.feature, next.left, next.right);
             next_ = next;
             return Settled::ok;
         }
@@ -310,8 +310,11 @@ public:
         // that is within reach ahead; else the team closes in as below.
         if (third && end_at_junction(ev, *third, props)) return Settled::ok;
         // The step halves where the feature turns fast (the straddle points
-        // would leave it on the outside of the bend) or is lost.
-        if (++tries_ < 5 && glm::dot(d_, d_) > 0.0) return Settled::retry;
+        // would leave it on the outside of the bend) or is lost; only twice
+        // where a side met a third part and no junction lies ahead (a
+        // shorter step would put it there again where the third part runs
+        // beside the crease closer than κ).
+        if (++tries_ < (third ? 3 : 5) && glm::dot(d_, d_) > 0.0) return Settled::retry;
         // Near a junction the straddle points meet the third surface before
         // the feature does: the team closes in (κ and the step shrink
         // together) and goes on, down to a sixteenth of its size, before it
@@ -363,7 +366,7 @@ private:
         // either side on the way are noticed in moved()).
         props[0].point = j->parts[0];
         props[1].point = j->parts[1];
-        props[0].line_point = props[1].line_point = j->point;
+        props[0].line_point = props[1].line_point = on_both(j->point, j->parts[0], j->parts[1]);
         next_ = {j->parts[0], j->parts[1], j->point, sides_.junction};
         junction_ = Junction3{{j->parts[0], j->parts[1], j->parts[2]}};
         return true;
@@ -379,6 +382,12 @@ private:
     }
     SurfacePoint surface(Team& team, const glm::dvec3& p) const {
         return correct_to_surface(team.evaluator(), p, s_.surface_steps);
+    }
+    // A point of the crease line: on both sides' parts.
+    static SurfacePoint on_both(SurfacePoint p, const SurfacePoint& left, const SurfacePoint& right) {
+        p.part = left.part;
+        p.other_part = right.part;
+        return p;
     }
 
     const DualTracker t_;

@@ -22,12 +22,12 @@ void TracedIndex::add(FeatureKind kind, const glm::dvec3& p, const glm::dvec3& t
     cells_[key(kind, p)].push_back({p, tangent, p});
 }
 
-void TracedIndex::add(FeatureKind kind, const std::vector<glm::dvec3>& points, std::span<const std::uint64_t> parts) {
+void TracedIndex::add(FeatureKind kind, const std::vector<glm::dvec3>& points, std::span<const LineParts> parts) {
     const bool with_parts = parts.size() == points.size();
     for (std::size_t i = 0; i < points.size(); ++i) {
         const glm::dvec3& a = points[i > 0 ? i - 1 : i];
         const glm::dvec3& b = points[i + 1 < points.size() ? i + 1 : i];
-        cells_[key(kind, points[i])].push_back({points[i], unit_or_zero(b - a), b, with_parts ? parts[i] : 0, with_parts});
+        cells_[key(kind, points[i])].push_back({points[i], unit_or_zero(b - a), b, with_parts ? parts[i] : LineParts{}, with_parts});
         longest_ = std::max(longest_, glm::length(b - points[i]));
     }
 }
@@ -48,7 +48,7 @@ bool TracedIndex::any_within(FeatureKind kind, const glm::dvec3& p, double radiu
                 for (const Entry& e : it->second) {
                     const double r = distance(e);
                     if (r > radius) continue;
-                    if (on && e.has_part && e.part != on->part && r > on->other_radius) continue;
+                    if (on && e.has_parts && !e.parts.has(on->part) && r > on->other_radius) continue;
                     if (!directed || glm::dot(e.tangent, e.tangent) == 0.0 || std::abs(glm::dot(e.tangent, d)) >= kCos30)
                         return true;
                 }

@@ -36,12 +36,22 @@ using blackboard::FeatureKind;
 using blackboard::SamplePoint;
 using blackboard::VoxelKey;
 
-/// Which traced points count for a query by the part of the surface they
-/// lie on (field::Sample::part): those of the query's part within the
-/// query's radius, those of other parts only within `other_radius`. The
-/// silhouettes of two balls running side by side closer than a voxel are
-/// two lines, not one traced twice; two lines of different parts that
-/// coincide (faces of two operands that touch) are still one.
+/// The parts of the surface a traced point lies on (field::Sample::part):
+/// one for a silhouette or a curvature line (other == part), the two that
+/// meet there for a crease.
+struct LineParts {
+    std::uint64_t part = 0, other = 0;
+    [[nodiscard]] bool has(std::uint64_t p) const { return p == part || p == other; }
+    [[nodiscard]] static LineParts of(const SurfacePoint& p) { return {p.part, p.other_part.value_or(p.part)}; }
+    friend bool operator==(const LineParts&, const LineParts&) = default;
+};
+
+/// Which traced points count for a query by the parts of the surface they
+/// lie on: those on the query's part within the query's radius, the others
+/// only within `other_radius`. The silhouettes of two balls running side
+/// by side closer than a voxel are two lines, not one traced twice, and so
+/// are the creases of two pairs of balls; two lines of different parts
+/// that coincide (faces of two operands that touch) are still one.
 struct OnPart {
     std::uint64_t part = 0;
     double other_radius = 0.0;
@@ -57,7 +67,7 @@ public:
     /// Adds a polyline's points with their tangents and, when given (one
     /// per point), the parts they lie on. Points without a part count for
     /// every query.
-    void add(FeatureKind kind, const std::vector<glm::dvec3>& points, std::span<const std::uint64_t> parts = {});
+    void add(FeatureKind kind, const std::vector<glm::dvec3>& points, std::span<const LineParts> parts = {});
     /// Whether a point of the kind lies within `radius` of p (radius ≤ cell).
     /// With a direction, only points of lines running along it count (within
     /// 30°), so that a line meeting another at a junction is not taken for it.
@@ -87,8 +97,8 @@ private:
     struct Entry {
         glm::dvec3 position, tangent;
         glm::dvec3 next;  ///< the polyline's next point (position itself at its end or for a single point)
-        std::uint64_t part = 0;
-        bool has_part = false;
+        LineParts parts;
+        bool has_parts = false;
     };
     /// Whether an entry of the kind in the cells within `reach` of p is
     /// within `radius` by `distance(entry)`, runs along `direction` and

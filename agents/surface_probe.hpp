@@ -19,6 +19,9 @@ struct SurfacePoint {
     double value = 0.0;
     glm::dvec3 gradient{0.0};
     std::uint64_t part = 0;  ///< field::Sample::part
+    /// A crease line's point lies on two parts: part is one side's, this
+    /// the other side's (none elsewhere).
+    std::optional<std::uint64_t> other_part = std::nullopt;
 
     static SurfacePoint at(const glm::dvec3& p, const field::Sample& s) { return {p, s.value, s.gradient, s.part}; }
 };

@@ -58,7 +58,7 @@ std::vector<NewPart> new_parts(const agents::TraceOutcome& o, FeatureKind kind, 
             flush();
         } else {
             cur.line.points.push_back(o.points[i].position);
-            cur.surface_parts.push_back(o.points[i].part);
+            cur.surface_parts.push_back(agents::LineParts::of(o.points[i]));
         }
     }
     flush();

@@ -12,10 +12,10 @@
 
 namespace smarticles::engine {
 
-/// A piece of a traced line and the surface part of each of its points (SurfacePoint::part).
+/// A piece of a traced line and the surface parts of each of its points.
 struct NewPart {
     blackboard::FeatureLine line;
-    std::vector<std::uint64_t> surface_parts;
+    std::vector<agents::LineParts> surface_parts;
 };
 
 /// The parts of a traced line that no line traced before runs along, within

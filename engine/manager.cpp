@@ -132,18 +132,22 @@ private:
     /// A candidate is covered when a traced line of its kind passes this
     /// close: rough creases are bisected onto the discontinuity, rough
     /// silhouettes and curvature points are interpolated along mesh edges.
-    /// (A whole voxel for silhouettes takes one ball's silhouette for its
-    /// neighbour's where the two run side by side closer than that: on a
-    /// union of 40 balls 3 % of the visible silhouette is never traced. Half
-    /// a voxel traces it, but at --res 80 the locomotive then lost 5 % of its
-    /// silhouettes, a long edge no task reached any more.)
+    /// (A whole voxel for silhouettes would take one ball's silhouette for
+    /// its neighbour's where the two run side by side closer than that: on a
+    /// union of 40 balls 3 % of the visible silhouette was never traced. The
+    /// parts tell them apart (candidate_other_part_radius). Half a voxel for
+    /// every line traced those too, but at --res 80 the locomotive then lost
+    /// 5 % of its silhouettes, a long edge no task reached any more.)
     double covered_radius(FeatureKind k) const { return k == FeatureKind::crease ? 0.3 * voxel_ : 1.0 * voxel_; }
 
-    /// ... and a traced line of another part than the candidate's, when
-    /// parts are told apart (other_part_radius).
+    /// ... and a traced line not on the candidate's part (LineParts): a
+    /// silhouette of another part, a crease of another pair of parts.
     std::optional<double> candidate_other_part_radius(FeatureKind k) const {
-        if (!other_part_radius(ts_, k)) return std::nullopt;
-        return 0.15 * voxel_;
+        switch (k) {
+        case FeatureKind::silhouette: return 0.15 * voxel_;
+        case FeatureKind::crease: return 0.1 * voxel_;
+        default: return std::nullopt;
+        }
     }
 
     field::Evaluator& evaluator() {

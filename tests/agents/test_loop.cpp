@@ -133,7 +133,7 @@ TEST_CASE("a silhouette smarticle stops at a committed line of its own part, not
     Scene s(one_sphere());
     std::vector<glm::dvec3> line;
     for (int i = 0; i <= 10; ++i) line.push_back({0.2 * i, 0.0, 0.0});
-    s.traced.add(blackboard::FeatureKind::silhouette, line, std::vector<std::uint64_t>(line.size(), 7));
+    s.traced.add(blackboard::FeatureKind::silhouette, line, std::vector<agents::LineParts>(line.size(), {7, 7}));
     agents::Smarticle a(1, *s.board, s.traced, *s.ev);
     a.kind = blackboard::FeatureKind::silhouette;
     a.criteria.traced_radius = 0.1;

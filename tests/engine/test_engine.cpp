@@ -210,17 +210,17 @@ TEST_CASE("engine::run traces random clusters of spheres") {
     // with crease circles smaller than a voxel, spheres that overlap far
     // make shallow creases (normals 20° apart), and third spheres come
     // close to creases, at shallow angles to a side's part: the hard cases
-    // for the dual tracker; the silhouettes of neighbouring spheres run side
-    // by side (told apart by their parts). Three or four seeds of each size, both
-    // at 0.99 on each. The sanitizer
-    // builds (another compiler, another rounding, other paths through these
-    // cases) check one of each at 0.97.
+    // for the dual tracker; the silhouettes of neighbouring spheres, and the
+    // creases of neighbouring pairs, run side by side (told apart by their
+    // parts). Four to six seeds of each size, both at 0.99 on each. The
+    // sanitizer builds (another compiler, another rounding, other paths
+    // through these cases) check one of each at 0.97.
     struct Case {
         int n;
         std::vector<unsigned> seeds;
     };
     const std::vector<Case> cases = kSanitized ? std::vector<Case>{{12, {112}}, {40, {140}}}
-                                               : std::vector<Case>{{12, {112, 12, 5}}, {40, {140, 40, 9, 2}}, {150, {150, 7, 3}}};
+                                               : std::vector<Case>{{12, {112, 12, 5, 1, 2}}, {40, {140, 40, 9, 2, 1, 6}}, {150, {150, 7, 3, 2}}};
     for (const Case& c : cases)
         for (const unsigned seed : c.seeds) {
             CAPTURE(c.n, seed);

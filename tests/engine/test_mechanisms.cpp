@@ -178,7 +178,7 @@ TEST_CASE("TracedIndex tells silhouettes of two parts running side by side apart
     agents::TracedIndex traced(1.0);
     std::vector<glm::dvec3> line;
     for (int i = 0; i <= 10; ++i) line.push_back({0.2 * i, 0.0, 0.0});
-    const std::vector<std::uint64_t> parts(line.size(), 7);
+    const std::vector<agents::LineParts> parts(line.size(), {7, 7});
     traced.add(FeatureKind::silhouette, line, parts);
     const glm::dvec3 along(1, 0, 0), beside(0.5, 0.06, 0.0);
     CHECK(traced.near_line(FeatureKind::silhouette, beside, 0.1, along));
@@ -189,6 +189,12 @@ TEST_CASE("TracedIndex tells silhouettes of two parts running side by side apart
     CHECK(traced.near(FeatureKind::silhouette, {0.4, 0.06, 0.0}, 0.1, {}, agents::OnPart{7, 0.03}));
     traced.add(FeatureKind::silhouette, std::vector<glm::dvec3>{{5, 0, 0}, {5.2, 0, 0}});
     CHECK(traced.near_line(FeatureKind::silhouette, {5.1, 0.06, 0.0}, 0.1, along, agents::OnPart{9, 0.03}));
+    // A crease lies on the two parts that meet there: a query on either
+    // sees it, one on a third part (another pair's crease beside it) not.
+    traced.add(FeatureKind::crease, line, std::vector<agents::LineParts>(line.size(), {3, 4}));
+    CHECK(traced.near_line(FeatureKind::crease, beside, 0.1, along, agents::OnPart{3, 0.03}));
+    CHECK(traced.near_line(FeatureKind::crease, beside, 0.1, along, agents::OnPart{4, 0.03}));
+    CHECK_FALSE(traced.near_line(FeatureKind::crease, beside, 0.1, along, agents::OnPart{5, 0.03}));
 }
 
 TEST_CASE("choose_batch counts a line of another part as covering a candidate only close by") {
@@ -206,7 +212,7 @@ TEST_CASE("choose_batch counts a line of another part as covering a candidate on
     agents::TracedIndex traced(1.0);
     std::vector<glm::dvec3> line;
     for (int i = -2; i <= 22; ++i) line.push_back({0.5 * i, 0.0, 0.0});
-    traced.add(FeatureKind::silhouette, line, std::vector<std::uint64_t>(line.size(), 1));
+    traced.add(FeatureKind::silhouette, line, std::vector<agents::LineParts>(line.size(), {1, 1}));
     std::size_t asked = 0;
     engine::BatchRules rules{128, 1, 2.0, 0.25, [](FeatureKind) { return 0.5; },
                              [](FeatureKind k) { return k == FeatureKind::silhouette ? std::optional<double>(0.05) : std::nullopt; },
@@ -230,7 +236,7 @@ TEST_CASE("new_parts keeps a silhouette of another part beside one traced before
     agents::TracedIndex traced(1.0);
     std::vector<glm::dvec3> line;
     for (int i = 0; i <= 10; ++i) line.push_back({0.1 * i, 0.0, 0.0});
-    traced.add(FeatureKind::silhouette, line, std::vector<std::uint64_t>(line.size(), 1));
+    traced.add(FeatureKind::silhouette, line, std::vector<agents::LineParts>(line.size(), {1, 1}));
     auto beside = [](std::uint64_t part, double y) {
         agents::TraceOutcome o;
         for (int i = 0; i <= 10; ++i) o.points.push_back({{0.1 * i, y, 0.0}, 0.0, {0, 1, 0}, part});
@@ -240,7 +246,7 @@ TEST_CASE("new_parts keeps a silhouette of another part beside one traced before
     const std::vector<engine::NewPart> kept = engine::new_parts(beside(2, 0.05), FeatureKind::silhouette, traced, 0.1, 0.02);
     REQUIRE(kept.size() == 1);
     CHECK(kept[0].line.points.size() == 11);
-    CHECK(kept[0].surface_parts == std::vector<std::uint64_t>(11, 2));
+    CHECK(kept[0].surface_parts == std::vector<agents::LineParts>(11, {2, 2}));
     CHECK(engine::new_parts(beside(2, 0.01), FeatureKind::silhouette, traced, 0.1, 0.02).empty());
     CHECK(engine::new_parts(beside(2, 0.05), FeatureKind::silhouette, traced, 0.1).empty());  // parts not told apart
 }

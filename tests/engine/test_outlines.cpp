@@ -13,6 +13,7 @@
 #include "engine/manager.hpp"
 #include "field/loader.hpp"
 #include "tests/util/random_models.hpp"
+#include "tests/util/sanitized.hpp"
 #include "tests/util/thread_evaluators.hpp"
 #include "tests/util/tree_builder.hpp"
 
@@ -539,7 +540,10 @@ TEST_CASE("tracing a union of 150 balls costs a bounded number of evaluations pe
     // are no longer corrected to the surface, leaving out the one-part check
     // alone costs nothing here: 44.7 and 41.8.) Since Newton takes a sample
     // as its part's by its gradient, and runs where the sides are placed
-    // again: 43.0 and 38.3.
+    // again: 43.0 and 38.3. Since a side on a third part with no junction
+    // ahead halves the step only twice before the team closes in (five
+    // times before): 42.7 and 36.6, against 44.5 and 38.9. (The sanitizer
+    // builds, another compiler, keep the bound before that.)
     for (const unsigned seed : {1150u, 7u}) {
         CAPTURE(seed);
         const field::Model m = test::dense_cluster(150, seed);
@@ -549,7 +553,7 @@ TEST_CASE("tracing a union of 150 balls costs a bounded number of evaluations pe
                                  static_cast<double>(r.stats.points_kept);
         CAPTURE(per_point, r.stats.points_kept);
         CHECK(r.stats.points_kept > 4000);
-        CHECK(per_point <= 48.5);
+        CHECK(per_point <= (test::kSanitized ? 48.5 : 44.0));
     }
 }
 
