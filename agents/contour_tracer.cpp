@@ -160,25 +160,35 @@ public:
             const glm::dvec3 predicted = p_.position + step * d;
             prop.converged = q && glm::length(q->position - p_.position) <= 3.0 * step &&
                              (t_.set() != ZeroSet::silhouette || glm::length(q->position - predicted) <= step);
+            // A silhouette's snap from a prediction beyond where it ends (a
+            // crease cuts it, and past it the other part is the surface)
+            // comes back to it close behind: a shorter step gets closer.
+            if (prop.converged && t_.set() == ZeroSet::silhouette &&
+                glm::dot(q->position - p_.position, d) < 0.1 * step)
+                prop.converged = false;
             prop.crease = false;
             if (!prop.converged) continue;
             prop.point = *q;
             // A silhouette's snaps give the Hessian at both ends: where the
             // normal at q is what the curvature between them predicts, the
             // surface bends smoothly and no discontinuity is looked for.
-            if (straddles(p_.gradient, q->gradient, s_.step_straddle_angle) &&
-                !(t_.set() == ZeroSet::silhouette &&
-                  turns_smoothly(p_, hessian_, *q, next_hessian_, 0.5 * s_.confirm_angle))) {
+            // A step onto another part (field::Sample::part) crossed where
+            // the two meet, however shallow the crease.
+            const bool other_part = q->part != p_.part;
+            if (other_part || (straddles(p_.gradient, q->gradient, s_.step_straddle_angle) &&
+                               !(t_.set() == ZeroSet::silhouette &&
+                                 turns_smoothly(p_, hessian_, *q, next_hessian_, 0.5 * s_.confirm_angle)))) {
                 // Where the path meets a discontinuity, if it is one, the
                 // smarticle notices a crease point.
                 bool crossed = met && resembles(q->gradient, met->right.gradient, met->left.gradient);
                 if (!crossed)
                     if (auto c = find_discontinuity(ev, p_, *q, s_.confirm_angle, s_.precision, s_.surface_steps)) {
-                        if (tries == 0) team[0].notice({c->point.position, FeatureKind::crease});
+                        if (tries == 0)
+                            team[0].notice({c->point.position, FeatureKind::crease, crease_parts(c->left, c->right)});
                         met = c;
                         crossed = true;
                     }
-                if (crossed) {
+                if (crossed || other_part) {
                     prop.crease = true;
                     continue;  // a shorter step may still reach closer to the crease
                 }

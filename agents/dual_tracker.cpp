@@ -440,7 +440,7 @@ void DualTracker::notice_branches(Smarticle& sm, const SurfacePoint& junction, c
         const bool into_other = glm::dot(dir, parts[1 - k].gradient) > 0.0;
         if (into_other == (kind == Junction::groove)) dir = -dir;
         if (glm::dot(dir, dir) > 0.0)
-            sm.notice({junction.position + s_.step * dir, FeatureKind::crease});
+            sm.notice({junction.position + s_.step * dir, FeatureKind::crease, crease_parts(parts[k], parts[2])});
     }
 }
 
@@ -460,7 +460,7 @@ void DualTracker::identify_branches(Smarticle& sm, const SurfacePoint& end) cons
         if (std::abs(a.value - iso) > 1e-6 || std::abs(b.value - iso) > 1e-6) continue;
         if (!straddles(a.gradient, b.gradient, s_.crease_angle)) continue;
         if (const auto d = find_discontinuity(ev, a, b, s_.confirm_angle, s_.precision, s_.surface_steps))
-            sm.notice({d->point.position, FeatureKind::crease});
+            sm.notice({d->point.position, FeatureKind::crease, crease_parts(d->left, d->right)});
     }
 }
 

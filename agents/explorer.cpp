@@ -94,7 +94,7 @@ public:
         if (straddles(p_.gradient, q.gradient, s_.step_straddle_angle) &&
             !turns_smoothly(p_, hessian_, q, next_hessian_, 0.5 * s_.confirm_angle)) {
             if (auto c = find_discontinuity(team.evaluator(), p_, q, s_.confirm_angle, s_.precision, s_.surface_steps))
-                sm.notice({c->point.position, FeatureKind::crease});
+                sm.notice({c->point.position, FeatureKind::crease, crease_parts(c->left, c->right)});
         } else {
             const field::Camera& cam = e_.camera();
             const double a = glm::dot(unit_or_zero(p_.gradient), cam.view_vector(p_.position));

@@ -48,7 +48,7 @@ bool TracedIndex::any_within(FeatureKind kind, const glm::dvec3& p, double radiu
                 for (const Entry& e : it->second) {
                     const double r = distance(e);
                     if (r > radius) continue;
-                    if (on && e.has_parts && !e.parts.has(on->part) && r > on->other_radius) continue;
+                    if (on && e.has_parts && !on->matches(e.parts) && r > on->other_radius) continue;
                     if (!directed || glm::dot(e.tangent, e.tangent) == 0.0 || std::abs(glm::dot(e.tangent, d)) >= kCos30)
                         return true;
                 }

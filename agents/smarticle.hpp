@@ -36,15 +36,9 @@ using blackboard::FeatureKind;
 using blackboard::SamplePoint;
 using blackboard::VoxelKey;
 
-/// The parts of the surface a traced point lies on (field::Sample::part):
-/// one for a silhouette or a curvature line (other == part), the two that
-/// meet there for a crease.
-struct LineParts {
-    std::uint64_t part = 0, other = 0;
-    [[nodiscard]] bool has(std::uint64_t p) const { return p == part || p == other; }
-    [[nodiscard]] static LineParts of(const SurfacePoint& p) { return {p.part, p.other_part.value_or(p.part)}; }
-    friend bool operator==(const LineParts&, const LineParts&) = default;
-};
+using blackboard::LineParts;
+/// The parts a line's point lies on.
+[[nodiscard]] inline LineParts line_parts(const SurfacePoint& p) { return {p.part, p.other_part.value_or(p.part)}; }
 
 /// Which traced points count for a query by the parts of the surface they
 /// lie on: those on the query's part within the query's radius, the others
@@ -55,6 +49,13 @@ struct LineParts {
 struct OnPart {
     std::uint64_t part = 0;
     double other_radius = 0.0;
+    /// A second part the points must lie on too (a crease candidate's two).
+    std::optional<std::uint64_t> also = std::nullopt;
+    [[nodiscard]] bool matches(const LineParts& p) const { return p.has(part) && (!also || p.has(*also)); }
+    /// The query for a candidate on `parts`.
+    [[nodiscard]] static OnPart on(const LineParts& parts, double other_radius) {
+        return {parts.part, other_radius, parts.other != parts.part ? std::optional(parts.other) : std::nullopt};
+    }
 };
 
 /// A fine spatial grid of points on traced lines, by kind (§2.4.1's "fine

@@ -2,6 +2,7 @@
 // What every smarticle does with the field: move onto the surface, compare
 // gradients, and close in on a discontinuity between two straddle points.
 
+#include "blackboard/feature.hpp"
 #include "field/evaluator.hpp"
 
 #include <glm/glm.hpp>
@@ -26,12 +27,14 @@ struct SurfacePoint {
     static SurfacePoint at(const glm::dvec3& p, const field::Sample& s) { return {p, s.value, s.gradient, s.part}; }
 };
 
-/// The part two samples share (a feature point found between them lies on
-/// it), or none when they differ.
-inline std::optional<std::uint64_t> common_part(const SurfacePoint& a, const SurfacePoint& b) {
+/// The part two samples share (a silhouette point found between them lies
+/// on it), or none when they differ.
+inline std::optional<blackboard::LineParts> common_part(const SurfacePoint& a, const SurfacePoint& b) {
     if (a.part != b.part) return std::nullopt;
-    return a.part;
+    return blackboard::LineParts{a.part, a.part};
 }
+/// The two parts that meet at a discontinuity between a and b.
+inline blackboard::LineParts crease_parts(const SurfacePoint& a, const SurfacePoint& b) { return {a.part, b.part}; }
 
 /// Surface correction (SPEC §2.4's reading of eq 2.23): Newton steps
 /// p ← p − (f − iso)∇f/|∇f|², at most `steps`, until |f − iso| < tolerance.

@@ -27,12 +27,21 @@ inline std::string_view to_string(FeatureKind k) {
 inline std::string_view to_string(Stage s) { return s == Stage::rough ? "rough" : "traced"; }
 
 /// A point identified on a feature (§5.3, §5.6).
+/// The parts of the surface a point of a feature lies on (field::Sample::part):
+/// one for a silhouette or a curvature line (other == part), the two that
+/// meet there for a crease.
+struct LineParts {
+    std::uint64_t part = 0, other = 0;
+    [[nodiscard]] bool has(std::uint64_t p) const { return p == part || p == other; }
+    friend bool operator==(const LineParts&, const LineParts&) = default;
+};
+
 struct FeaturePoint {
     glm::dvec3 position{0.0};
     FeatureKind kind = FeatureKind::silhouette;
-    /// The part of the surface it lies on (field::Sample::part), when the
-    /// samples it was found between agree on one.
-    std::optional<std::uint64_t> part = std::nullopt;
+    /// The parts of the surface it lies on, when the samples it was found
+    /// between tell them.
+    std::optional<LineParts> parts = std::nullopt;
 };
 
 /// A polyline along a feature.

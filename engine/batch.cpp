@@ -27,14 +27,15 @@ std::vector<Task> choose_batch(TaskList& list, const agents::TracedIndex& traced
                     // A small feature's candidate: covered within three
                     // quarters of its step (2 × scale), so that one between
                     // two points of a line traced at that step counts.
-                    const double radius = c.scale > 0.0 ? std::min(1.5 * c.scale, rules.covered_radius(kind))
-                                                        : rules.covered_radius(kind);
+                    double radius = c.scale > 0.0 ? std::min(1.5 * c.scale, rules.covered_radius(kind))
+                                                  : rules.covered_radius(kind);
+                    if (c.covered > 0.0) radius = std::min(radius, c.covered);
                     bool near = !c.done && traced.near(kind, c.point, radius);
                     // A line passes; is it its own part's?
-                    if (near && rules.part_at && rules.other_part_radius)
+                    if (near && rules.parts_at && rules.other_part_radius)
                         if (const std::optional<double> other = rules.other_part_radius(kind)) {
-                            if (!c.part) c.part = rules.part_at(c.point);
-                            near = traced.near(kind, c.point, radius, glm::dvec3(0.0), agents::OnPart{*c.part, *other});
+                            if (!c.parts) c.parts = rules.parts_at(kind, c.point);
+                            near = traced.near(kind, c.point, radius, glm::dvec3(0.0), agents::OnPart::on(*c.parts, *other));
                         }
                     covered[u] = static_cast<signed char>(near);
                 }

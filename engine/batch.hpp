@@ -36,12 +36,12 @@ struct BatchRules {
     double fill_exclusion = 0.25;  ///< ... or this one when filling again
     /// How close a committed line of the candidate's kind covers it.
     std::function<double(blackboard::FeatureKind)> covered_radius;
-    /// Where a candidate's kind tells parts apart (silhouettes): a line of
-    /// another part than the candidate's covers it only within this, and
-    /// `part_at` gives the part at a point (one field evaluation; the
-    /// candidate keeps it). Empty or nullopt: every part covers.
+    /// Where a candidate's kind tells parts apart (silhouettes, creases): a
+    /// line not on the candidate's parts covers it only within this, and
+    /// `parts_at` gives the parts at a point of the kind (field evaluations;
+    /// the candidate keeps them). Empty or nullopt: every part covers.
     std::function<std::optional<double>(blackboard::FeatureKind)> other_part_radius;
-    std::function<std::uint64_t(const glm::dvec3&)> part_at;
+    std::function<agents::LineParts(blackboard::FeatureKind, const glm::dvec3&)> parts_at;
 };
 
 /// Takes at most `limit` tasks from the list (marking them done) into a batch.

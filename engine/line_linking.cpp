@@ -58,7 +58,7 @@ std::vector<NewPart> new_parts(const agents::TraceOutcome& o, FeatureKind kind, 
             flush();
         } else {
             cur.line.points.push_back(o.points[i].position);
-            cur.surface_parts.push_back(agents::LineParts::of(o.points[i]));
+            cur.surface_parts.push_back(agents::line_parts(o.points[i]));
         }
     }
     flush();

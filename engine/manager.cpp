@@ -150,6 +150,38 @@ private:
         }
     }
 
+    /// A silhouette point a smarticle identified between two samples of one
+    /// part lies on its line within a small part of a step, not a voxel as
+    /// a rough point may: a line covers it within three quarters of a step.
+    /// (The other arc of the same ball's silhouette, a fifth of a unit away,
+    /// covered it within a voxel, and a short arc between two creases was
+    /// never traced.)
+    double noticed_covered_radius(const blackboard::FeaturePoint& fp) const {
+        if (fp.kind == FeatureKind::silhouette && fp.parts) return std::min(0.75 * ts_.step, covered_radius(fp.kind));
+        return covered_radius(fp.kind);
+    }
+    /// The parts at a candidate's point: a silhouette's, one evaluation; at
+    /// a crease point (rough crease points are bisected onto it), the part
+    /// there and the other one, which a sample a twentieth of a voxel off
+    /// the surface along the first part's normal shows on one side or the
+    /// other (outside it for a union, inside for an intersection or a
+    /// difference): three evaluations.
+    agents::LineParts parts_at(FeatureKind k, const glm::dvec3& p) {
+        field::Evaluator& ev = evaluator();
+        const field::Sample s = ev.sample(p);
+        agents::LineParts parts{s.part, s.part};
+        if (k != FeatureKind::crease) return parts;
+        const glm::dvec3 n = agents::unit_or_zero(s.gradient);
+        for (const double side : {-1.0, 1.0}) {
+            const std::uint64_t q = ev.sample(p + side * 0.05 * voxel_ * n).part;
+            if (q != s.part) {
+                parts.other = q;
+                break;
+            }
+        }
+        return parts;
+    }
+
     field::Evaluator& evaluator() {
         auto& ev = evaluators_.local();
         if (!ev) ev = std::make_unique<field::Evaluator>(field_, &evaluations_);
@@ -295,7 +327,7 @@ private:
         const BatchRules rules{opt_.batch, 16, 4.0 * voxel_, std::max(voxel_, 6.0 * ts_.step),
                                [this](FeatureKind k) { return covered_radius(k); },
                                [this](FeatureKind k) { return candidate_other_part_radius(k); },
-                               [this](const glm::dvec3& p) { return evaluator().sample(p).part; }};
+                               [this](FeatureKind k, const glm::dvec3& p) { return parts_at(k, p); }};
         const std::size_t left = opt_.max_tasks - stats().tasks;
         std::vector<Task> batch = choose_batch(tasks_, traced_, rules, left);
         const std::size_t affordable = batch.empty() && explorer_ ? explorers_affordable() : 0;
@@ -401,15 +433,16 @@ private:
                 const blackboard::FeaturePoint& fp = committed.points[q];
                 // A silhouette point of one part beside another part's line is fresh.
                 std::optional<agents::OnPart> on;
-                if (const std::optional<double> other = candidate_other_part_radius(fp.kind); other && fp.part)
-                    on = agents::OnPart{*fp.part, *other};
-                fresh[q] = !traced_.near(fp.kind, fp.position, covered_radius(fp.kind), glm::dvec3(0.0), on) &&
+                if (const std::optional<double> other = candidate_other_part_radius(fp.kind); other && fp.parts)
+                    on = agents::OnPart::on(*fp.parts, *other);
+                fresh[q] = !traced_.near(fp.kind, fp.position, noticed_covered_radius(fp), glm::dvec3(0.0), on) &&
                            !barren_.near(fp.kind, fp.position, 0.1 * voxel_);
             });
             for (std::size_t q = 0; q < committed.points.size(); ++q)
                 if (fresh[q])
                     if (const BehaviourInfo* b = behaviours_.tracer_for(committed.points[q].kind))
-                        tasks_.add(*b, committed.points[q].position, 0.0, committed.points[q].part);
+                        tasks_.add(*b, committed.points[q].position, 0.0, committed.points[q].parts,
+                                   noticed_covered_radius(committed.points[q]));
         }
         stats().tasks += batch.size();
         ++stats().iterations;

@@ -10,14 +10,15 @@
 namespace smarticles::engine {
 
 void TaskList::add(const agents::BehaviourInfo& behaviour, const glm::dvec3& p, double scale,
-                   std::optional<std::uint64_t> part) {
+                   std::optional<agents::LineParts> parts, double covered) {
     const std::size_t i = all_.size();
     Candidate c;
     c.behaviour = &behaviour;
     c.point = p;
     c.order = i;
     c.scale = scale;
-    c.part = part;
+    c.parts = parts;
+    c.covered = covered;
     for (int dk = -1; dk <= 1; ++dk)
         for (int dj = -1; dj <= 1; ++dj)
             for (int di = -1; di <= 1; ++di)

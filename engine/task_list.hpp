@@ -29,9 +29,12 @@ struct Candidate {
     /// The size of the feature it may lie on (0: a voxel's, the default):
     /// a traced line covers it within this distance.
     double scale = 0.0;
-    /// The part of the surface at its point (field::Sample::part), once a
-    /// choice needed it (BatchRules::part_at).
-    std::optional<std::uint64_t> part;
+    /// The parts of the surface at its point (field::Sample::part; a
+    /// crease candidate's two), once a choice needed them (BatchRules::parts_at).
+    std::optional<agents::LineParts> parts;
+    /// A point identified on its line (not a rough one, up to a voxel off
+    /// it): a line covers it within this (0: the kind's radius, or its scale's).
+    double covered = 0.0;
 };
 
 class TaskList {
@@ -39,9 +42,10 @@ public:
     /// @param cell the grid cell for mark_around (at least its radius)
     explicit TaskList(double cell) : cell_(cell) {}
 
-    /// @param part the part of the surface at p, when known (Candidate::part)
+    /// @param parts the parts of the surface at p, when known (Candidate::parts)
+    /// @param covered Candidate::covered
     void add(const agents::BehaviourInfo& behaviour, const glm::dvec3& p, double scale = 0.0,
-             std::optional<std::uint64_t> part = std::nullopt);
+             std::optional<agents::LineParts> parts = std::nullopt, double covered = 0.0);
     /// Reads every open candidate's Φ from the board and puts the open ones
     /// in the list's order (rank, Φ descending, age); drops the done ones.
     void refresh(const blackboard::Blackboard& board);

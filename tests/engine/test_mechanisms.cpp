@@ -201,31 +201,45 @@ TEST_CASE("choose_batch counts a line of another part as covering a candidate on
     // Two balls' silhouettes side by side: the traced one of part 1 along
     // y = 0, candidates at y = 0.3 of part 2 (not covered) and of part 1
     // (covered), and one of part 2 at y = 0.01 (on the line: covered).
+    // Creases: the traced one of parts 3 and 4 along y = 0, z = 0.5; a
+    // candidate of parts 3 and 5 beside it (another pair's crease: not
+    // covered), one of parts 4 and 3 (covered).
     const agents::BehaviourRegistry& reg = agents::builtin_behaviours();
     const agents::BehaviourInfo& sil = reg.at("silhouette");
+    const agents::BehaviourInfo& crease = reg.at("crease");
     engine::TaskList list(1.0);
     list.add(sil, {0.0, 0.3, 0});
     list.add(sil, {5.0, 0.3, 0});
     list.add(sil, {10.0, 0.01, 0});
+    list.add(crease, {0.0, 0.3, 0.5});
+    list.add(crease, {5.0, 0.3, 0.5});
     blackboard::Blackboard board(field::Box{{-1, -1, -1}, {30, 1, 1}}, {64, 10});
     list.refresh(board);
     agents::TracedIndex traced(1.0);
-    std::vector<glm::dvec3> line;
-    for (int i = -2; i <= 22; ++i) line.push_back({0.5 * i, 0.0, 0.0});
+    std::vector<glm::dvec3> line, crease_line;
+    for (int i = -2; i <= 22; ++i) {
+        line.push_back({0.5 * i, 0.0, 0.0});
+        crease_line.push_back({0.5 * i, 0.0, 0.5});
+    }
     traced.add(FeatureKind::silhouette, line, std::vector<agents::LineParts>(line.size(), {1, 1}));
+    traced.add(FeatureKind::crease, crease_line, std::vector<agents::LineParts>(line.size(), {3, 4}));
     std::size_t asked = 0;
     engine::BatchRules rules{128, 1, 2.0, 0.25, [](FeatureKind) { return 0.5; },
-                             [](FeatureKind k) { return k == FeatureKind::silhouette ? std::optional<double>(0.05) : std::nullopt; },
-                             [&](const glm::dvec3& p) {
+                             [](FeatureKind) { return std::optional<double>(0.05); },
+                             [&](FeatureKind k, const glm::dvec3& p) {
                                  ++asked;
-                                 return p.x == 5.0 ? std::uint64_t{1} : std::uint64_t{2};
+                                 if (k == FeatureKind::crease)
+                                     return p.x == 5.0 ? agents::LineParts{4, 3} : agents::LineParts{3, 5};
+                                 return p.x == 5.0 ? agents::LineParts{1, 1} : agents::LineParts{2, 2};
                              }};
     const std::vector<engine::Task> batch = engine::choose_batch(list, traced, rules, 100);
-    REQUIRE(batch.size() == 1);
-    CHECK(batch[0].seed.x == 0.0);
-    CHECK(asked == 3);
+    REQUIRE(batch.size() == 2);
+    CHECK(batch[0].seed == glm::dvec3(0.0, 0.3, 0.0));
+    CHECK(batch[1].seed == glm::dvec3(0.0, 0.3, 0.5));
+    CHECK(asked == 5);
     CHECK(list[1].done);
     CHECK(list[2].done);
+    CHECK(list[4].done);
 }
 
 TEST_CASE("new_parts keeps a silhouette of another part beside one traced before") {

@@ -542,8 +542,12 @@ TEST_CASE("tracing a union of 150 balls costs a bounded number of evaluations pe
     // as its part's by its gradient, and runs where the sides are placed
     // again: 43.0 and 38.3. Since a side on a third part with no junction
     // ahead halves the step only twice before the team closes in (five
-    // times before): 42.7 and 36.6, against 44.5 and 38.9. (The sanitizer
-    // builds, another compiler, keep the bound before that.)
+    // times before): 42.7 and 36.6, against 44.5 and 38.9. Since the lines
+    // of other parts do not cover a candidate, silhouette points noticed on
+    // their lines are covered only within three quarters of a step, and
+    // silhouettes stop where the part changes or the snap no longer
+    // advances: 47.5 and 38.3 (51.1 and 40.2 with the five tries back).
+    // (The sanitizer builds, another compiler, have a looser bound.)
     for (const unsigned seed : {1150u, 7u}) {
         CAPTURE(seed);
         const field::Model m = test::dense_cluster(150, seed);
@@ -553,7 +557,7 @@ TEST_CASE("tracing a union of 150 balls costs a bounded number of evaluations pe
                                  static_cast<double>(r.stats.points_kept);
         CAPTURE(per_point, r.stats.points_kept);
         CHECK(r.stats.points_kept > 4000);
-        CHECK(per_point <= (test::kSanitized ? 48.5 : 44.0));
+        CHECK(per_point <= (test::kSanitized ? 53.0 : 49.0));
     }
 }
 
