@@ -149,6 +149,7 @@ public:
         std::optional<Discontinuity> met;
         // The step halves where the surface turns fast (smooth but with a
         // wide angle between the two gradients) or the correctors fail.
+        bool came_back = false;
         for (double step = s_.step, tries = 0; tries < 4; step *= 0.5, ++tries) {
             std::optional<SurfacePoint> q;
             if (glm::dot(d, d) > 0.0)
@@ -164,8 +165,10 @@ public:
             // crease cuts it, and past it the other part is the surface)
             // comes back to it close behind: a shorter step gets closer.
             if (prop.converged && t_.set() == ZeroSet::silhouette &&
-                glm::dot(q->position - p_.position, d) < 0.1 * step)
+                glm::dot(q->position - p_.position, d) < 0.1 * step) {
                 prop.converged = false;
+                came_back = true;
+            }
             prop.crease = false;
             if (!prop.converged) continue;
             prop.point = *q;
@@ -194,6 +197,12 @@ public:
                 }
             }
             if (gradient_angle(p_.gradient, q->gradient) <= 0.25) break;
+        }
+        // Even the shortest step came back: the silhouette ends at the crease
+        // just ahead.
+        if (!prop.converged && came_back) {
+            prop.point = p_;
+            prop.converged = prop.crease = true;
         }
         if (prop.converged && !prop.crease && !t_.curved(ev, prop.point, d, s_.flat_hysteresis))
             prop.ended = Termination::feature_ended;  // the sign change fades into a flat part

@@ -115,3 +115,101 @@ TEST_CASE("the silhouette tracer follows a torus's contour generator through its
         CHECK(per_point <= 5.5);
     }
 }
+
+namespace {
+
+const double kIsoRadius = std::sqrt(1.0 - std::cbrt(0.5));
+
+/// Where the silhouette of the ball at `own` (seen from `eye`) meets the
+/// circle on which it meets the ball at `other`, both of radius kIsoRadius:
+/// the roots of (p − own) · (eye − p) round the circle, bisected.
+std::vector<glm::dvec3> silhouette_crease_junctions(const glm::dvec3& own, const glm::dvec3& other, const glm::dvec3& eye) {
+    const glm::dvec3 axis = glm::normalize(other - own);
+    const double half = 0.5 * glm::length(other - own);
+    const double r = std::sqrt(kIsoRadius * kIsoRadius - half * half);
+    const glm::dvec3 centre = own + half * axis;
+    const glm::dvec3 u = glm::normalize(glm::cross(axis, std::abs(axis.x) < 0.9 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0)));
+    const glm::dvec3 v = glm::cross(axis, u);
+    auto at = [&](double t) { return centre + r * (std::cos(t) * u + std::sin(t) * v); };
+    auto g = [&](double t) { return glm::dot(at(t) - own, eye - at(t)); };
+    std::vector<glm::dvec3> out;
+    constexpr int kN = 720;
+    for (int i = 0; i < kN; ++i) {
+        double lo = 2.0 * std::numbers::pi * i / kN, hi = 2.0 * std::numbers::pi * (i + 1) / kN;
+        if ((g(lo) < 0.0) == (g(hi) < 0.0)) continue;
+        for (int k = 0; k < 60; ++k) {
+            const double mid = 0.5 * (lo + hi);
+            ((g(mid) < 0.0) == (g(lo) < 0.0) ? lo : hi) = mid;
+        }
+        out.push_back(at(lo));
+    }
+    return out;
+}
+
+}  // namespace
+
+TEST_CASE("a silhouette ends where a crease cuts it, close to where the two meet") {
+    // Two balls in a union; ball a's silhouette runs from one point where
+    // it meets the crease circle round to the other. Traced from its far
+    // side, both ends are on the crease: within an eighth of a step of the
+    // closed-form junctions (the shortest step the tracer tries), and every
+    // point is on ball a's silhouette. Balls 0.6 apart make a crease of 83°;
+    // 0.05 apart, a shallow one (6.3°: a step across it turns the normal by
+    // less than a step may turn on one ball, and only the part changing
+    // tells it was crossed); 0.8 apart, seen from far at a long step (a
+    // pair of a 40-ball union at the default settings), a deep groove where
+    // the snap from a prediction past the crease comes back close behind
+    // the last point, again and again, and the line crept to a stop short
+    // of the crease.
+    struct Case {
+        glm::dvec3 a, b, eye;
+        double step;
+    };
+    const std::vector<Case> cases = {
+        {{-0.3, 0, 0}, {0.3, 0, 0}, {0.3, 0.4, 5.0}, 0.05},
+        {{-0.3, 0, 0}, {0.3, 0, 0}, {0.3, 0.4, 5.0}, 0.134},
+        {{-0.025, 0, 0}, {0.025, 0, 0}, {0.3, 0.4, 5.0}, 0.05},
+        {{0.4539566533990857, 1.0883200811504001, 0.6259400986796045},
+         {1.0023528218974456, 0.5576634967361267, 0.38655611534751794},
+         {0.4, 0.7, 10.839903786706788},
+         0.134},
+    };
+    for (const Case& c : cases) {
+        CAPTURE(c.a, c.b, c.step);
+        test::TreeBuilder tb;
+        tb.op(field::NodeKind::union_, {tb.point(c.a, 1.0), tb.point(c.b, 1.0)});
+        field::Model m = tb.model();
+        m.camera.eye = c.eye;
+        m.camera.target = 0.5 * (c.a + c.b);
+        const field::Field f(m);
+        const std::vector<glm::dvec3> junctions = silhouette_crease_junctions(c.a, c.b, m.camera.eye);
+        REQUIRE(junctions.size() == 2);
+        blackboard::Blackboard board(f.bounds(), {64, 20});
+        agents::TraceSettings ts = test::trace_settings(f, board);
+        ts.step = c.step;
+        ts.criteria.loop_radius = 1.5 * c.step;
+        ts.criteria.min_loop_length = 4.0 * c.step;
+        ts.criteria.traced_radius = 0.0;
+        const agents::ContourTracer tracer(agents::ZeroSet::silhouette, m.camera, ts);
+        field::Evaluator ev(f, field::Restriction::full);
+        agents::TracedIndex traced(1.0);
+        agents::Smarticle sm(1, board, traced, ev);
+        sm.criteria = ts.criteria;
+        sm.kind = blackboard::FeatureKind::silhouette;
+        // The seed: beside ball a's silhouette, on its side away from b.
+        const glm::dvec3 view = glm::normalize(m.camera.eye - c.a);
+        const glm::dvec3 from_b = glm::normalize(c.a - c.b);
+        const glm::dvec3 away = glm::normalize(from_b - glm::dot(from_b, view) * view);
+        const agents::TraceOutcome o = tracer.trace(sm, c.a + kIsoRadius * away + 0.01 * glm::cross(away, view));
+        REQUIRE(o.points.size() > 5);
+        CAPTURE(agents::to_string(o.forward), agents::to_string(o.backward));
+        double off_ball = 0.0;
+        for (const SurfacePoint& p : o.points) off_ball = std::max(off_ball, std::abs(glm::length(p.position - c.a) - kIsoRadius));
+        CHECK(off_ball < 1e-6);
+        for (const SurfacePoint* end : {&o.points.front(), &o.points.back()}) {
+            const double to_junction = std::min(glm::length(end->position - junctions[0]), glm::length(end->position - junctions[1]));
+            CAPTURE(to_junction);
+            CHECK(to_junction <= 0.15 * c.step);
+        }
+    }
+}

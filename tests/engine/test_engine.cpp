@@ -148,7 +148,14 @@ struct Targets {
 
 /// Checks a run on the model against its closed-form creases and
 /// silhouettes; returns their coverages (crease, silhouette).
-std::pair<double, double> check_model(const SphereModel& s, Targets targets = {}) {
+/// Junctions where a visible silhouette ends on a crease, and how many a
+/// traced silhouette reaches (within ε).
+struct Junctions {
+    std::size_t total = 0, joined = 0;
+};
+
+/// With `junctions`, also counts the junctions.
+std::pair<double, double> check_model(const SphereModel& s, Targets targets = {}, Junctions* junctions = nullptr) {
     const field::Field f(s.model);
     const engine::RunResult r = engine::run(s.model, f);
     field::Evaluator ev(f, field::Restriction::full);
@@ -160,6 +167,18 @@ std::pair<double, double> check_model(const SphereModel& s, Targets targets = {}
     CHECK(crease.precision >= targets.crease);
     CHECK(sil.coverage >= targets.silhouette);
     CHECK(sil.precision >= targets.silhouette);
+    // Where a silhouette ends on a crease, visible: a traced silhouette
+    // point within ε.
+    if (junctions) {
+        std::vector<const blackboard::FeatureLine*> silhouettes;
+        for (const auto& l : r.lines)
+            if (l.line.stage == Stage::traced && l.line.kind == FeatureKind::silhouette) silhouettes.push_back(&l.line);
+        for (const glm::dvec3& j : test::union_silhouette_crease_junctions(s.union_spheres, s.model.camera.eye)) {
+            if (!brute_visible(ev, s.model.camera, j, 0.002 * s.diagonal)) continue;
+            ++junctions->total;
+            junctions->joined += distance_to_lines(j, silhouettes) <= 0.005 * s.diagonal;
+        }
+    }
 
     // Every traced point on the surface; silhouette points on the silhouette;
     // visibility as a brute-force march says.
@@ -212,20 +231,31 @@ TEST_CASE("engine::run traces random clusters of spheres") {
     // close to creases, at shallow angles to a side's part: the hard cases
     // for the dual tracker; the silhouettes of neighbouring spheres, and the
     // creases of neighbouring pairs, run side by side (told apart by their
-    // parts). Four to six seeds of each size, both at 0.99 on each. The
-    // sanitizer builds (another compiler, another rounding, other paths
-    // through these cases) check one of each at 0.97.
+    // parts). Four to six seeds of each size, both at 0.99 on each. Where a
+    // visible silhouette ends on a crease, a traced silhouette point lies
+    // within ε at 95 % of the junctions of all seeds, and at 80 % of each
+    // seed's (measured: 395 of 413, the least 5 of 6). The sanitizer builds
+    // (another compiler, another rounding, other paths through these cases)
+    // check one of each at 0.97.
     struct Case {
         int n;
         std::vector<unsigned> seeds;
     };
     const std::vector<Case> cases = kSanitized ? std::vector<Case>{{12, {112}}, {40, {140}}}
                                                : std::vector<Case>{{12, {112, 12, 5, 1, 2}}, {40, {140, 40, 9, 2, 1, 6}}, {150, {150, 7, 3, 2}}};
+    Junctions all;
     for (const Case& c : cases)
         for (const unsigned seed : c.seeds) {
             CAPTURE(c.n, seed);
-            check_model(random_cluster(c.n, seed), kSanitized ? Targets{} : Targets{0.99, 0.99});
+            Junctions junctions;
+            check_model(random_cluster(c.n, seed), kSanitized ? Targets{} : Targets{0.99, 0.99}, &junctions);
+            CAPTURE(junctions.total, junctions.joined);
+            if (!kSanitized) CHECK(junctions.joined >= 0.8 * junctions.total);
+            all.total += junctions.total;
+            all.joined += junctions.joined;
         }
+    CAPTURE(all.total, all.joined);
+    if (!kSanitized) CHECK(all.joined >= 0.95 * all.total);
 }
 
 TEST_CASE("engine::run gives the same features.json for 1, 2 and 8 threads") {

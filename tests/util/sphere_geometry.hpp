@@ -79,6 +79,44 @@ inline std::vector<glm::dvec3> union_silhouettes(const std::vector<Sphere>& s, c
     return out;
 }
 
+/// Where a sphere's silhouette, seen from a perspective eye, ends on a
+/// crease of the union: on each intersection circle, outside every other
+/// sphere, the points where (p − c) · (eye − p) = 0 for either of its two
+/// spheres (c their centre), found by a scan of 720 and bisection.
+inline std::vector<glm::dvec3> union_silhouette_crease_junctions(const std::vector<Sphere>& s, const glm::dvec3& eye) {
+    std::vector<glm::dvec3> out;
+    for (std::size_t i = 0; i < s.size(); ++i)
+        for (std::size_t j = i + 1; j < s.size(); ++j) {
+            const glm::dvec3 d = s[j].c - s[i].c;
+            const double l = glm::length(d);
+            if (l >= s[i].r + s[j].r || l <= std::abs(s[i].r - s[j].r)) continue;
+            const double x = (l * l + s[i].r * s[i].r - s[j].r * s[j].r) / (2.0 * l);
+            const double rho = std::sqrt(s[i].r * s[i].r - x * x);
+            const glm::dvec3 axis = d / l, centre = s[i].c + x * axis;
+            const glm::dvec3 helper = std::abs(axis.x) < 0.9 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0);
+            const glm::dvec3 u = glm::normalize(glm::cross(axis, helper)), v = glm::cross(axis, u);
+            auto at = [&](double t) { return centre + rho * (std::cos(t) * u + std::sin(t) * v); };
+            for (const std::size_t own : {i, j}) {
+                auto g = [&](double t) { return glm::dot(at(t) - s[own].c, eye - at(t)); };
+                constexpr int kScan = 720;
+                for (int k = 0; k < kScan; ++k) {
+                    double lo = 2.0 * std::numbers::pi * k / kScan, hi = 2.0 * std::numbers::pi * (k + 1) / kScan;
+                    if ((g(lo) < 0.0) == (g(hi) < 0.0)) continue;
+                    for (int it = 0; it < 60; ++it) {
+                        const double mid = 0.5 * (lo + hi);
+                        ((g(mid) < 0.0) == (g(lo) < 0.0) ? lo : hi) = mid;
+                    }
+                    const glm::dvec3 p = at(lo);
+                    bool hidden = false;
+                    for (std::size_t q = 0; q < s.size(); ++q)
+                        if (q != i && q != j && glm::length(p - s[q].c) < s[q].r - 1e-9) hidden = true;
+                    if (!hidden) out.push_back(p);
+                }
+            }
+        }
+    return out;
+}
+
 /// Distance from p to the nearest of a set of points.
 inline double nearest(const std::vector<glm::dvec3>& set, const glm::dvec3& p) {
     double best = 1e300;
