@@ -9,6 +9,7 @@
 
 #include "agents/contour_tracer.hpp"
 #include "tests/util/polyline.hpp"
+#include "tests/util/sphere_geometry.hpp"
 #include "tests/util/trace_settings.hpp"
 #include "tests/util/tree_builder.hpp"
 
@@ -120,32 +121,6 @@ namespace {
 
 const double kIsoRadius = std::sqrt(1.0 - std::cbrt(0.5));
 
-/// Where the silhouette of the ball at `own` (seen from `eye`) meets the
-/// circle on which it meets the ball at `other`, both of radius kIsoRadius:
-/// the roots of (p − own) · (eye − p) round the circle, bisected.
-std::vector<glm::dvec3> silhouette_crease_junctions(const glm::dvec3& own, const glm::dvec3& other, const glm::dvec3& eye) {
-    const glm::dvec3 axis = glm::normalize(other - own);
-    const double half = 0.5 * glm::length(other - own);
-    const double r = std::sqrt(kIsoRadius * kIsoRadius - half * half);
-    const glm::dvec3 centre = own + half * axis;
-    const glm::dvec3 u = glm::normalize(glm::cross(axis, std::abs(axis.x) < 0.9 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0)));
-    const glm::dvec3 v = glm::cross(axis, u);
-    auto at = [&](double t) { return centre + r * (std::cos(t) * u + std::sin(t) * v); };
-    auto g = [&](double t) { return glm::dot(at(t) - own, eye - at(t)); };
-    std::vector<glm::dvec3> out;
-    constexpr int kN = 720;
-    for (int i = 0; i < kN; ++i) {
-        double lo = 2.0 * std::numbers::pi * i / kN, hi = 2.0 * std::numbers::pi * (i + 1) / kN;
-        if ((g(lo) < 0.0) == (g(hi) < 0.0)) continue;
-        for (int k = 0; k < 60; ++k) {
-            const double mid = 0.5 * (lo + hi);
-            ((g(mid) < 0.0) == (g(lo) < 0.0) ? lo : hi) = mid;
-        }
-        out.push_back(at(lo));
-    }
-    return out;
-}
-
 }  // namespace
 
 TEST_CASE("a silhouette ends where a crease cuts it, close to where the two meet") {
@@ -182,7 +157,9 @@ TEST_CASE("a silhouette ends where a crease cuts it, close to where the two meet
         m.camera.eye = c.eye;
         m.camera.target = 0.5 * (c.a + c.b);
         const field::Field f(m);
-        const std::vector<glm::dvec3> junctions = silhouette_crease_junctions(c.a, c.b, m.camera.eye);
+        // Where ball a's silhouette meets the crease circle.
+        const std::vector<glm::dvec3> junctions = test::silhouette_crossings(
+            *test::intersection({c.a, kIsoRadius}, {c.b, kIsoRadius}), c.a, m.camera.eye);
         REQUIRE(junctions.size() == 2);
         blackboard::Blackboard board(f.bounds(), {64, 20});
         agents::TraceSettings ts = test::trace_settings(f, board);

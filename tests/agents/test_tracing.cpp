@@ -6,6 +6,7 @@
 #include "agents/dual_tracker.hpp"
 #include "agents/surface_probe.hpp"
 #include "tests/util/polyline.hpp"
+#include "tests/util/sphere_geometry.hpp"
 #include "tests/util/trace_settings.hpp"
 #include "tests/util/tree_builder.hpp"
 
@@ -472,27 +473,12 @@ TEST_CASE("a crease team notices where each ball's silhouette leaves a small cre
     ts.criteria.loop_radius = 1.5 * ts.step;
     ts.criteria.min_loop_length = 4.0 * ts.step;
     const agents::DualTracker tracker(m.camera, ts);
-    const double rho = std::sqrt(kIsoRadius * kIsoRadius - 0.42 * 0.42);
-    auto on_circle = [&](double t) { return glm::dvec3(0.0, rho * std::cos(t), rho * std::sin(t)); };
-    // The closed-form crossings: sign changes of (p − c) · (eye − p) round
-    // the circle, bisected.
-    std::vector<glm::dvec3> crossings;
-    for (const glm::dvec3& c : {a, b}) {
-        auto g = [&](double t) { return glm::dot(on_circle(t) - c, m.camera.eye - on_circle(t)); };
-        constexpr int kN = 720;
-        for (int i = 0; i < kN; ++i) {
-            double lo = 2.0 * std::numbers::pi * i / kN, hi = 2.0 * std::numbers::pi * (i + 1) / kN;
-            if ((g(lo) < 0.0) == (g(hi) < 0.0)) continue;
-            for (int k = 0; k < 60; ++k) {
-                const double mid = 0.5 * (lo + hi);
-                ((g(mid) < 0.0) == (g(lo) < 0.0) ? lo : hi) = mid;
-            }
-            crossings.push_back(on_circle(lo));
-        }
-    }
+    const test::Circle crease = *test::intersection({a, kIsoRadius}, {b, kIsoRadius});
+    std::vector<glm::dvec3> crossings = test::silhouette_crossings(crease, a, m.camera.eye);
+    for (const glm::dvec3& x : test::silhouette_crossings(crease, b, m.camera.eye)) crossings.push_back(x);
     REQUIRE(crossings.size() == 4);
     field::Evaluator ev(f, field::Restriction::full);
-    const agents::TraceOutcome o = trace_crease(tracker, ts, board, traced, ev, on_circle(0.3) + glm::dvec3(0.002, 0, 0), 3);
+    const agents::TraceOutcome o = trace_crease(tracker, ts, board, traced, ev, crease.at(0.3) + glm::dvec3(0.002, 0, 0), 3);
     REQUIRE(o.closed);
     std::vector<glm::dvec3> noticed;
     for (std::uint32_t sh = 0; sh < board.shard_count(); ++sh)

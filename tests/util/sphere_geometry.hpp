@@ -8,6 +8,8 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <optional>
+#include <utility>
 #include <vector>
 
 namespace smarticles::test {
@@ -22,16 +24,65 @@ inline bool inside_other(const std::vector<Sphere>& s, std::size_t self, const g
         if (i != self && glm::length(p - s[i].c) < s[i].r - slack) return true;
     return false;
 }
+/// Inside a sphere other than the two given.
+inline bool inside_other(const std::vector<Sphere>& s, std::pair<std::size_t, std::size_t> selves, const glm::dvec3& p) {
+    for (std::size_t i = 0; i < s.size(); ++i)
+        if (i != selves.first && i != selves.second && glm::length(p - s[i].c) < s[i].r - 1e-9) return true;
+    return false;
+}
+
+/// A circle: centre, unit axis, radius.
+struct Circle {
+    glm::dvec3 centre, axis;
+    double radius = 0.0;
+    /// Its point at angle t, in a frame fixed by the axis.
+    [[nodiscard]] glm::dvec3 at(double t) const {
+        const glm::dvec3 helper = std::abs(axis.x) < 0.9 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0);
+        const glm::dvec3 u = glm::normalize(glm::cross(axis, helper)), v = glm::cross(axis, u);
+        return centre + radius * (std::cos(t) * u + std::sin(t) * v);
+    }
+};
 
 // Samples of a circle (centre, unit axis, radius).
 inline std::vector<glm::dvec3> circle(const glm::dvec3& centre, const glm::dvec3& axis, double radius, int n) {
-    const glm::dvec3 helper = std::abs(axis.x) < 0.9 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0);
-    const glm::dvec3 u = glm::normalize(glm::cross(axis, helper)), v = glm::cross(axis, u);
+    const Circle c{centre, axis, radius};
     std::vector<glm::dvec3> out;
-    for (int i = 0; i < n; ++i) {
-        const double t = 2.0 * std::numbers::pi * i / n;
-        out.push_back(centre + radius * (std::cos(t) * u + std::sin(t) * v));
+    for (int i = 0; i < n; ++i) out.push_back(c.at(2.0 * std::numbers::pi * i / n));
+    return out;
+}
+
+/// The circle where two spheres meet, if they do.
+inline std::optional<Circle> intersection(const Sphere& a, const Sphere& b) {
+    const glm::dvec3 d = b.c - a.c;
+    const double l = glm::length(d);
+    if (l >= a.r + b.r || l <= std::abs(a.r - b.r)) return std::nullopt;
+    const double x = (l * l + a.r * a.r - b.r * b.r) / (2.0 * l);
+    return Circle{a.c + (x / l) * d, d / l, std::sqrt(a.r * a.r - x * x)};
+}
+
+/// The angles in [0, 2π) where g changes sign: a scan of `scan` steps, each
+/// sign change bisected to the last bit.
+template <class G>
+std::vector<double> sign_changes(G&& g, int scan = 720) {
+    std::vector<double> out;
+    for (int i = 0; i < scan; ++i) {
+        double lo = 2.0 * std::numbers::pi * i / scan, hi = 2.0 * std::numbers::pi * (i + 1) / scan;
+        if ((g(lo) < 0.0) == (g(hi) < 0.0)) continue;
+        for (int k = 0; k < 60; ++k) {
+            const double mid = 0.5 * (lo + hi);
+            ((g(mid) < 0.0) == (g(lo) < 0.0) ? lo : hi) = mid;
+        }
+        out.push_back(lo);
     }
+    return out;
+}
+
+/// Where the silhouette of a sphere centred at `own`, seen from `eye`, meets
+/// a circle on that sphere: (p − own) · (eye − p) = 0.
+inline std::vector<glm::dvec3> silhouette_crossings(const Circle& c, const glm::dvec3& own, const glm::dvec3& eye) {
+    std::vector<glm::dvec3> out;
+    for (const double t : sign_changes([&](double t) { return glm::dot(c.at(t) - own, eye - c.at(t)); }))
+        out.push_back(c.at(t));
     return out;
 }
 
@@ -47,19 +98,10 @@ inline int circle_samples(double radius, int n, double spacing) {
 inline std::vector<glm::dvec3> union_creases(const std::vector<Sphere>& s, int n = 720, double spacing = 0.0) {
     std::vector<glm::dvec3> out;
     for (std::size_t i = 0; i < s.size(); ++i)
-        for (std::size_t j = i + 1; j < s.size(); ++j) {
-            const glm::dvec3 d = s[j].c - s[i].c;
-            const double l = glm::length(d);
-            if (l >= s[i].r + s[j].r || l <= std::abs(s[i].r - s[j].r)) continue;
-            const double x = (l * l + s[i].r * s[i].r - s[j].r * s[j].r) / (2.0 * l);
-            const double rho = std::sqrt(s[i].r * s[i].r - x * x);
-            for (const glm::dvec3& p : circle(s[i].c + (x / l) * d, d / l, rho, circle_samples(rho, n, spacing))) {
-                bool hidden = false;
-                for (std::size_t k = 0; k < s.size(); ++k)
-                    if (k != i && k != j && glm::length(p - s[k].c) < s[k].r - 1e-9) hidden = true;
-                if (!hidden) out.push_back(p);
-            }
-        }
+        for (std::size_t j = i + 1; j < s.size(); ++j)
+            if (const std::optional<Circle> c = intersection(s[i], s[j]))
+                for (const glm::dvec3& p : circle(c->centre, c->axis, c->radius, circle_samples(c->radius, n, spacing)))
+                    if (!inside_other(s, {i, j}, p)) out.push_back(p);
     return out;
 }
 
@@ -81,39 +123,15 @@ inline std::vector<glm::dvec3> union_silhouettes(const std::vector<Sphere>& s, c
 
 /// Where a sphere's silhouette, seen from a perspective eye, ends on a
 /// crease of the union: on each intersection circle, outside every other
-/// sphere, the points where (p − c) · (eye − p) = 0 for either of its two
-/// spheres (c their centre), found by a scan of 720 and bisection.
+/// sphere, where either of its two spheres' silhouettes crosses it.
 inline std::vector<glm::dvec3> union_silhouette_crease_junctions(const std::vector<Sphere>& s, const glm::dvec3& eye) {
     std::vector<glm::dvec3> out;
     for (std::size_t i = 0; i < s.size(); ++i)
-        for (std::size_t j = i + 1; j < s.size(); ++j) {
-            const glm::dvec3 d = s[j].c - s[i].c;
-            const double l = glm::length(d);
-            if (l >= s[i].r + s[j].r || l <= std::abs(s[i].r - s[j].r)) continue;
-            const double x = (l * l + s[i].r * s[i].r - s[j].r * s[j].r) / (2.0 * l);
-            const double rho = std::sqrt(s[i].r * s[i].r - x * x);
-            const glm::dvec3 axis = d / l, centre = s[i].c + x * axis;
-            const glm::dvec3 helper = std::abs(axis.x) < 0.9 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0);
-            const glm::dvec3 u = glm::normalize(glm::cross(axis, helper)), v = glm::cross(axis, u);
-            auto at = [&](double t) { return centre + rho * (std::cos(t) * u + std::sin(t) * v); };
-            for (const std::size_t own : {i, j}) {
-                auto g = [&](double t) { return glm::dot(at(t) - s[own].c, eye - at(t)); };
-                constexpr int kScan = 720;
-                for (int k = 0; k < kScan; ++k) {
-                    double lo = 2.0 * std::numbers::pi * k / kScan, hi = 2.0 * std::numbers::pi * (k + 1) / kScan;
-                    if ((g(lo) < 0.0) == (g(hi) < 0.0)) continue;
-                    for (int it = 0; it < 60; ++it) {
-                        const double mid = 0.5 * (lo + hi);
-                        ((g(mid) < 0.0) == (g(lo) < 0.0) ? lo : hi) = mid;
-                    }
-                    const glm::dvec3 p = at(lo);
-                    bool hidden = false;
-                    for (std::size_t q = 0; q < s.size(); ++q)
-                        if (q != i && q != j && glm::length(p - s[q].c) < s[q].r - 1e-9) hidden = true;
-                    if (!hidden) out.push_back(p);
-                }
-            }
-        }
+        for (std::size_t j = i + 1; j < s.size(); ++j)
+            if (const std::optional<Circle> c = intersection(s[i], s[j]))
+                for (const std::size_t own : {i, j})
+                    for (const glm::dvec3& p : silhouette_crossings(*c, s[own].c, eye))
+                        if (!inside_other(s, {i, j}, p)) out.push_back(p);
     return out;
 }
 
