@@ -147,9 +147,9 @@ public:
         // The discontinuity a longer try met, located once: a shorter step
         // whose end resembles its far side crosses it too.
         std::optional<Discontinuity> met;
+        bool came_back = false;  // a snap came back behind the last point
         // The step halves where the surface turns fast (smooth but with a
         // wide angle between the two gradients) or the correctors fail.
-        bool came_back = false;
         for (double step = s_.step, tries = 0; tries < 4; step *= 0.5, ++tries) {
             std::optional<SurfacePoint> q;
             if (glm::dot(d, d) > 0.0)

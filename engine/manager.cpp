@@ -431,7 +431,7 @@ private:
             std::vector<char> fresh(committed.points.size());
             tbb::parallel_for(std::size_t{0}, committed.points.size(), [&](std::size_t q) {
                 const blackboard::FeaturePoint& fp = committed.points[q];
-                // A silhouette point of one part beside another part's line is fresh.
+                // A point beside a line of other parts than its own is fresh.
                 std::optional<agents::OnPart> on;
                 if (const std::optional<double> other = candidate_other_part_radius(fp.kind); other && fp.parts)
                     on = agents::OnPart::on(*fp.parts, *other);
