@@ -67,7 +67,13 @@ void TaskList::for_each_around(const agents::BehaviourInfo* behaviour, const glm
 }
 
 void TaskList::mark_around(const agents::BehaviourInfo* behaviour, const glm::dvec3& p, double radius) {
-    for_each_around(behaviour, p, radius, [&](std::size_t i) { mark_done(i); });
+    for_each_around(behaviour, p, radius, [&](std::size_t i) {
+        // A point identified on its line fails with the seed only as close
+        // as a line would cover it.
+        const Candidate& c = all_[i];
+        if (c.covered > 0.0 && glm::length(c.point - p) > c.covered) return;
+        mark_done(i);
+    });
 }
 
 void TaskList::refine_around(const agents::BehaviourInfo* behaviour, const glm::dvec3& p, double radius, double scale) {

@@ -56,7 +56,8 @@ public:
     [[nodiscard]] std::size_t size() const { return all_.size(); }
     [[nodiscard]] std::size_t done() const { return done_; }
     void mark_done(std::size_t i);
-    /// Marks done the candidates of a behaviour within `radius` (≤ cell) of p.
+    /// Marks done the candidates of a behaviour within `radius` (≤ cell) of p
+    /// (a candidate with Candidate::covered only within that).
     void mark_around(const agents::BehaviourInfo* behaviour, const glm::dvec3& p, double radius);
     /// Gives the candidates of a behaviour within `radius` (≤ cell) of p,
     /// open ones and those added later (the points smarticles identify

@@ -242,6 +242,25 @@ TEST_CASE("choose_batch counts a line of another part as covering a candidate on
     CHECK(list[4].done);
 }
 
+TEST_CASE("a task that failed marks the candidates around its seed done, a point identified on its line only close by") {
+    // A failed seed at the origin: rough candidates within the radius are
+    // done; a point identified on its line (covered within 0.1) 0.3 away is
+    // not, one 0.05 away is; one of another behaviour is not.
+    const agents::BehaviourRegistry& reg = agents::builtin_behaviours();
+    const agents::BehaviourInfo& sil = reg.at("silhouette");
+    const agents::BehaviourInfo& crease = reg.at("crease");
+    engine::TaskList list(1.0);
+    list.add(sil, {0.3, 0, 0});
+    list.add(sil, {0.3, 0.1, 0}, 0.0, agents::LineParts{1, 1}, 0.1);
+    list.add(sil, {0.05, 0, 0}, 0.0, agents::LineParts{1, 1}, 0.1);
+    list.add(crease, {0.1, 0, 0});
+    list.mark_around(&sil, {0, 0, 0}, 0.5);
+    CHECK(list[0].done);
+    CHECK_FALSE(list[1].done);
+    CHECK(list[2].done);
+    CHECK_FALSE(list[3].done);
+}
+
 TEST_CASE("new_parts keeps a silhouette of another part beside one traced before") {
     // A line traced before, of part 1, along y = 0; a new line 0.05 beside
     // it: cut away as traced twice when its points are of part 1, kept
