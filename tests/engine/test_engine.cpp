@@ -234,7 +234,7 @@ TEST_CASE("engine::run traces random clusters of spheres") {
     // parts). Four to six seeds of each size, both at 0.99 on each. Where a
     // visible silhouette ends on a crease, a traced silhouette point lies
     // within ε at 95 % of the junctions of all seeds, and at 80 % of each
-    // seed's (measured: 395 of 413, the least 5 of 6). The sanitizer builds
+    // seed's (measured: 397 of 413, the least 5 of 6). The sanitizer builds
     // (another compiler, another rounding, other paths through these cases)
     // check one of each at 0.97.
     struct Case {
