@@ -357,7 +357,10 @@ TEST_CASE("creases narrower than a voxel are found where a difference's or a uni
         // which finds some of the circles on its own (a third to four fifths
         // of them, depending on the seed and on the compiler's rounding).
         // Measured with the crease seeds alone 1.00, 0.99 and 0.96 of the
-        // circles, without 0.16, 0.14 and 0.31.
+        // circles, without 0.16, 0.14 and 0.31. Since the covered tests ask
+        // for the parts and silhouettes end on their creases, other tasks
+        // meet more of the circles on their way: without the seeds 0.38,
+        // 0.13 and 0.39, and 0.53 for seed 41 in the sanitizer build.
         engine::EngineOptions on, off;
         on.primitive_seeds = off.primitive_seeds = false;
         off.crease_seeds = false;
@@ -367,7 +370,7 @@ TEST_CASE("creases narrower than a voxel are found where a difference's or a uni
                      cov_without = coverage(truth, without, FeatureKind::crease, eps);
         CAPTURE(cov_with, cov_without, eps, with.stats.voxels);
         CHECK(cov_with >= 0.95);
-        CHECK(cov_without <= 0.5);
+        CHECK(cov_without <= 0.7);
         // And with both kinds of seeds (the default).
         CHECK(coverage(truth, engine::run(m, f), FeatureKind::crease, eps) >= 0.95);
         // Every crease point is on the surface and on one of the circles.
