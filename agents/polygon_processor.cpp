@@ -77,7 +77,7 @@ public:
                                             const PolygonRoleContext& c) {
         const double precision = 1e-3 * glm::length(q.position - p.position);
         const auto d = find_discontinuity(ev, {p.position, p.value, p.gradient}, {q.position, q.value, q.gradient},
-                                          c.confirm_angle, precision, c.surface_steps, c.crease_steps);
+                                          c.confirm_angle, precision, c.surface_steps, c.crease_steps, true);
         if (!d) return std::nullopt;
         return d->point.position;
     }

@@ -175,15 +175,66 @@ double bend_mismatch(const SurfacePoint& p, const glm::dmat3& hp, const SurfaceP
     return glm::length(rotation - predicted);
 }
 
+namespace {
+
+/// The bracket, relative to the first, below which its ends' tangent
+/// planes estimate the discontinuity better than the midpoint does.
+constexpr double kPlanesBracket = 0.5;
+
+// One round of the plane estimate: the two ends' tangent planes meet in a
+// line near the discontinuity, and the point of that line nearest the
+// bracket's midpoint estimates it, to the square of the bracket times the
+// curvature. Two probes a twentieth of the bracket either side of it,
+// corrected to the surface, replace the ends whose parts they are on when
+// nearer the estimate (in a groove the estimate is at its bottom, deeper
+// than the bracket is wide, and the walls' probes are farther apart than
+// the bracket's ends but nearer the crease), so both parts are sampled
+// next to the discontinuity and the bracket shrinks about tenfold a round
+// where bisection halves it. False when the planes meet nowhere near or
+// the bracket did not shrink by half: bisection goes on from there.
+bool plane_round(field::Evaluator& ev, SurfacePoint& a, SurfacePoint& b, double precision, int surface_steps,
+                 double tolerance) {
+    constexpr double kProbe = 0.05;
+    const double iso = ev.field().iso();
+    const double before = glm::length(b.position - a.position);
+    const glm::dvec3 mid = 0.5 * (a.position + b.position);
+    const auto st = least_step(a.gradient, iso - a.value - glm::dot(a.gradient, mid - a.position), b.gradient,
+                               iso - b.value - glm::dot(b.gradient, mid - b.position));
+    if (!st) return false;
+    const glm::dvec3 c = mid + *st;
+    if (glm::length(c - a.position) + glm::length(c - b.position) > kMaxDetour * before) return false;
+    const double offset = std::max(kProbe * before, 0.25 * precision);
+    const SurfacePoint ends[2] = {a, b};
+    for (const SurfacePoint& end : ends) {
+        const glm::dvec3 towards = end.position - c;
+        const double l = glm::length(towards);
+        const glm::dvec3 x = l > 2.0 * offset ? c + (offset / l) * towards : 0.5 * (c + end.position);
+        const SurfacePoint m = correct_to_surface(ev, x, surface_steps, tolerance);
+        const bool on_a = resembles(m.gradient, ends[0].gradient, ends[1].gradient);
+        SurfacePoint& side = on_a ? a : b;
+        if (glm::length(m.position - c) < glm::length(side.position - c)) side = m;
+    }
+    return glm::length(b.position - a.position) <= 0.5 * before;
+}
+
+}  // namespace
+
 std::optional<Discontinuity> find_discontinuity(field::Evaluator& ev, const SurfacePoint& a0, const SurfacePoint& b0,
                                                 double confirm_angle, double precision, int surface_steps,
-                                                int max_steps) {
+                                                int max_steps, bool planes) {
     SurfacePoint a = a0, b = b0;
     const double initial = glm::length(b.position - a.position);
     const double confirm_cosine = std::cos(confirm_angle);
     bool crawling = false;
+    double arm = kPlanesBracket * initial;
     for (int i = 0; i < max_steps && glm::length(b.position - a.position) > precision; ++i) {
         const double before = glm::length(b.position - a.position);
+        if (planes && before <= arm) {
+            const double tolerance = std::max(1e-12, 1e-3 * before * glm::length(a.gradient));
+            if (!plane_round(ev, a, b, precision, surface_steps, tolerance)) arm = kPlanesBracket * before;
+            if (gradient_cosine(a.gradient, b.gradient) > confirm_cosine) return std::nullopt;
+            continue;
+        }
         glm::dvec3 mid = 0.5 * (a.position + b.position);
         // In a groove the chord's midpoint, corrected, lands next to an end
         // and the bracket shrinks by a few percent a step: there the

@@ -178,12 +178,18 @@ inline bool straddles(const glm::dvec3& ga, const glm::dvec3& gb, double thresho
 /// angle however small the bracket; over a smooth but strongly curved part
 /// the angle vanishes with it: the answer is a discontinuity only when the
 /// final bracket's gradients still differ by `confirm_angle`.
+/// With `planes`, once the bracket is half its first length, rounds of
+/// the two ends' tangent-plane estimate take over from bisection: two
+/// probes either side of where the planes meet shrink the bracket about
+/// tenfold a round; a round that does not halve it gives bisection the
+/// next halving. The answers are the same within `precision`; the
+/// evaluations about half for a mesh edge across a crease.
 struct Discontinuity {
     SurfacePoint point;        ///< on the surface, within the final bracket
     SurfacePoint left, right;  ///< the final straddle points
 };
 std::optional<Discontinuity> find_discontinuity(field::Evaluator& ev, const SurfacePoint& a, const SurfacePoint& b,
                                                 double confirm_angle, double precision, int surface_steps = 8,
-                                                int max_steps = 40);
+                                                int max_steps = 40, bool planes = false);
 
 }  // namespace smarticles::agents

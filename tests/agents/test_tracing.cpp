@@ -108,6 +108,70 @@ TEST_CASE("find_discontinuity locates a deep groove's crease") {
     CHECK_FALSE(agents::find_discontinuity(ev, p, q, 0.0524, 1e-7, 12));
 }
 
+TEST_CASE("find_discontinuity's plane estimate finds the crease bisection finds, in fewer evaluations") {
+    // Edges a voxel long across the crease of two balls (the groove with
+    // normals 160° apart, a 90° one and a shallow one), at random places
+    // and slants, ends corrected to the surface as the polygon's vertices
+    // are: with and without the plane estimate, every edge has a crease,
+    // as close to the circle.
+    for (const double half : {kHalf, 0.33, 0.15}) {
+        test::TreeBuilder b;
+        b.op(field::NodeKind::union_, {b.point({-half, 0, 0}, 1.0), b.point({half, 0, 0}, 1.0)});
+        const field::Model m = b.model();
+        const field::Field f(m);
+        const double rho = std::sqrt(kIsoRadius * kIsoRadius - half * half);
+        for (const unsigned seed : {1u, 2u, 3u}) {
+            CAPTURE(half, seed);
+            std::mt19937 rng(seed);
+            std::uniform_real_distribution<double> u(0.0, 1.0);
+            field::Evaluator ev(f, field::Restriction::full);
+            std::uint64_t with_planes = 0, bisection = 0;
+            int found = 0;
+            double worst_fast = 0.0, worst_slow = 0.0;
+            for (int k = 0; k < 40; ++k) {
+                const double angle = 2.0 * std::numbers::pi * u(rng), length = 0.05 + 0.15 * u(rng);
+                const double along = (u(rng) - 0.5) * length;  // the edge's slant along the crease
+                const double split = 0.2 + 0.6 * u(rng);       // where along the edge it crosses
+                const glm::dvec3 radial(0.0, std::cos(angle), std::sin(angle));
+                const glm::dvec3 tangent(0.0, -std::sin(angle), std::cos(angle));
+                const glm::dvec3 c = rho * radial;
+                auto end = [&](double s, double t) {
+                    const glm::dvec3 n = glm::normalize(c - glm::dvec3(s * half, 0, 0));
+                    glm::dvec3 away = glm::normalize(glm::cross(glm::cross(n, radial), n));
+                    if (glm::dot(away, glm::dvec3(s, 0, 0)) < 0.0) away = -away;
+                    return agents::correct_to_surface(ev, c + t * length * away + s * t * along * tangent, 12);
+                };
+                const SurfacePoint left = end(-1.0, split), right = end(1.0, 1.0 - split);
+                const double precision = 1e-3 * glm::length(right.position - left.position);
+                const std::uint64_t e0 = ev.evaluations();
+                const auto fast = agents::find_discontinuity(ev, left, right, 0.0524, precision, 8, 24, true);
+                const std::uint64_t e1 = ev.evaluations();
+                const auto slow = agents::find_discontinuity(ev, left, right, 0.0524, precision, 8, 24, false);
+                with_planes += e1 - e0;
+                bisection += ev.evaluations() - e1;
+                CAPTURE(k, angle, length, along, split, precision);
+                REQUIRE(bool(fast) == bool(slow));
+                if (!fast) continue;
+                ++found;
+                CHECK(std::abs(fast->point.value - f.iso()) <= 1e-8);
+                worst_fast = std::max(worst_fast, circle_distance_of(fast->point.position, rho) / precision);
+                worst_slow = std::max(worst_slow, circle_distance_of(slow->point.position, rho) / precision);
+            }
+            CAPTURE(with_planes, bisection);
+            CAPTURE(worst_fast, worst_slow);
+            CHECK(found == 40);
+            // In the groove both miss by up to 2.6 times the precision (the
+            // bracket's ends are corrected loosely, the last point fully);
+            // elsewhere the plane estimate's points are the closer.
+            // Measured: 0.38 to 0.41 of bisection's evaluations in the
+            // deep and the 90° grooves, 0.65 on the shallow crease.
+            CHECK(worst_fast <= std::max(1.0, 1.2 * worst_slow));
+            CHECK(worst_fast <= 3.0);
+            CHECK(with_planes < 0.75 * bisection);
+        }
+    }
+}
+
 TEST_CASE("the dual tracker's Newton locates a crease point as bisection does, in a fraction of the evaluations") {
     // Two grooves: the deep one (normals 160° apart) and a wide one (balls
     // further in: the normals 90° apart), sides at 0.3 to 1.5 times the
