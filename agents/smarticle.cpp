@@ -118,6 +118,7 @@ void Smarticle::assign(field::Evaluator& evaluator, std::uint64_t task, std::uin
     noticed_.clear();
     told_.reset();
     segment_begin_ = 0;
+    turned_at_ = 0;
     travelled_ = 0.0;
     in_voxel_ = false;
     std::vector<Decision>* trace = log_.trace;
@@ -153,6 +154,7 @@ void Smarticle::start(const SurfacePoint& p) {
     own_cells_.clear();
     history_.clear();
     segment_begin_ = 0;
+    turned_at_ = 0;
     travelled_ = 0.0;
     segment_voxel_ = board_.key_of(p.position);
     enter(segment_voxel_, +1);
@@ -168,6 +170,7 @@ void Smarticle::jump(const SurfacePoint& p) {
     enter(segment_voxel_, +1);
     in_voxel_ = true;
     segment_begin_ = history_.size();
+    turned_at_ = history_.size();
     told_.reset();
     history_.push_back(record(p));
     index_own(history_.size() - 1);
@@ -218,16 +221,21 @@ Situation Smarticle::sense(const Proposal& proposal) const {
         s.own_start_nearby = to_start <= criteria.loop_radius;
         s.nearing_start = s.own_start_nearby && to_start > criteria.loop_radius / 3.0 &&
                           to_start < glm::length(history_.back().position - history_.front().position);
-        // Its own earlier steps, leaving out the last few (where it just was)
-        // and the start (which closes a loop instead).
-        const std::size_t recent = history_.size() > 8 ? history_.size() - 8 : 0;
+        // Its own earlier steps, leaving out the last few along the path
+        // (where it just was) and the start (which closes a loop instead).
+        // After the turn back to the start the path runs on through the
+        // start into the first direction's steps: those next to the start
+        // are where it just was too.
+        const std::size_t n = history_.size();
+        auto along = [&](std::size_t i) { return i >= turned_at_ ? n - i : (n - turned_at_) + i; };
         for (int dk = -1; dk <= 1 && !s.own_path_nearby; ++dk)
             for (int dj = -1; dj <= 1 && !s.own_path_nearby; ++dj)
                 for (int di = -1; di <= 1 && !s.own_path_nearby; ++di) {
                     auto it = own_cells_.find(own_cell(p, di, dj, dk));
                     if (it == own_cells_.end()) continue;
                     for (const std::uint32_t i : it->second)
-                        if (i > 0 && i < recent && glm::length(history_[i].position - p) <= 0.5 * criteria.loop_radius)
+                        if (i > 0 && i != turned_at_ && along(i) > 8 &&
+                            glm::length(history_[i].position - p) <= 0.5 * criteria.loop_radius)
                             s.own_path_nearby = true;
                 }
     }

@@ -275,6 +275,7 @@ private:
     std::uint64_t sequence_ = 0;
     std::vector<SamplePoint> history_;
     std::size_t segment_begin_ = 0;
+    std::size_t turned_at_ = 0;  ///< history index of the start after the turn (0 before it)
     VoxelKey segment_voxel_;
     bool in_voxel_ = false;
     double travelled_ = 0.0;

@@ -151,6 +151,76 @@ TEST_CASE("a silhouette smarticle stops at a committed line of its own part, not
     CHECK(sees(9));
 }
 
+namespace {
+
+// A path given point by point: out from the origin, then, after the turn
+// back to it, the other way.
+class Scripted final : public agents::Behaviour {
+public:
+    Scripted(std::vector<glm::dvec3> out, std::vector<glm::dvec3> back) : legs_{std::move(out), std::move(back)} {}
+    std::optional<SurfacePoint> begin(agents::Team& team, const glm::dvec3&) override {
+        team[0].start(at({0, 0, 0}));
+        return SurfacePoint{};
+    }
+    void turn(agents::Team& team) override {
+        team[0].jump(at({0, 0, 0}));
+        leg_ = 1;
+        k_ = 0;
+    }
+    Proposal propose(agents::Team&, std::size_t) override {
+        Proposal p;
+        p.point = p.line_point = at(legs_[leg_][k_]);
+        return p;
+    }
+    Termination terminates(const agents::Team&, std::span<const Proposal>) const override {
+        return k_ + 1 >= legs_[leg_].size() ? Termination::done : Termination::none;
+    }
+    void moved(agents::Team&, std::span<const Proposal>) override { ++k_; }
+
+private:
+    static SurfacePoint at(const glm::dvec3& p) { return {p, 0.0, {0.0, 0.0, 1.0}}; }
+    std::vector<glm::dvec3> legs_[2];
+    std::size_t leg_ = 0, k_ = 0;
+};
+
+}  // namespace
+
+TEST_CASE("a path's own steps next to its start, before and after the turn, are not run into") {
+    // The first steps out are short (a tracer's first tries halve the step
+    // where the feature turns fast); back from the start, the path passes
+    // them within half the loop radius, as it did its last few steps
+    // before the turn. A path that bends round onto its earlier steps
+    // runs into them, either way.
+    Scene s(one_sphere());
+    std::vector<glm::dvec3> out{{0.01, 0, 0}, {0.02, 0, 0}, {0.04, 0, 0}};
+    for (int i = 1; i <= 12; ++i) out.push_back({0.04 + 0.1 * i, 0.0, 0.0});
+    std::vector<glm::dvec3> back;
+    for (int i = 1; i <= 12; ++i) back.push_back({-0.03 * i, 0.0, 0.0});
+    auto run = [&](const std::vector<glm::dvec3>& o, const std::vector<glm::dvec3>& b) {
+        agents::Smarticle a(1, *s.board, s.traced, *s.ev);
+        a.sample_curvature = false;
+        a.criteria.max_steps = 100;
+        a.criteria.loop_radius = 0.2;  // earlier steps within 0.1 are run into
+        a.criteria.min_loop_length = 0.5;
+        a.criteria.bounds = field::Box{glm::dvec3(-5.0), glm::dvec3(5.0)};
+        agents::Team team({&a});
+        Scripted behaviour(o, b);
+        return agents::run_team(team, behaviour, {0, 0, 0});
+    };
+    const agents::TraceOutcome straight = run(out, back);
+    CHECK(straight.forward == Termination::done);
+    CHECK(straight.backward == Termination::done);
+
+    // Back from the start, then round onto the tenth step out.
+    std::vector<glm::dvec3> round = back;
+    for (int i = 1; i <= 12; ++i) round.push_back({-0.36 + 0.1 * i, 0.3 - 0.025 * i, 0.0});
+    CHECK(run(out, round).backward == Termination::hit_traced);
+    // Out, then back along itself.
+    std::vector<glm::dvec3> hairpin = out;
+    for (int i = 1; i <= 10; ++i) hairpin.push_back({1.24 - 0.1 * i, 0.05, 0.0});
+    CHECK(run(hairpin, back).forward == Termination::hit_traced);
+}
+
 TEST_CASE("a path that leaves a voxel reports its sub-segment there before it moves on") {
     Scene s(one_sphere());
     agents::Smarticle a(1, *s.board, s.traced, *s.ev), b(2, *s.board, s.traced, *s.ev);
