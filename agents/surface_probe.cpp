@@ -122,7 +122,13 @@ std::optional<TripleJunction> triple_junction(field::Evaluator& ev, const Surfac
         x = y;
         if (glm::length(x - start) > reach) return std::nullopt;
         if (moved <= 0.1 * precision) break;
-        const double h = std::max(std::min(moved, beside), precision);
+        // The first samples as far out as the first step was long (nearer,
+        // where the estimate is still off the junction, a sample lands on
+        // another part); then a quarter of the last step: the planes' error
+        // there (the parts' curvature times h²) shrinks fast enough for
+        // Newton to settle in a few iterations (at the whole step it crept
+        // on, a factor of two or three an iteration).
+        const double h = std::max(std::min((it == 0 ? 1.0 : 0.25) * moved, beside), precision);
         SurfacePoint fresh[3];
         for (int k = 0; k < 3; ++k) {
             const glm::dvec3 n = unit_or_zero(s[k].gradient);

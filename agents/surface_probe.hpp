@@ -91,8 +91,8 @@ SurfacePoint step_off(field::Evaluator& ev, const glm::dvec3& at, const glm::dve
 /// each, near the junction). Each iteration takes the point where the three
 /// linearised surfaces meet and samples every part afresh beside it, in the
 /// part's own tangent plane on the side where it is the surface (away from
-/// the other two in a groove, towards them at an edge), as far as the last
-/// step was long but at most `beside`. Nothing when the planes are (nearly) dependent, when a
+/// the other two in a groove, towards them at an edge), as far as the first
+/// step was long, then a quarter of the last step, but at most `beside`. Nothing when the planes are (nearly) dependent, when a
 /// fresh sample lands on another part (its gradient turns by more than
 /// `max_turn` from the part's), when the estimate leaves `reach` of where it
 /// started, or when it does not settle to `precision` on the surface.

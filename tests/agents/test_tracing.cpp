@@ -451,6 +451,81 @@ TEST_CASE("triple_junction finds where three balls meet, and the creases that le
     }
 }
 
+TEST_CASE("triple_junction settles where three balls of different sizes meet at random angles") {
+    // Three balls through one point, their normals there at random (40° to
+    // 140° apart, far from coplanar), radii 0.8 to 1.2: samples of each
+    // ball at 0.3 to 1.5 steps from the junction, away from the other two,
+    // as a team's sides and the third part it met are. Newton's method on
+    // the three tangent planes finds the junction from nearly all of them,
+    // exactly.
+    ThreeBalls scene;
+    const auto& ts = scene.ts;
+    for (const unsigned seed : {1u, 2u, 3u}) {
+        CAPTURE(seed);
+        std::mt19937 rng(seed);
+        std::uniform_real_distribution<double> u(-1.0, 1.0), radius(0.8, 1.2), dist(0.3, 1.5);
+        int found = 0, tried = 0;
+        std::uint64_t evals = 0;
+        while (tried < 20) {
+            glm::dvec3 n[3];
+            for (glm::dvec3& v : n) {
+                do v = {u(rng), u(rng), u(rng)};
+                while (glm::length(v) > 1.0 || glm::length(v) < 0.2);
+                v = glm::normalize(v);
+            }
+            bool spread = std::abs(glm::dot(n[0], glm::cross(n[1], n[2]))) > 0.3;
+            for (int a = 0; a < 3; ++a) {
+                const double c = glm::dot(n[a], n[(a + 1) % 3]);
+                spread = spread && c < std::cos(40.0 * std::numbers::pi / 180.0) && c > std::cos(140.0 * std::numbers::pi / 180.0);
+            }
+            if (!spread) continue;
+            // The balls' centres inside, along the outward normals at the
+            // junction (the origin).
+            test::TreeBuilder b;
+            std::vector<std::uint32_t> kids;
+            glm::dvec3 centre[3];
+            for (int k = 0; k < 3; ++k) {
+                const double r = radius(rng);
+                centre[k] = -kIsoRadius * r * n[k];
+                kids.push_back(b.point(centre[k], r));
+            }
+            b.op(field::NodeKind::union_, kids);
+            const field::Model m = b.model();
+            const field::Field f(m);
+            field::Evaluator ev(f, field::Restriction::full);
+            SurfacePoint parts[3];
+            bool own = true;
+            for (int k = 0; k < 3; ++k) {
+                auto in_plane = [&](const glm::dvec3& g) { return agents::unit_or_zero(g - glm::dot(g, n[k]) * n[k]); };
+                // The others' outward normals point out of them: away from
+                // both, against their sum.
+                const glm::dvec3 away = -agents::unit_or_zero(in_plane(-n[(k + 1) % 3]) + in_plane(-n[(k + 2) % 3]));
+                parts[k] = agents::correct_to_surface(ev, dist(rng) * ts.step * away, 12);
+                own = own && agents::gradient_angle(parts[k].gradient, centre[k] - parts[k].position) < 1e-6;
+            }
+            if (!own) continue;  // a sample on another ball: not the configuration wanted
+            ++tried;
+            const std::uint64_t e0 = ev.evaluations();
+            const auto j = agents::triple_junction(ev, parts, agents::Junction::groove, 2.0 * ts.step,
+                                                   scene.tracker.straddle_distance(), ts.precision, std::numbers::pi / 6.0,
+                                                   ts.surface_steps);
+            evals += ev.evaluations() - e0;
+            if (!j) continue;
+            ++found;
+            CHECK(glm::length(j->point.position) < 1e-9);
+            CHECK(std::abs(j->point.value - f.iso()) < 1e-8);
+        }
+        CAPTURE(found, evals);
+        // Measured: 18 or 19 of 20 (the others' first samples land on
+        // another ball), 36 evaluations a call; with every sample as far
+        // out as the last step was long, the same junctions in 41 to 42 (it
+        // creeps on), with a quarter of it from the first iteration 13 to 16
+        // of 20.
+        CHECK(found >= 17);
+        CHECK(evals <= 39 * tried);
+    }
+}
+
 TEST_CASE("the dual tracker ends a crease of three balls on both triple points, at a bounded cost") {
     // The crease of balls 0 and 1 runs from one triple point to the other.
     // The team ends it on each: its sides meet ball 2 within a step of the
