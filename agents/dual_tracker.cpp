@@ -171,7 +171,7 @@ std::optional<Discontinuity> DualTracker::locate_or_bisect(field::Evaluator& ev,
         if (auto f = locate(ev, left, right, junction, &smooth)) return f;
         if (smooth) return std::nullopt;
     }
-    return find_discontinuity(ev, left, right, s_.confirm_angle, s_.precision, s_.surface_steps);
+    return find_discontinuity(ev, left, right, s_.confirm_angle, s_.precision, s_.surface_steps, 40, true);
 }
 
 void DualTracker::identify_silhouette(Smarticle& sm, const SurfacePoint& a, const SurfacePoint& b,

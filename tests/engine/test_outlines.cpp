@@ -597,15 +597,17 @@ TEST_CASE("crease tracing on the bundled jug, tooth and plate costs a bounded nu
     // sides fell onto one part and are placed again, Newton runs before
     // bisection too; and the point where the planes meet, off the surface
     // by their linearisation error, is put on it by a step along the
-    // gradient. The team's first straddle is located so too. Measured per
-    // kept point: jug 40.5 and 39.3, tooth 32.7 and 32.8, plate 26.6 and
-    // 27.6. Each of those left out fails a limit here (the jug, for one,
-    // costs 46.7 with the first straddle bisected).
+    // gradient. The team's first straddle is located so too, and where
+    // Newton gives up, bisection closes in with the sides' tangent planes.
+    // Measured per kept point: jug 33.5 and 35.9, tooth 32.5 and 33.2,
+    // plate 24.9 and 24.5. Each of those left out fails a limit here (the
+    // jug, for one, costs 46.7 with the first straddle bisected, 38.3 with
+    // plain bisection after Newton).
     struct Case {
         const char* model;
         double limit;
     };
-    for (const Case c : {Case{"jug", 43.0}, Case{"tooth", 34.5}, Case{"plate", 29.0}})
+    for (const Case c : {Case{"jug", 37.0}, Case{"tooth", 34.5}, Case{"plate", 26.5}})
         for (const std::uint64_t seed : {1u, 2u}) {
             CAPTURE(c.model, seed);
             const field::LoadResult loaded =
