@@ -222,12 +222,30 @@ Situation Smarticle::sense(const Proposal& proposal) const {
         s.nearing_start = s.own_start_nearby && to_start > criteria.loop_radius / 3.0 &&
                           to_start < glm::length(history_.back().position - history_.front().position);
         // Its own earlier steps, leaving out the last few along the path
-        // (where it just was) and the start (which closes a loop instead).
-        // After the turn back to the start the path runs on through the
-        // start into the first direction's steps: those next to the start
-        // are where it just was too.
+        // (where it just was) and those within the loop radius of the
+        // start (coming back there closes a loop instead: a path whose
+        // first steps were short would otherwise run into them before it
+        // reached the start). After the turn back to the start the path
+        // runs on through the start into the first direction's steps:
+        // those next to the start are where it just was too. And only
+        // where the path there runs along the step (within 60°, either
+        // way): where it crosses its own path the feature goes on (a
+        // shell's silhouette that passes its own path at 80° where a spike
+        // stands on the body stopped there, two steps short of the
+        // crossing; within 30°, as for committed lines, a crease team's
+        // sides on a circle of a dozen steps ran past their start).
         const std::size_t n = history_.size();
+        const glm::dvec3 start = history_.front().position;
+        const glm::dvec3 heading = unit_or_zero(p - history_.back().position);
         auto along = [&](std::size_t i) { return i >= turned_at_ ? n - i : (n - turned_at_) + i; };
+        auto runs_along = [&](std::size_t i) {
+            // The path's direction at i, from its neighbours on the same leg.
+            const std::size_t first = i >= turned_at_ ? turned_at_ : 0, end = i >= turned_at_ ? n : turned_at_;
+            const std::size_t a = i > first ? i - 1 : i, b = i + 1 < end ? i + 1 : i;
+            const glm::dvec3 t = unit_or_zero(history_[b].position - history_[a].position);
+            constexpr double kCos60 = 0.5;
+            return glm::dot(t, t) == 0.0 || glm::dot(heading, heading) == 0.0 || std::abs(glm::dot(t, heading)) >= kCos60;
+        };
         for (int dk = -1; dk <= 1 && !s.own_path_nearby; ++dk)
             for (int dj = -1; dj <= 1 && !s.own_path_nearby; ++dj)
                 for (int di = -1; di <= 1 && !s.own_path_nearby; ++di) {
@@ -235,7 +253,8 @@ Situation Smarticle::sense(const Proposal& proposal) const {
                     if (it == own_cells_.end()) continue;
                     for (const std::uint32_t i : it->second)
                         if (i > 0 && i != turned_at_ && along(i) > 8 &&
-                            glm::length(history_[i].position - p) <= 0.5 * criteria.loop_radius)
+                            glm::length(history_[i].position - p) <= 0.5 * criteria.loop_radius &&
+                            glm::length(history_[i].position - start) > criteria.loop_radius && runs_along(i))
                             s.own_path_nearby = true;
                 }
     }

@@ -11,6 +11,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <numbers>
 
 using namespace smarticles;
 using agents::Action;
@@ -190,7 +191,8 @@ TEST_CASE("a path's own steps next to its start, before and after the turn, are 
     // where the feature turns fast); back from the start, the path passes
     // them within half the loop radius, as it did its last few steps
     // before the turn. A path that bends round onto its earlier steps
-    // runs into them, either way.
+    // runs into them, either way, unless it crosses them at more than 60°;
+    // one that comes round to its start closes a loop.
     Scene s(one_sphere());
     std::vector<glm::dvec3> out{{0.01, 0, 0}, {0.02, 0, 0}, {0.04, 0, 0}};
     for (int i = 1; i <= 12; ++i) out.push_back({0.04 + 0.1 * i, 0.0, 0.0});
@@ -219,6 +221,28 @@ TEST_CASE("a path's own steps next to its start, before and after the turn, are 
     std::vector<glm::dvec3> hairpin = out;
     for (int i = 1; i <= 10; ++i) hairpin.push_back({1.24 - 0.1 * i, 0.05, 0.0});
     CHECK(run(hairpin, back).forward == Termination::hit_traced);
+    // Out, round, and across its own path at 80°: it goes on.
+    std::vector<glm::dvec3> across = out;
+    const glm::dvec3 bend(std::cos(80.0 * std::numbers::pi / 180.0), std::sin(80.0 * std::numbers::pi / 180.0), 0.0);
+    for (int i = 1; i <= 6; ++i) across.push_back({1.24, 0.1 * i, 0.0});
+    for (int i = 1; i <= 12; ++i) across.push_back(glm::dvec3(0.64, -0.5, 0.0) + 0.1 * i * bend);
+    CHECK(run(across, back).forward == Termination::done);
+    // ... but within 60° of it, it has run into it.
+    std::vector<glm::dvec3> slant = out;
+    const glm::dvec3 shallow(-std::cos(50.0 * std::numbers::pi / 180.0), -std::sin(50.0 * std::numbers::pi / 180.0), 0.0);
+    for (int i = 1; i <= 6; ++i) slant.push_back({1.24, 0.1 * i, 0.0});
+    for (int i = 1; i <= 12; ++i) slant.push_back(glm::dvec3(1.24, 0.6, 0.0) + 0.1 * i * shallow);
+    CHECK(run(slant, back).forward == Termination::hit_traced);
+    // Round a circle back to the start, the first steps short: the path
+    // closes the loop there rather than running into its first steps (its
+    // last step before the start passes them 0.077 off, nearer than 0.1).
+    std::vector<glm::dvec3> loop;
+    const double r = 0.3;
+    for (double t = 0.004 / r; t < 2.0 * std::numbers::pi + 1.0; t += loop.size() < 3 ? 0.004 / r : 0.1 / r)
+        loop.push_back({r * std::sin(t), r - r * std::cos(t), 0.0});
+    const agents::TraceOutcome round_trip = run(loop, back);
+    CHECK(round_trip.forward == Termination::looped);
+    CHECK(round_trip.closed);
 }
 
 TEST_CASE("a path that leaves a voxel reports its sub-segment there before it moves on") {
