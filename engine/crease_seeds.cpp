@@ -39,7 +39,17 @@ double min_extent(const field::Box& b) {
 std::vector<OperandPair> operand_pairs(const field::Field& field, const CreaseSeedRules& rules) {
     const std::vector<FlatNode>& flat = field.flat();
     const std::vector<field::Box>& bounds = field.node_bounds();
+    const std::vector<field::Box>& surface = field.node_surface_bounds();
     const double iso = field.iso();
+    // Under unions, intersections, differences and warps only, an
+    // operator's crease on the model's surface is where its own field is
+    // iso, so on both operands' surfaces; under a blend it is wherever the
+    // blend's other operands make up the rest.
+    std::vector<std::uint8_t> blended(flat.size(), 0);
+    for (std::uint32_t n = 1; n < flat.size(); ++n) {
+        const FlatNode& up = flat[flat[n].parent];
+        blended[n] = blended[flat[n].parent] || up.kind == NodeKind::blend || up.kind == NodeKind::ricci;
+    }
     std::vector<OperandPair> out;
     for (std::uint32_t n = 0; n < flat.size() && out.size() < rules.max_pairs; ++n) {
         const NodeKind k = flat[n].kind;
@@ -53,6 +63,14 @@ std::vector<OperandPair> operand_pairs(const field::Field& field, const CreaseSe
                 // Where both operands are wide, the crease is as wide as the
                 // voxels resolve (two balls of a union): the rough lines have it.
                 if (o.empty() || std::min(min_extent(p), min_extent(q)) >= rules.small * rules.voxel) continue;
+                // Operands whose surfaces are apart (their supports overlap,
+                // the regions where they reach iso do not) meet in no crease:
+                // of 2 000 balls' union, 5 800 pairs of 64 000.
+                if (rules.skip_apart && !blended[n]) {
+                    const field::Box& ps = surface[flat[kids[i]].tree_node];
+                    const field::Box& qs = surface[flat[kids[j]].tree_node];
+                    if (field::Box{glm::max(ps.lo, qs.lo), glm::min(ps.hi, qs.hi)}.empty()) continue;
+                }
                 const bool base_and_cut = k == NodeKind::difference && i == 0;
                 out.push_back({kids[i], kids[j], base_and_cut ? -1.0 : 1.0, base_and_cut ? 2.0 * iso : 0.0, o});
             }

@@ -34,6 +34,9 @@ struct CreaseSeedRules {
     std::size_t max_seeds = 50'000;    ///< over the whole model
     int bisection_steps = 12;          ///< per crossing of the operand's surface
     int newton_steps = 16;             ///< per pull onto the crease
+    /// Pairs whose surfaces' bounds are apart meet in no crease: not
+    /// searched (unless under a blend, where the sum makes up the rest).
+    bool skip_apart = true;
 };
 
 struct CreaseSeeds {

@@ -148,19 +148,24 @@ Field::Field(const Model& model, FieldOptions options) : iso_(model.iso), embree
         extents.push_back(std::min({e.x, e.y, e.z}));
     }
     const std::vector<Box> local = field::node_bounds(tree);
+    const std::vector<Box> local_surface = field::node_bounds(tree, iso_);
     node_bounds_.resize(tree.nodes.size());
+    node_surface_bounds_.resize(tree.nodes.size());
     for (std::uint32_t i = 0; i < flat_.size(); ++i) {
         // A node's own bounds are in its parent's frame once its own warp is applied.
         const std::uint32_t t = flat_[i].tree_node;
         node_bounds_[t] = i == 0 ? local[t] : to_world(i, local[t]);
+        node_surface_bounds_[t] = i == 0 ? local_surface[t] : to_world(i, local_surface[t]);
     }
     // A warp's surface is its child's, in world space: its bounds are its
     // child's world bounds, which cross the warp once, as one map with the
     // warps above. (Its own box in its parent's frame, crossed again, would be
     // looser.) Children follow their parent in preorder: the child is i + 1.
     for (std::uint32_t i = static_cast<std::uint32_t>(flat_.size()); i-- > 0;)
-        if (is_warp(flat_[i].kind) && i + 1 < flat_.size())
+        if (is_warp(flat_[i].kind) && i + 1 < flat_.size()) {
             node_bounds_[flat_[i].tree_node] = node_bounds_[flat_[i + 1].tree_node];
+            node_surface_bounds_[flat_[i].tree_node] = node_surface_bounds_[flat_[i + 1].tree_node];
+        }
     bounds_ = local[tree.root];
     for (const Box* b : {&bounds_, &support_})
         if (!b->empty() && !(std::isfinite(b->diagonal()) && std::isfinite(b->lo.x + b->lo.y + b->lo.z) &&

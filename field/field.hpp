@@ -72,6 +72,11 @@ public:
     [[nodiscard]] const Box& support() const { return support_; }
     /// Bounds of every BlobTree node (indexed like BlobTree::nodes), world space.
     [[nodiscard]] const std::vector<Box>& node_bounds() const { return node_bounds_; }
+    /// Bounds of where each node's own field may reach iso (its surface and
+    /// inside), world space, indexed like node_bounds(): within them for
+    /// primitives, unions, intersections and differences; a blend's are its
+    /// support's.
+    [[nodiscard]] const std::vector<Box>& node_surface_bounds() const { return node_surface_bounds_; }
 
     [[nodiscard]] std::size_t primitive_count() const;
     /// World-space support of primitive i (primitives are numbered in preorder).
@@ -158,7 +163,7 @@ private:
     double iso_;
     std::string embree_config_;
     Box bounds_, support_;
-    std::vector<Box> node_bounds_;
+    std::vector<Box> node_bounds_, node_surface_bounds_;
     std::vector<FlatNode> flat_;
     std::vector<detail::CompiledPrimitive> prims_;
     std::vector<std::uint32_t> prim_flat_;       ///< preorder index of primitive i

@@ -1088,16 +1088,25 @@ std::string printable(std::string_view s) {
     return out;
 }
 
-std::vector<Box> node_bounds(const BlobTree& tree) {
-    // Where the field may be positive (so where its surface can be, iso > 0).
-    std::vector<Box> b(tree.nodes.size());
+std::vector<Box> node_bounds(const BlobTree& tree, double iso) {
+    // Where the field may be positive (so where its surface can be, iso > 0);
+    // with iso > 0, where it may reach iso.
+    std::vector<Box> b(tree.nodes.size()), support;
+    if (iso > 0.0) support = node_bounds(tree);
     std::vector<detail::TransformRun> runs(tree.nodes.size());
     for (std::size_t i = 0; i < tree.nodes.size(); ++i) {
         const Node& n = tree.nodes[i];
         switch (n.kind) {
         case NodeKind::blend:
-        case NodeKind::union_:
         case NodeKind::ricci:
+            // A sum (or a Ricci blend, at least the largest operand) reaches
+            // iso where no operand does: where any may be positive.
+            if (iso > 0.0) {
+                b[i] = support[i];
+                break;
+            }
+            [[fallthrough]];
+        case NodeKind::union_:
             for (auto c : n.children) b[i].extend(b[c]);
             break;
         case NodeKind::intersection:
@@ -1109,7 +1118,12 @@ std::vector<Box> node_bounds(const BlobTree& tree) {
             break;
         default:
             if (is_primitive(n.kind)) {
-                if (n.prim.weight > 0.0) b[i] = detail::primitive_support(n.kind, n.prim);
+                // w (1 − d²/R²)³ reaches iso within R √(1 − ∛(iso / w)) of the skeleton.
+                if (n.prim.weight > 0.0 && iso < n.prim.weight) {
+                    PrimitiveParams within = n.prim;
+                    if (iso > 0.0) within.radius = n.prim.radius * std::sqrt(1.0 - std::cbrt(iso / n.prim.weight));
+                    b[i] = detail::primitive_support(n.kind, within);
+                }
             } else {
                 const detail::CompiledWarp w = detail::compile_warp(n.kind, n.warp);
                 const std::uint32_t c = n.children[0];

@@ -75,7 +75,11 @@ LoadResult load_model_file(const std::string& path, const LoadLimits& limits = {
 
 /// Bounds of every node of a tree whose children precede their parents:
 /// primitive supports, combined through operators and mapped through warps.
-std::vector<Box> node_bounds(const BlobTree& tree);
+/// With iso > 0, of where each node's field may reach iso: each primitive's
+/// support shrunk to where its kernel reaches iso, unions, intersections and
+/// differences as before, blends and Ricci blends their supports (a sum
+/// reaches iso where no operand does).
+std::vector<Box> node_bounds(const BlobTree& tree, double iso = 0.0);
 
 /// @brief Text made safe for a terminal and a log line: valid UTF-8 is kept,
 /// except control characters (C0, DEL, C1), which become \\xNN (\\u00NN for

@@ -637,9 +637,10 @@ TEST_CASE("the crease seeds' pulls onto a tie start only where both operands rea
     // first one's field alone: it does not start (one evaluation, not
     // three). A point outside the operands' overlap (widened by half the
     // primitive) is not kept, so a pull that wanders out of it stops there.
-    // The seeds are the same: 1 180 on the locomotive's 164 operand pairs,
-    // for 422.2 k evaluations (429.0 k without the stop, 447.5 k without the
-    // test of the other operand, 462.8 k without either).
+    // The seeds are the same: 1 180 on the locomotive's 137 operand pairs
+    // searched, for 404.9 k evaluations (with all 164 pairs searched, as
+    // below: 422.2 k; 429.0 k without the stop, 447.5 k without the test of
+    // the other operand, 462.8 k without either).
     const field::LoadResult loaded = field::load_model_file(SMARTICLES_SOURCE_DIR "/models/locomotive.json");
     const field::Field f(loaded.model);
     test::ThreadEvaluators evaluators(f);
@@ -650,9 +651,68 @@ TEST_CASE("the crease seeds' pulls onto a tie start only where both operands rea
     const engine::CreaseSeeds seeds = engine::crease_seeds(f, std::ref(evaluators), rules);
     const std::uint64_t evals = f.evaluations() - e0;
     CAPTURE(evals, seeds.points.size(), seeds.pairs);
-    CHECK(seeds.pairs == 164);
+    CHECK(seeds.pairs == 137);
     CHECK(seeds.points.size() >= 900);
     CHECK(evals <= 425'000);
+}
+
+TEST_CASE("the crease seeds skip operand pairs whose surfaces are apart, and find the same seeds") {
+    // Two operands of a union, an intersection or a difference meet on the
+    // model's surface only where both reach iso: where the boxes of their
+    // surfaces (each primitive's support shrunk to where its kernel reaches
+    // iso) are apart, their supports may overlap but no crease is there.
+    // The seeds are the same with those pairs searched and not; on a
+    // cluster of balls most pairs are of that kind. Measured: the
+    // locomotive 137 of 164 pairs searched (404.9 k evaluations, not
+    // 422.2 k), 300 balls 779 of 5 759 (291 k, not 1.45 M; 1 002 of the
+    // 1 005 seeds the same, the others within a seed's spacing), 150 balls
+    // 418 of 2 710 (158 k, not 701 k; 462 seeds the same).
+    struct Case {
+        const char* name;
+        field::Model model;
+    };
+    const std::vector<Case> cases = {
+        {"locomotive", field::load_model_file(SMARTICLES_SOURCE_DIR "/models/locomotive.json").model},
+        {"300 balls", test::sphere_cluster(300, 1300, std::cbrt(300.0), 1.0)},
+        {"150 balls", test::sphere_cluster(150, 1150, std::cbrt(150.0), 1.0)}};
+    for (const Case& c : cases) {
+        CAPTURE(c.name);
+        const field::Field f(c.model);
+        test::ThreadEvaluators evaluators(f);
+        engine::CreaseSeedRules rules;
+        const glm::dvec3 e = f.bounds().extent();
+        // The locomotive at its default voxels; the balls (supports 2
+        // across) narrower than four voxels, so that their pairs are searched.
+        rules.voxel = c.name == std::string("locomotive") ? std::max({e.x, e.y, e.z}) / 20.0 : 0.6;
+        const std::uint64_t e0 = f.evaluations();
+        const engine::CreaseSeeds skipped = engine::crease_seeds(f, std::ref(evaluators), rules);
+        const std::uint64_t e1 = f.evaluations();
+        rules.skip_apart = false;
+        const engine::CreaseSeeds all = engine::crease_seeds(f, std::ref(evaluators), rules);
+        const std::uint64_t e2 = f.evaluations();
+        CAPTURE(skipped.pairs, all.pairs, e1 - e0, e2 - e1);
+        CHECK(skipped.pairs < all.pairs);
+        CHECK(e1 - e0 < e2 - e1);
+        // Each seed of either is one of the other's or within the distance
+        // at which two seeds are one (a pair whose surfaces are apart can
+        // still tie on another crease of the surface and take its place).
+        auto within = [](const engine::CreaseSeeds& from, const engine::CreaseSeeds& to) {
+            std::size_t same = 0, near = 0;
+            for (std::size_t i = 0; i < from.points.size(); ++i) {
+                double d = std::numeric_limits<double>::infinity();
+                for (const glm::dvec3& q : to.points) d = std::min(d, glm::length(q - from.points[i]));
+                same += d == 0.0;
+                near += d < 2.0 * from.scales[i];
+            }
+            return std::pair{same, near};
+        };
+        const auto [same_a, near_a] = within(skipped, all);
+        const auto [same_b, near_b] = within(all, skipped);
+        CAPTURE(skipped.points.size(), all.points.size(), same_a, near_a, same_b, near_b);
+        CHECK(near_a == skipped.points.size());
+        CHECK(near_b == all.points.size());
+        CHECK(static_cast<double>(same_a) >= 0.99 * static_cast<double>(skipped.points.size()));
+    }
 }
 
 TEST_CASE("the bundled heart's coronary vessels get their curvature lines at the default settings") {

@@ -4,6 +4,7 @@
 #include "field/evaluator.hpp"
 #include "field/loader.hpp"
 #include "tests/util/random_models.hpp"
+#include "tests/util/tree_builder.hpp"
 
 #include <catch2/catch.hpp>
 #include <tbb/enumerable_thread_specific.h>
@@ -170,6 +171,46 @@ TEST_CASE("Field::node_bounds contain the surface") {
         if (n.kind == field::NodeKind::point) expect.extend(field::Box{n.prim.p0 - 1.0, n.prim.p0 + 1.0});
     CHECK(f.bounds().lo.x == Approx(expect.lo.x));
     CHECK(f.bounds().hi.z == Approx(expect.hi.z));
+}
+
+TEST_CASE("Field::node_surface_bounds bound where each node reaches iso, in closed form") {
+    // A point primitive of weight w reaches iso 0.5 within
+    // R sqrt(1 - cbrt(0.5 / w)) of its centre; one of weight below iso never
+    // does. Unions, intersections and differences combine their operands'
+    // boxes; a blend's is its support's, as its sum reaches iso where no
+    // operand does. A transform maps its child's box.
+    test::TreeBuilder b;
+    const auto a = b.point({0, 0, 0}, 1.0);             // 0.4542 of R
+    const auto c = b.point({0.5, 0, 0}, 1.0, 2.0);      // 0.6083 of R
+    const auto faint = b.point({0, 3, 0}, 1.0, 0.4);    // never reaches iso
+    const auto both = b.op(field::NodeKind::intersection, {a, c});
+    const auto cut = b.op(field::NodeKind::difference, {b.point({0, 0, 4}, 1.0), b.point({0, 0.5, 4}, 1.0)});
+    const auto sum = b.op(field::NodeKind::blend, {b.point({5, 0, 0}, 1.0), b.point({5.8, 0, 0}, 1.0)});
+    field::WarpParams twice;
+    twice.scale = 2.0;
+    twice.translate = {0, -6, 0};
+    const auto big = b.warp(field::NodeKind::transform, twice, b.point({0, 0, 0}, 1.0));
+    const auto root = b.op(field::NodeKind::union_, {both, faint, cut, sum, big});
+    const field::Model m = b.model();
+    const field::Field f(m);
+    const std::vector<field::Box>& s = f.node_surface_bounds();
+    const double ra = std::sqrt(1.0 - std::cbrt(0.5)), rc = std::sqrt(1.0 - std::cbrt(0.25));
+    auto is_box = [](const field::Box& box, glm::dvec3 lo, glm::dvec3 hi) {
+        return glm::length(box.lo - lo) < 1e-12 && glm::length(box.hi - hi) < 1e-12;
+    };
+    CHECK(is_box(s[a], glm::dvec3(-ra), glm::dvec3(ra)));
+    CHECK(is_box(s[c], glm::dvec3(0.5 - rc, -rc, -rc), glm::dvec3(0.5 + rc, rc, rc)));
+    CHECK(s[faint].empty());
+    CHECK(!f.node_bounds()[faint].empty());
+    CHECK(is_box(s[both], glm::dvec3(0.5 - rc, -ra, -ra), glm::dvec3(ra, ra, ra)));
+    CHECK(is_box(s[cut], glm::dvec3(-ra, -ra, 4 - ra), glm::dvec3(ra, ra, 4 + ra)));
+    CHECK(is_box(s[sum], glm::dvec3(4, -1, -1), glm::dvec3(6.8, 1, 1)));
+    CHECK(is_box(s[big], glm::dvec3(-2 * ra, -6 - 2 * ra, -2 * ra), glm::dvec3(2 * ra, -6 + 2 * ra, 2 * ra)));
+    CHECK(is_box(s[root], glm::dvec3(-2 * ra, -6 - 2 * ra, -1), glm::dvec3(6.8, 1, 4 + ra)));
+    // The boxes hold the surface: a lone ball's reaches iso on its box's faces.
+    field::Evaluator ev(f);
+    CHECK(ev.value({ra, 0, 0}) == Approx(0.5).margin(1e-12));
+    CHECK(ev.value({0, -6 + 2 * ra, 0}) == Approx(0.5).margin(1e-12));
 }
 
 TEST_CASE("nested transforms map bounds as one composed transform") {
