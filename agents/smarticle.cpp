@@ -183,8 +183,9 @@ bool Smarticle::rival_ahead(const Proposal& proposal) const {
     const glm::dvec3 heading = unit_or_zero(proposal.point.position - history_.back().position);
     const double own = glm::length(p - criteria.own_seed);
     constexpr double kCos30 = 0.8660254037844386;
-    for (const glm::dvec3& r : *criteria.rivals) {
-        if (r == criteria.own_seed) continue;
+    for (const Rival& rival : *criteria.rivals) {
+        const glm::dvec3& r = rival.seed;
+        if (r == criteria.own_seed || (rival.parts && !rival.parts->has(proposal.line_point.part))) continue;
         const glm::dvec3 to = r - p;
         const double d = glm::length(to);
         if (d <= own + criteria.rival_margin && glm::dot(to, heading) >= kCos30 * d) return true;

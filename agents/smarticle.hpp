@@ -46,6 +46,13 @@ using blackboard::LineParts;
 /// by side closer than a voxel are two lines, not one traced twice, and so
 /// are the creases of two pairs of balls; two lines of different parts
 /// that coincide (faces of two operands that touch) are still one.
+/// Another task of the iteration on a line of the same kind: its seed and,
+/// when known, the parts the seed lies on.
+struct Rival {
+    glm::dvec3 seed{0.0};
+    std::optional<LineParts> parts = std::nullopt;
+};
+
 struct OnPart {
     std::uint64_t part = 0;
     double other_radius = 0.0;
@@ -184,8 +191,11 @@ struct Criteria {
     /// that trace this kind (null: none). A path stops where it is nearer
     /// one of them, lying ahead of it (within 30° of its heading), than its
     /// own seed: two tasks on one line meet half-way, and each traces up to
-    /// the other's stretch (the seeds' Voronoi cells along the line).
-    const std::vector<glm::dvec3>* rivals = nullptr;
+    /// the other's stretch (the seeds' Voronoi cells along the line). A
+    /// seed whose parts are known counts only where the path's line point
+    /// lies on one of them: a neighbouring ball's silhouette task does not
+    /// take this ball's arc that it will never trace.
+    const std::vector<Rival>* rivals = nullptr;
     glm::dvec3 own_seed{0.0};
     /// How much nearer its own seed a point must be to stay its own: no
     /// point of either path lies this close to the half-way mark (so two

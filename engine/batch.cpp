@@ -60,7 +60,7 @@ std::vector<Task> choose_batch(TaskList& list, const agents::TracedIndex& traced
             });
             if (crowded) continue;
             list.mark_done(i);
-            batch.push_back({c.behaviour, c.point, c.priority, c.first_priority, 0, c.scale, nullptr, {}});
+            batch.push_back({c.behaviour, c.point, c.priority, c.first_priority, 0, c.scale, c.parts, nullptr, {}});
         }
     }
     return batch;

@@ -21,6 +21,7 @@ struct Task {
     double first_priority = 0.0;             ///< ... and when it was first listed
     std::uint64_t number = 0;                ///< the run's task number (the inbox order key)
     double scale = 0.0;                      ///< its candidate's feature size (Candidate::scale)
+    std::optional<agents::LineParts> parts;  ///< the parts at its seed, when known (Candidate::parts)
     const agents::TraceSettings* settings = nullptr;  ///< its step and criteria (the manager's)
     std::vector<agents::Smarticle*> members; ///< from the free pool
 };

@@ -337,7 +337,7 @@ private:
                 ++explorers_sent_;
                 explored_[key_index_.at(k)] = 1;
                 board_.read(k, [&](const blackboard::Voxel& v) {
-                    batch.push_back({explorer_, v.vertices.front().position, v.priority.phi, v.priority.phi, 0, 0.0, nullptr, {}});
+                    batch.push_back({explorer_, v.vertices.front().position, v.priority.phi, v.priority.phi, 0, 0.0, std::nullopt, nullptr, {}});
                 });
             }
         for (std::size_t i = 0; i < batch.size(); ++i) {
@@ -355,10 +355,17 @@ private:
         std::vector<TaskResult> results(batch.size());
         // Each stretch traced once: the line-tracing tasks of a kind share
         // their line between them (Criteria::rivals).
+        // Where parts tell lines apart (silhouettes, creases), each seed's
+        // parts (one evaluation for a silhouette, three for a crease, where
+        // the candidate did not know them already).
         for (auto& seeds : rivals_) seeds.clear();
         if (opt_.share_lines)
-            for (const Task& t : batch)
-                if (t.behaviour->keeps_line) rivals_[static_cast<std::size_t>(t.behaviour->kind)].push_back(t.seed);
+            for (Task& t : batch)
+                if (t.behaviour->keeps_line) {
+                    const FeatureKind k = t.behaviour->kind;
+                    if (!t.parts && candidate_other_part_radius(k)) t.parts = parts_at(k, t.seed);
+                    rivals_[static_cast<std::size_t>(k)].push_back({t.seed, t.parts});
+                }
         if (opt_.record_decisions) {
             std::size_t q = decisions_.size();
             for (const Task& t : batch) decisions_.resize(decisions_.size() + t.members.size());
@@ -627,7 +634,7 @@ private:
     };
     std::vector<MetEnd> met_ends_;  // this batch's path ends at another task's stretch
     std::map<double, agents::TraceSettings> scaled_settings_;  // by step (settings_for)
-    std::array<std::vector<glm::dvec3>, blackboard::kFeatureKinds> rivals_;  // the batch's seeds by kind
+    std::array<std::vector<agents::Rival>, blackboard::kFeatureKinds> rivals_;  // the batch's seeds by kind
 
     Blackboard board_;
     double voxel_;

@@ -152,6 +152,33 @@ TEST_CASE("a silhouette smarticle stops at a committed line of its own part, not
     CHECK(sees(9));
 }
 
+TEST_CASE("a path stops at another task's stretch ahead on its part, not at one of another part") {
+    // Its own seed at the origin, a rival's at x = 1, ahead: at x = 0.6 the
+    // path is nearer the rival's seed than its own. A rival whose parts are
+    // not known counts; one whose parts are known counts only on the path's
+    // part (a neighbouring ball's silhouette task, whose seed lies ahead,
+    // would never trace this ball's arc).
+    Scene s(one_sphere());
+    agents::Smarticle a(1, *s.board, s.traced, *s.ev);
+    a.kind = blackboard::FeatureKind::silhouette;
+    a.start({{0.3, 0.0, 0.0}, 0.0, {0.0, 0.0, 1.0}, 9});
+    a.criteria.own_seed = glm::dvec3(0.0);
+    auto meets = [&](std::optional<agents::LineParts> parts, glm::dvec3 at) {
+        const std::vector<agents::Rival> rivals{{glm::dvec3(0.0), agents::LineParts{9, 9}}, {{1.0, 0.0, 0.0}, parts}};
+        a.criteria.rivals = &rivals;
+        Proposal p;
+        p.point = p.line_point = {at, 0.0, {0.0, 0.0, 1.0}, 9};
+        const bool ahead = a.sense(p).rival_ahead;
+        a.criteria.rivals = nullptr;
+        return ahead;
+    };
+    CHECK(meets(std::nullopt, {0.6, 0.0, 0.0}));
+    CHECK(meets(agents::LineParts{9, 9}, {0.6, 0.0, 0.0}));
+    CHECK(meets(agents::LineParts{4, 9}, {0.6, 0.0, 0.0}));  // a crease of this part and another
+    CHECK_FALSE(meets(agents::LineParts{7, 7}, {0.6, 0.0, 0.0}));
+    CHECK_FALSE(meets(agents::LineParts{9, 9}, {0.4, 0.0, 0.0}));  // still nearer its own seed
+}
+
 namespace {
 
 // A path given point by point: out from the origin, then, after the turn

@@ -233,8 +233,12 @@ TEST_CASE("engine::run traces random clusters of spheres") {
     // creases of neighbouring pairs, run side by side (told apart by their
     // parts). Four to six seeds of each size, both at 0.99 on each. Where a
     // visible silhouette ends on a crease, a traced silhouette point lies
-    // within ε at 95 % of the junctions of all seeds, and at 80 % of each
-    // seed's (measured: 397 of 413, the least 5 of 6). The sanitizer builds
+    // within ε at 98 % of the junctions of all seeds, and at 80 % of each
+    // seed's (measured: 407 of 413, the least 18 of 20; 402 of 413 when a
+    // silhouette stops at a neighbouring ball's task's stretch, which never
+    // traces its arc: Criteria::rivals by part). Of the six missed, five
+    // are arcs shorter than ε between two creases (0.03 to 0.33 % of the
+    // diagonal long). The sanitizer builds
     // (another compiler, another rounding, other paths through these cases)
     // check one of each at 0.97.
     struct Case {
@@ -255,7 +259,7 @@ TEST_CASE("engine::run traces random clusters of spheres") {
             all.joined += junctions.joined;
         }
     CAPTURE(all.total, all.joined);
-    if (!kSanitized) CHECK(all.joined >= 0.95 * all.total);
+    if (!kSanitized) CHECK(all.joined >= 0.98 * all.total);
 }
 
 TEST_CASE("engine::run gives the same features.json for 1, 2 and 8 threads") {
