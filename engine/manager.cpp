@@ -476,7 +476,7 @@ private:
             // land there too.
             if (r.outcome.points.size() == 1)
                 around = std::max(around, 1.0 * glm::length(r.outcome.points[0].position - t.seed));
-            tasks_.mark_around(t.behaviour, t.seed, around);
+            tasks_.mark_around(t.behaviour, t.seed, around, t.scale);
         }
         if (opt_.automatic) continue_met_ends(t, r.outcome);
         // Against the lines traced so far, at this task's own step: two

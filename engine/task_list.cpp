@@ -66,12 +66,16 @@ void TaskList::for_each_around(const agents::BehaviourInfo* behaviour, const glm
             }
 }
 
-void TaskList::mark_around(const agents::BehaviourInfo* behaviour, const glm::dvec3& p, double radius) {
+void TaskList::mark_around(const agents::BehaviourInfo* behaviour, const glm::dvec3& p, double radius, double scale) {
     for_each_around(behaviour, p, radius, [&](std::size_t i) {
         // A point identified on its line fails with the seed only as close
         // as a line would cover it.
         const Candidate& c = all_[i];
-        if (c.covered > 0.0 && glm::length(c.point - p) > c.covered) return;
+        const double d = glm::length(c.point - p);
+        if (c.covered > 0.0 && d > c.covered) return;
+        // A small feature's candidate (a wheel's rim beside the hub where a
+        // task at the run's step found nothing) is its own.
+        if (c.scale > 0.0 && (scale <= 0.0 || c.scale < scale) && d > 2.0 * c.scale) return;
         mark_done(i);
     });
 }

@@ -57,8 +57,11 @@ public:
     [[nodiscard]] std::size_t done() const { return done_; }
     void mark_done(std::size_t i);
     /// Marks done the candidates of a behaviour within `radius` (≤ cell) of p
-    /// (a candidate with Candidate::covered only within that).
-    void mark_around(const agents::BehaviourInfo* behaviour, const glm::dvec3& p, double radius);
+    /// (a candidate with Candidate::covered only within that), where a task
+    /// seeded at p on a feature of size `scale` (0: the run's step) failed.
+    /// A candidate of a smaller feature, which its task would trace at a
+    /// finer step, only within that step (2 × its scale).
+    void mark_around(const agents::BehaviourInfo* behaviour, const glm::dvec3& p, double radius, double scale = 0.0);
     /// Gives the candidates of a behaviour within `radius` (≤ cell) of p,
     /// open ones and those added later (the points smarticles identify
     /// there), a feature scale of at most `scale`: they lie by a feature

@@ -242,7 +242,7 @@ TEST_CASE("choose_batch counts a line of another part as covering a candidate on
     CHECK(list[4].done);
 }
 
-TEST_CASE("a task that failed marks the candidates around its seed done, a point identified on its line only close by") {
+TEST_CASE("a task that failed marks the candidates around its seed done, a point identified on its line or a smaller feature's candidate only close by") {
     // A failed seed at the origin: rough candidates within the radius are
     // done; a point identified on its line (covered within 0.1) 0.3 away is
     // not, one 0.05 away is; one of another behaviour is not.
@@ -259,6 +259,24 @@ TEST_CASE("a task that failed marks the candidates around its seed done, a point
     CHECK_FALSE(list[1].done);
     CHECK(list[2].done);
     CHECK_FALSE(list[3].done);
+
+    // Candidates of a small feature (scale 0.02: a wheel's rim beside the
+    // hub) are their own where a task at the run's step, or at a larger
+    // feature's, failed: done only within their own step (0.04); where a
+    // task of their size or smaller failed, within the radius.
+    engine::TaskList small(1.0);
+    small.add(sil, {0.3, 0, 0}, 0.02);
+    small.add(sil, {0.03, 0, 0}, 0.02);
+    small.add(sil, {0, 0.3, 0}, 0.02);
+    small.add(sil, {0, 0, 0.3}, 0.02);
+    small.mark_around(&sil, {0, 0, 0}, 0.5);
+    CHECK_FALSE(small[0].done);
+    CHECK(small[1].done);
+    small.mark_around(&sil, {0, 0, 0}, 0.5, 0.05);
+    CHECK_FALSE(small[2].done);
+    small.mark_around(&sil, {0, 0, 0}, 0.5, 0.02);
+    CHECK(small[2].done);
+    CHECK(small[3].done);
 }
 
 TEST_CASE("new_parts keeps a silhouette of another part beside one traced before") {
