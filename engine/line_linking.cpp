@@ -16,25 +16,38 @@ std::uint64_t cell_key(const glm::dvec3& p, double cell, int di, int dj, int dk)
                                   static_cast<std::int32_t>(c.z) + dk);
 }
 
+void mark_running_along(const agents::TraceOutcome& o, FeatureKind kind, const agents::TracedIndex& traced,
+                        double radius, std::optional<double> other_part_radius, std::vector<char>& along) {
+    const std::size_t n = o.points.size();
+    along.resize(n, 0);
+    for (std::size_t i = 0; i < n; ++i)
+        if (!along[i])
+            along[i] = traced.near_line(
+                kind, o.points[i].position, radius,
+                o.points[i + 1 < n ? i + 1 : i].position - o.points[i > 0 ? i - 1 : i].position,
+                other_part_radius ? std::optional<agents::OnPart>(agents::OnPart{o.points[i].part, *other_part_radius})
+                                  : std::nullopt);
+}
+
 // Splits a traced line where it runs along lines traced before (two
 // smarticles of one iteration may have traced the same feature). Lines that
 // only cross or meet it (junctions) keep every point.
 std::vector<NewPart> new_parts(const agents::TraceOutcome& o, FeatureKind kind, const agents::TracedIndex& traced,
                                double radius, std::optional<double> other_part_radius) {
+    std::vector<char> along;
+    mark_running_along(o, kind, traced, radius, other_part_radius, along);
+    return new_parts(o, kind, std::move(along));
+}
+
+std::vector<NewPart> new_parts(const agents::TraceOutcome& o, FeatureKind kind, std::vector<char> along) {
     std::vector<NewPart> parts;
     const std::size_t n = o.points.size();
+    along.resize(n, 0);
     // A point runs along a traced line when one of its kind is within
     // `radius` and heads the same way; a run of fewer than kMinRun such
     // points is where two lines meet (a junction, or two tasks' stretches
     // meeting half-way), and is kept.
     constexpr std::size_t kMinRun = 3;
-    std::vector<char> along(n, 0);
-    for (std::size_t i = 0; i < n; ++i)
-        along[i] = traced.near_line(
-            kind, o.points[i].position, radius,
-            o.points[i + 1 < n ? i + 1 : i].position - o.points[i > 0 ? i - 1 : i].position,
-            other_part_radius ? std::optional<agents::OnPart>(agents::OnPart{o.points[i].part, *other_part_radius})
-                              : std::nullopt);
     for (std::size_t i = 0; i < n;) {
         if (!along[i]) {
             ++i;

@@ -29,6 +29,17 @@ std::vector<NewPart> new_parts(const agents::TraceOutcome& outcome, blackboard::
                                const agents::TracedIndex& traced, double radius,
                                std::optional<double> other_part_radius = std::nullopt);
 
+/// new_parts in two halves, so that the lines traced before can be asked in
+/// several indices (each an OR over its lines): marks in `along` (sized to
+/// the outcome's points, kept where already set) the points that run along
+/// a line of `traced` ...
+void mark_running_along(const agents::TraceOutcome& outcome, blackboard::FeatureKind kind,
+                        const agents::TracedIndex& traced, double radius, std::optional<double> other_part_radius,
+                        std::vector<char>& along);
+/// ... and splits the line where the marked points run, as new_parts does.
+std::vector<NewPart> new_parts(const agents::TraceOutcome& outcome, blackboard::FeatureKind kind,
+                               std::vector<char> along);
+
 /// Joins open lines of one kind whose ends are within `radius`, and within
 /// three steps (longest point spacings) of the coarser of the two lines, and
 /// head for each other (within 60°, or 25° beyond one and a half steps),

@@ -432,7 +432,20 @@ private:
         for (const TaskResult& r : results) touched.insert(touched.end(), r.touched.begin(), r.touched.end());
         const Committed committed = commit_inboxes(board_, std::move(touched));
         changed_ = committed.voxels;
-        for (std::size_t i = 0; i < batch.size(); ++i) commit_task(batch[i], results[i]);
+        // Each line's points against the lines committed before the batch,
+        // in parallel; in task order, only against the batch's own lines
+        // committed before it, where they come near (new_parts asks both
+        // as one: a point runs along a line of either).
+        std::vector<std::vector<char>> along(batch.size());
+        tbb::parallel_for(std::size_t{0}, batch.size(), [&](std::size_t i) {
+            const Task& t = batch[i];
+            if (!t.behaviour->keeps_line) return;
+            const FeatureKind kind = t.behaviour->kind;
+            mark_running_along(results[i].outcome, kind, traced_, traced_radius(*t.settings, kind),
+                               other_part_radius(*t.settings, kind), along[i]);
+        });
+        BatchLines own(traced_.cell());
+        for (std::size_t i = 0; i < batch.size(); ++i) commit_task(batch[i], results[i], along[i], own);
         add_continuations();
         if (opt_.automatic) {
             std::vector<char> fresh(committed.points.size());
@@ -456,7 +469,21 @@ private:
         commit_s_ += since(t0);
     }
 
-    void commit_task(const Task& t, TaskResult& r) {
+    /// The lines a batch has committed so far, and the box of each.
+    struct BatchLines {
+        explicit BatchLines(double cell) : index(cell) {}
+        agents::TracedIndex index;
+        std::vector<std::pair<FeatureKind, field::Box>> boxes;
+        /// Whether a line of the kind within `reach` of `box` was committed.
+        [[nodiscard]] bool near(FeatureKind kind, const field::Box& box, double reach) const {
+            const field::Box wide = box.inflated(reach);
+            return std::any_of(boxes.begin(), boxes.end(), [&](const auto& b) {
+                return b.first == kind && !field::Box{glm::max(wide.lo, b.second.lo), glm::min(wide.hi, b.second.hi)}.empty();
+            });
+        }
+    };
+
+    void commit_task(const Task& t, TaskResult& r, std::vector<char>& along, BatchLines& own) {
         stats().steps += r.steps;
         if (t.behaviour->keeps_line) stats().points_traced += r.outcome.points.size();
         for (std::size_t a = 0; a < agents::kActions; ++a) stats().actions[a] += r.actions[a];
@@ -483,10 +510,18 @@ private:
         // small features closer than the run's step are both kept.
         std::size_t kept = 0;
         const FeatureKind kind = t.behaviour->kind;
-        for (NewPart& part : new_parts(r.outcome, kind, traced_, traced_radius(*t.settings, kind),
-                                       other_part_radius(*t.settings, kind))) {
+        const double radius = traced_radius(*t.settings, kind);
+        field::Box box;
+        for (const agents::SurfacePoint& p : r.outcome.points) box.extend(p.position);
+        if (own.near(kind, box, radius))
+            mark_running_along(r.outcome, kind, own.index, radius, other_part_radius(*t.settings, kind), along);
+        for (NewPart& part : new_parts(r.outcome, kind, std::move(along))) {
             kept += part.line.points.size();
             traced_.add(kind, part.line.points, part.surface_parts);
+            own.index.add(kind, part.line.points, part.surface_parts);
+            field::Box b;
+            for (const glm::dvec3& p : part.line.points) b.extend(p);
+            own.boxes.push_back({kind, b});
             if (opt_.on_line && !opt_.on_line(part.line)) stop_for("stopped");
             lines_.push_back(std::move(part.line));
         }

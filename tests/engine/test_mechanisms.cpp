@@ -302,6 +302,53 @@ TEST_CASE("new_parts keeps a silhouette of another part beside one traced before
     CHECK(engine::new_parts(beside(2, 0.05), FeatureKind::silhouette, traced, 0.1).empty());  // parts not told apart
 }
 
+TEST_CASE("new_parts against two indices in turn is new_parts against their union") {
+    // The commit asks the lines committed before a batch in parallel and
+    // the batch's own lines after, in task order: a point runs along a
+    // line of either. Random lines (several seeds) against random lines
+    // split between two indices give the same parts as against one index
+    // of all of them.
+    for (const unsigned seed : {1u, 2u, 3u, 4u, 5u}) {
+        CAPTURE(seed);
+        std::mt19937 rng(seed);
+        std::uniform_real_distribution<double> u(-1.0, 1.0);
+        agents::TracedIndex both(0.5), first(0.5), second(0.5);
+        auto wiggle = [&](glm::dvec3 p, glm::dvec3 d, int n, double jitter) {
+            std::vector<glm::dvec3> pts;
+            for (int i = 0; i < n; ++i) pts.push_back(p + 0.05 * i * d + jitter * glm::dvec3(u(rng), u(rng), 0.0));
+            return pts;
+        };
+        for (int l = 0; l < 8; ++l) {
+            const glm::dvec3 d = glm::normalize(glm::dvec3(u(rng), u(rng), 0.0));
+            const std::vector<glm::dvec3> pts = wiggle({u(rng), u(rng), 0.0}, d, 20, 0.005);
+            const std::vector<agents::LineParts> parts(pts.size(), {static_cast<std::uint64_t>(l % 3), static_cast<std::uint64_t>(l % 3)});
+            both.add(FeatureKind::silhouette, pts, parts);
+            (l % 2 ? first : second).add(FeatureKind::silhouette, pts, parts);
+        }
+        std::size_t cut = 0;
+        for (int k = 0; k < 20; ++k) {
+            agents::TraceOutcome o;
+            const glm::dvec3 d = glm::normalize(glm::dvec3(u(rng), u(rng), 0.0));
+            for (const glm::dvec3& p : wiggle({u(rng), u(rng), 0.0}, d, 30, 0.02))
+                o.points.push_back({p, 0.0, {0, 0, 1}, static_cast<std::uint64_t>(k % 3)});
+            for (const std::optional<double> other : {std::optional<double>{}, std::optional<double>{0.01}}) {
+                const std::vector<engine::NewPart> whole = engine::new_parts(o, FeatureKind::silhouette, both, 0.06, other);
+                std::vector<char> along;
+                engine::mark_running_along(o, FeatureKind::silhouette, first, 0.06, other, along);
+                engine::mark_running_along(o, FeatureKind::silhouette, second, 0.06, other, along);
+                const std::vector<engine::NewPart> halves = engine::new_parts(o, FeatureKind::silhouette, along);
+                REQUIRE(whole.size() == halves.size());
+                for (std::size_t i = 0; i < whole.size(); ++i) {
+                    CHECK(whole[i].line.points == halves[i].line.points);
+                    CHECK(whole[i].surface_parts == halves[i].surface_parts);
+                }
+                cut += whole.size() != 1 || whole[0].line.points.size() != o.points.size();
+            }
+        }
+        CHECK(cut > 0);  // some lines do run along the others
+    }
+}
+
 TEST_CASE("priorities follow the work: a voxel worked on falls back in the task list (§3.5.4)") {
     // Two neighbouring voxels, the first with more workload (ψᶜ 1 against 0.75).
     blackboard::Blackboard board(field::Box{{0, 0, 0}, {10, 10, 10}}, {64, 10});
