@@ -2,6 +2,7 @@
 
 #include "engine/line_linking.hpp"
 
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_sort.h>
 
@@ -38,19 +39,33 @@ void TaskList::mark_done(std::size_t i) {
 
 void TaskList::refresh(const blackboard::Blackboard& board) {
     std::erase_if(order_, [&](std::size_t i) { return all_[i].done; });
-    tbb::parallel_for(std::size_t{0}, order_.size(), [&](std::size_t q) {
-        Candidate& c = all_[order_[q]];
-        board.read(board.key_of(c.point), [&](const blackboard::Voxel& v) { c.priority = v.priority.phi; });
-        if (!c.refreshed) c.first_priority = c.priority;
-        c.refreshed = true;
+    // Only the candidates whose Φ changed (after a commit, those near where
+    // the work was) and the new ones move: the others keep their order,
+    // and the moved ones, sorted, are merged in. The same list as sorting
+    // all of them, in one pass instead of a sort.
+    std::vector<char> moved(order_.size(), 0);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, order_.size(), 1024), [&](const tbb::blocked_range<std::size_t>& r) {
+        for (std::size_t q = r.begin(); q != r.end(); ++q) {
+            Candidate& c = all_[order_[q]];
+            const double before = c.priority;
+            board.read(board.key_of(c.point), [&](const blackboard::Voxel& v) { c.priority = v.priority.phi; });
+            if (!c.refreshed) c.first_priority = c.priority;
+            moved[q] = !c.refreshed || c.priority != before;
+            c.refreshed = true;
+        }
     });
     // A strict total order (age breaks ties): the same list for any threads.
-    tbb::parallel_sort(order_.begin(), order_.end(), [&](std::size_t a, std::size_t b) {
+    auto before = [&](std::size_t a, std::size_t b) {
         const Candidate &x = all_[a], &y = all_[b];
         if (x.behaviour->rank != y.behaviour->rank) return x.behaviour->rank < y.behaviour->rank;
         if (x.priority != y.priority) return x.priority > y.priority;
         return x.order < y.order;
-    });
+    };
+    std::vector<std::size_t> stay, move;
+    stay.reserve(order_.size());
+    for (std::size_t q = 0; q < order_.size(); ++q) (moved[q] ? move : stay).push_back(order_[q]);
+    tbb::parallel_sort(move.begin(), move.end(), before);
+    std::merge(stay.begin(), stay.end(), move.begin(), move.end(), order_.begin(), before);
 }
 
 template <class F>

@@ -383,6 +383,58 @@ TEST_CASE("priorities follow the work: a voxel worked on falls back in the task 
     CHECK(list[0].first_priority > list[1].priority);
 }
 
+TEST_CASE("the task list's refresh keeps the list sorted as a full sort would, over many refreshes") {
+    // Candidates of two behaviours in 64 voxels; between refreshes some
+    // voxels' Φ change (some to the value of another, so ties are broken by
+    // age), candidates are added and some are done. After each refresh the
+    // order is the strict total order (rank, then Φ descending, then age)
+    // of the open candidates: the unchanged ones merged with the moved.
+    for (const unsigned seed : {1u, 2u, 3u}) {
+        CAPTURE(seed);
+        std::mt19937 rng(seed);
+        std::uniform_real_distribution<double> u(0.0, 1.0);
+        blackboard::Blackboard board(field::Box{{0, 0, 0}, {4, 4, 4}}, {4, 8});
+        std::vector<blackboard::VoxelKey> voxels;
+        for (int i = 0; i < 4; ++i)
+            for (int j = 0; j < 4; ++j)
+                for (int k = 0; k < 4; ++k) voxels.push_back({i, j, k});
+        auto set_phi = [&](const blackboard::VoxelKey& key, double phi) {
+            board.update(key, [&](blackboard::Voxel& v) { v.priority.phi = phi; });
+        };
+        for (const auto& key : voxels) set_phi(key, std::floor(8.0 * u(rng)) / 8.0);
+        const agents::BehaviourRegistry& reg = agents::builtin_behaviours();
+        const agents::BehaviourInfo* kinds[2] = {&reg.at("silhouette"), &reg.at("crease")};
+        engine::TaskList list(1.0);
+        auto add = [&](int n) {
+            for (int i = 0; i < n; ++i)
+                list.add(*kinds[rng() % 2], {4.0 * u(rng), 4.0 * u(rng), 4.0 * u(rng)});
+        };
+        add(300);
+        for (int round = 0; round < 12; ++round) {
+            CAPTURE(round);
+            list.refresh(board);
+            std::vector<std::size_t> expect;
+            for (std::size_t i = 0; i < list.size(); ++i)
+                if (!list[i].done) expect.push_back(i);
+            std::sort(expect.begin(), expect.end(), [&](std::size_t a, std::size_t b) {
+                const engine::Candidate &x = list[a], &y = list[b];
+                if (x.behaviour->rank != y.behaviour->rank) return x.behaviour->rank < y.behaviour->rank;
+                if (x.priority != y.priority) return x.priority > y.priority;
+                return a < b;
+            });
+            REQUIRE(list.order() == expect);
+            for (const std::size_t i : expect) {
+                const blackboard::VoxelKey key = board.key_of(list[i].point);
+                board.read(key, [&](const blackboard::Voxel& v) { CHECK(list[i].priority == v.priority.phi); });
+            }
+            // Work in a few voxels: their Φ change.
+            for (int c = 0; c < 6; ++c) set_phi(voxels[rng() % voxels.size()], std::floor(8.0 * u(rng)) / 8.0);
+            for (int d = 0; d < 15; ++d) list.mark_done(rng() % list.size());
+            add(20);
+        }
+    }
+}
+
 TEST_CASE("the commit puts concurrent inbox writes in key order: the same blackboard for any interleaving") {
     // 64 writers (tasks) write segments and feature points into 20 shared
     // voxels at once, in a shuffled order, on 1 or 4 threads.
