@@ -7,6 +7,37 @@
 
 namespace smarticles::engine {
 
+LineStamps::LineStamps(const field::Box& bounds, double cell, std::size_t max_cells) : lo_(bounds.lo), cell_(cell) {
+    if (bounds.empty() || !(cell > 0.0)) return;
+    const glm::dvec3 n = glm::ceil(bounds.extent() / cell) + 1.0;
+    if (!(n.x * n.y * n.z <= static_cast<double>(max_cells))) return;
+    dims_ = glm::ivec3(n);
+    stamps_.assign(static_cast<std::size_t>(dims_.x) * dims_.y * dims_.z, 0);
+}
+
+glm::ivec3 LineStamps::cell_of(const glm::dvec3& p) const {
+    const glm::dvec3 c = glm::floor((p - lo_) / cell_);
+    return glm::clamp(glm::ivec3(glm::clamp(c, glm::dvec3(-1.0), glm::dvec3(dims_))), glm::ivec3(0), dims_ - 1);
+}
+
+void LineStamps::stamp(const field::Box& line_box, std::uint64_t epoch) {
+    if (stamps_.empty() || line_box.empty()) return;
+    const field::Box wide = line_box.inflated(cell_);
+    const glm::ivec3 a = cell_of(wide.lo), b = cell_of(wide.hi);
+    for (int k = a.z; k <= b.z; ++k)
+        for (int j = a.y; j <= b.y; ++j)
+            for (int i = a.x; i <= b.x; ++i) {
+                std::uint64_t& s = stamps_[(static_cast<std::size_t>(k) * dims_.y + j) * dims_.x + i];
+                s = std::max(s, epoch);
+            }
+}
+
+std::uint64_t LineStamps::at(const glm::dvec3& p) const {
+    if (stamps_.empty()) return ~std::uint64_t{0};
+    const glm::ivec3 c = cell_of(p);
+    return stamps_[(static_cast<std::size_t>(c.z) * dims_.y + c.y) * dims_.x + c.x];
+}
+
 std::vector<Task> choose_batch(TaskList& list, const agents::TracedIndex& traced, const BatchRules& rules,
                                std::size_t limit) {
     std::vector<Task> batch;
@@ -23,6 +54,11 @@ std::vector<Task> choose_batch(TaskList& list, const agents::TracedIndex& traced
             tbb::parallel_for(tbb::blocked_range<std::size_t>(q, end, 64), [&](const tbb::blocked_range<std::size_t>& r) {
                 for (std::size_t u = r.begin(); u != r.end(); ++u) {
                     Candidate& c = list[order[u]];
+                    // Not covered before, and no line committed near since.
+                    if (!c.done && rules.stamps && c.clear_at > 0 && rules.stamps->at(c.point) < c.clear_at) {
+                        covered[u] = 0;
+                        continue;
+                    }
                     const blackboard::FeatureKind kind = c.behaviour->kind;
                     // A small feature's candidate: covered within three
                     // quarters of its step (2 × scale), so that one between
@@ -38,6 +74,7 @@ std::vector<Task> choose_batch(TaskList& list, const agents::TracedIndex& traced
                             near = traced.near(kind, c.point, radius, glm::dvec3(0.0), agents::OnPart::on(*c.parts, *other));
                         }
                     covered[u] = static_cast<signed char>(near);
+                    if (!near && !c.done && rules.stamps) c.clear_at = rules.epoch;
                 }
             });
         }

@@ -26,6 +26,29 @@ struct Task {
     std::vector<agents::Smarticle*> members; ///< from the free pool
 };
 
+/// When lines were last committed near each place: a dense grid over the
+/// model's bounds, each cell the latest epoch of a committed line whose
+/// box, widened by a cell, overlaps it (points beyond the bounds count in
+/// the border cells). A candidate checked at an epoch and found not covered
+/// is still not covered while its cell's stamp is older: covered radii are
+/// at most a cell.
+class LineStamps {
+public:
+    LineStamps() = default;
+    /// Off (every place always changed) where the grid would pass `max_cells`.
+    LineStamps(const field::Box& bounds, double cell, std::size_t max_cells = std::size_t{1} << 24);
+    void stamp(const field::Box& line_box, std::uint64_t epoch);
+    /// The latest epoch stamped near p (all ones when off).
+    [[nodiscard]] std::uint64_t at(const glm::dvec3& p) const;
+
+private:
+    [[nodiscard]] glm::ivec3 cell_of(const glm::dvec3& p) const;
+    glm::dvec3 lo_{0.0};
+    double cell_ = 1.0;
+    glm::ivec3 dims_{0};
+    std::vector<std::uint64_t> stamps_;
+};
+
 struct BatchRules {
     std::size_t size = 128;    ///< tasks per iteration at most
     /// A batch that would hold fewer than this many tasks (the last
@@ -43,6 +66,11 @@ struct BatchRules {
     /// the candidate keeps them). Empty or nullopt: every part covers.
     std::function<std::optional<double>(blackboard::FeatureKind)> other_part_radius;
     std::function<agents::LineParts(blackboard::FeatureKind, const glm::dvec3&)> parts_at;
+    /// With stamps, a candidate found not covered at an earlier epoch is
+    /// checked again only where a line was committed near it since; this
+    /// choice's checks are of `epoch` (later than every stamp so far).
+    const LineStamps* stamps = nullptr;
+    std::uint64_t epoch = 0;
 };
 
 /// Takes at most `limit` tasks from the list (marking them done) into a batch.

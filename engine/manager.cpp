@@ -85,8 +85,7 @@ public:
           behaviours_(opt.behaviours ? *opt.behaviours : agents::builtin_behaviours()),
           board_(field.bounds(), {64, opt.resolution}), voxel_(board_.voxel_size()),
           traced_(std::max(covered_radius(FeatureKind::silhouette), 2.5 * voxel_ / opt.lod)),
-          barren_(voxel_),
-          tasks_(voxel_), pool_(board_, traced_) {
+          stamps_(field.bounds(), traced_.cell()), barren_(voxel_), tasks_(voxel_), pool_(board_, traced_) {
         for (const UserTask& t : opt.tasks) user_behaviours_.push_back(&behaviours_.at(t.behaviour));
     }
 
@@ -327,7 +326,8 @@ private:
         const BatchRules rules{opt_.batch, 16, 4.0 * voxel_, std::max(voxel_, 6.0 * ts_.step),
                                [this](FeatureKind k) { return covered_radius(k); },
                                [this](FeatureKind k) { return candidate_other_part_radius(k); },
-                               [this](FeatureKind k, const glm::dvec3& p) { return parts_at(k, p); }};
+                               [this](FeatureKind k, const glm::dvec3& p) { return parts_at(k, p); },
+                               &stamps_, stats().iterations + 1};
         const std::size_t left = opt_.max_tasks - stats().tasks;
         std::vector<Task> batch = choose_batch(tasks_, traced_, rules, left);
         const std::size_t affordable = batch.empty() && explorer_ ? explorers_affordable() : 0;
@@ -522,6 +522,7 @@ private:
             field::Box b;
             for (const glm::dvec3& p : part.line.points) b.extend(p);
             own.boxes.push_back({kind, b});
+            stamps_.stamp(b, stats().iterations + 1);
             if (opt_.on_line && !opt_.on_line(part.line)) stop_for("stopped");
             lines_.push_back(std::move(part.line));
         }
@@ -677,6 +678,7 @@ private:
     std::vector<VoxelKey> keys_;
     agents::TraceSettings ts_;
     agents::TracedIndex traced_;
+    LineStamps stamps_;  // where lines were committed, by iteration (BatchRules::stamps)
     /// The seeds of line-tracing tasks that kept no point: a point identified
     /// there again is not a task again (a crease end noticed by each of the
     /// tasks it starts would start them without end).

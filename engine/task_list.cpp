@@ -100,6 +100,7 @@ void TaskList::refine_around(const agents::BehaviourInfo* behaviour, const glm::
     for_each_around(behaviour, p, radius, [&](std::size_t i) {
         Candidate& c = all_[i];
         c.scale = c.scale > 0.0 ? std::min(c.scale, scale) : scale;
+        c.clear_at = 0;  // its covered radius changed
     });
 }
 

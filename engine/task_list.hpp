@@ -35,6 +35,9 @@ struct Candidate {
     /// A point identified on its line (not a rough one, up to a voxel off
     /// it): a line covers it within this (0: the kind's radius, or its scale's).
     double covered = 0.0;
+    /// The epoch (LineStamps) at which no committed line covered it; 0: not
+    /// known. Until a line is committed near it, it is still not covered.
+    std::uint64_t clear_at = 0;
 };
 
 class TaskList {

@@ -197,6 +197,66 @@ TEST_CASE("TracedIndex tells silhouettes of two parts running side by side apart
     CHECK_FALSE(traced.near_line(FeatureKind::crease, beside, 0.1, along, agents::OnPart{5, 0.03}));
 }
 
+TEST_CASE("choose_batch with line stamps checks again only near new lines, and chooses as without them") {
+    // Two lists of the same random candidates; over a dozen iterations,
+    // random short lines are committed (and stamped) between choices, each
+    // a batch of at most 8 tasks. With the stamps a candidate found not
+    // covered is checked again only where a line came near since: the
+    // batches and the candidates done are the same, with fewer checks.
+    for (const unsigned seed : {1u, 2u, 3u}) {
+        CAPTURE(seed);
+        std::mt19937 rng(seed);
+        std::uniform_real_distribution<double> u(0.0, 10.0);
+        const agents::BehaviourInfo& sil = agents::builtin_behaviours().at("silhouette");
+        engine::TaskList plain(1.0), stamped(1.0);
+        for (int i = 0; i < 400; ++i) {
+            const glm::dvec3 p{u(rng), u(rng), u(rng)};
+            plain.add(sil, p);
+            stamped.add(sil, p);
+        }
+        blackboard::Blackboard board(field::Box{{0, 0, 0}, {10, 10, 10}}, {64, 10});
+        const field::Box bounds{glm::dvec3(0.0), glm::dvec3(10.0)};
+        engine::LineStamps stamps(bounds, 1.0);
+        agents::TracedIndex traced(1.0);
+        std::size_t checks_plain = 0, checks_stamped = 0;
+        auto rules = [&](std::size_t& checks, const engine::LineStamps* with, std::uint64_t epoch) {
+            return engine::BatchRules{8, 1, 1.5, 0.5,
+                                      [&checks](FeatureKind) {
+                                          ++checks;
+                                          return 0.6;
+                                      },
+                                      {}, {}, with, epoch};
+        };
+        for (std::uint64_t it = 1; it <= 12; ++it) {
+            CAPTURE(it);
+            plain.refresh(board);
+            stamped.refresh(board);
+            const std::vector<engine::Task> a = engine::choose_batch(plain, traced, rules(checks_plain, nullptr, 0), 100);
+            const std::vector<engine::Task> b = engine::choose_batch(stamped, traced, rules(checks_stamped, &stamps, it), 100);
+            REQUIRE(a.size() == b.size());
+            for (std::size_t i = 0; i < a.size(); ++i) CHECK(a[i].seed == b[i].seed);
+            for (std::size_t i = 0; i < plain.size(); ++i) CHECK(plain[i].done == stamped[i].done);
+            // This iteration's lines: one beside each task's seed, and a few anywhere.
+            std::vector<glm::dvec3> starts;
+            for (const engine::Task& t : a) starts.push_back(t.seed);
+            for (int k = 0; k < 3; ++k) starts.push_back({u(rng), u(rng), u(rng)});
+            for (const glm::dvec3& p0 : starts) {
+                std::vector<glm::dvec3> line;
+                field::Box box;
+                const glm::dvec3 d = glm::normalize(glm::dvec3(u(rng) - 5.0, u(rng) - 5.0, u(rng) - 5.0));
+                for (int k = 0; k < 10; ++k) {
+                    line.push_back(p0 + 0.2 * k * d);
+                    box.extend(line.back());
+                }
+                traced.add(FeatureKind::silhouette, line);
+                stamps.stamp(box, it);
+            }
+        }
+        CAPTURE(checks_plain, checks_stamped);
+        CHECK(checks_stamped < checks_plain);
+    }
+}
+
 TEST_CASE("choose_batch counts a line of another part as covering a candidate only close by") {
     // Two balls' silhouettes side by side: the traced one of part 1 along
     // y = 0, candidates at y = 0.3 of part 2 (not covered) and of part 1
