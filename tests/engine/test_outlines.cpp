@@ -550,6 +550,9 @@ TEST_CASE("tracing a union of 150 balls costs a bounded number of evaluations pe
     // their lines are covered only within three quarters of a step, and
     // silhouettes stop where the part changes or the snap no longer
     // advances: 47.5 and 38.3 (51.1 and 40.2 with the five tries back).
+    // Since crease searches close in with the sides' tangent planes, the
+    // triple junction samples a quarter of its last step out and tasks
+    // share a line only on its parts: 44.4 and 36.8.
     // (The sanitizer builds, another compiler, have a looser bound.)
     for (const unsigned seed : {1150u, 7u}) {
         CAPTURE(seed);
@@ -560,7 +563,7 @@ TEST_CASE("tracing a union of 150 balls costs a bounded number of evaluations pe
                                  static_cast<double>(r.stats.points_kept);
         CAPTURE(per_point, r.stats.points_kept);
         CHECK(r.stats.points_kept > 4000);
-        CHECK(per_point <= (test::kSanitized ? 53.0 : 49.0));
+        CHECK(per_point <= (test::kSanitized ? 53.0 : 46.5));
     }
 }
 
