@@ -128,17 +128,25 @@ std::optional<TripleJunction> triple_junction(field::Evaluator& ev, const Surfac
         // there (the parts' curvature times h²) shrinks fast enough for
         // Newton to settle in a few iterations (at the whole step it crept
         // on, a factor of two or three an iteration).
-        const double h = std::max(std::min((it == 0 ? 1.0 : 0.25) * moved, beside), precision);
+        // Where the estimate is still too far off for that (a blend's tight
+        // parts: a sample a quarter step out lands on another part), the
+        // iteration samples again at the whole step.
+        const double whole = std::max(std::min(moved, beside), precision);
         SurfacePoint fresh[3];
-        for (int k = 0; k < 3; ++k) {
-            const glm::dvec3 n = unit_or_zero(s[k].gradient);
-            auto in_plane = [&](const glm::dvec3& g) { return unit_or_zero(g - glm::dot(g, n) * n); };
-            // The other parts' gradients point into them.
-            glm::dvec3 t = in_plane(s[(k + 1) % 3].gradient) + in_plane(s[(k + 2) % 3].gradient);
-            if (junction == Junction::groove) t = -t;
-            fresh[k] = correct_to_surface(ev, x + h * unit_or_zero(t), steps);
-            if (gradient_angle(fresh[k].gradient, parts[k].gradient) > max_turn) return std::nullopt;
-        }
+        auto sample_parts = [&](double h) {
+            for (int k = 0; k < 3; ++k) {
+                const glm::dvec3 n = unit_or_zero(s[k].gradient);
+                auto in_plane = [&](const glm::dvec3& g) { return unit_or_zero(g - glm::dot(g, n) * n); };
+                // The other parts' gradients point into them.
+                glm::dvec3 t = in_plane(s[(k + 1) % 3].gradient) + in_plane(s[(k + 2) % 3].gradient);
+                if (junction == Junction::groove) t = -t;
+                fresh[k] = correct_to_surface(ev, x + h * unit_or_zero(t), steps);
+                if (gradient_angle(fresh[k].gradient, parts[k].gradient) > max_turn) return false;
+            }
+            return true;
+        };
+        const double quarter = std::max(std::min(0.25 * moved, beside), precision);
+        if (!(it > 0 && sample_parts(quarter)) && !sample_parts(whole)) return std::nullopt;
         for (int k = 0; k < 3; ++k) s[k] = fresh[k];
     }
     if (moved > 0.1 * precision) return std::nullopt;

@@ -591,7 +591,7 @@ TEST_CASE("a whole run on one ball costs at most 10 000 evaluations") {
     }
 }
 
-TEST_CASE("crease tracing on the bundled jug, tooth and plate costs a bounded number of evaluations per kept point") {
+TEST_CASE("crease tracing on the bundled jug, tooth, plate and heart costs a bounded number of evaluations per kept point") {
     // The crease search between a team's sides is Newton on the two parts'
     // planes, from samples taken off the surface beside the estimate. There
     // the other part may be the larger field on a sample's side: the sample
@@ -605,12 +605,17 @@ TEST_CASE("crease tracing on the bundled jug, tooth and plate costs a bounded nu
     // Measured per kept point: jug 33.5 and 35.9, tooth 32.5 and 33.2,
     // plate 24.9 and 24.5. Each of those left out fails a limit here (the
     // jug, for one, costs 46.7 with the first straddle bisected, 38.3 with
-    // plain bisection after Newton).
+    // plain bisection after Newton). The heart's creases end where a
+    // vessel's tight blended parts meet the body: its triple-junction
+    // searches sample the parts a quarter of the last step out, and again
+    // at the whole step where a quarter step lands on another part. 52.5
+    // and 52.4 per kept point (76.5 and more with the quarter step alone,
+    // whose searches failed 150 times of 177).
     struct Case {
         const char* model;
         double limit;
     };
-    for (const Case c : {Case{"jug", 37.0}, Case{"tooth", 34.5}, Case{"plate", 26.5}})
+    for (const Case c : {Case{"jug", 37.0}, Case{"tooth", 34.5}, Case{"plate", 26.5}, Case{"heart", 56.0}})
         for (const std::uint64_t seed : {1u, 2u}) {
             CAPTURE(c.model, seed);
             const field::LoadResult loaded =
