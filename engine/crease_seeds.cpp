@@ -65,12 +65,10 @@ std::vector<OperandPair> operand_pairs(const field::Field& field, const CreaseSe
                 if (o.empty() || std::min(min_extent(p), min_extent(q)) >= rules.small * rules.voxel) continue;
                 // Operands whose surfaces are apart (their supports overlap,
                 // the regions where they reach iso do not) meet in no crease:
-                // of 2 000 balls' union, 5 800 pairs of 64 000.
-                if (rules.skip_apart && !blended[n]) {
-                    const field::Box& ps = surface[flat[kids[i]].tree_node];
-                    const field::Box& qs = surface[flat[kids[j]].tree_node];
-                    if (field::Box{glm::max(ps.lo, qs.lo), glm::min(ps.hi, qs.hi)}.empty()) continue;
-                }
+                // of 300 balls' union, 779 pairs of 5 759 are left.
+                if (rules.skip_apart && !blended[n] &&
+                    !surface[flat[kids[i]].tree_node].overlaps(surface[flat[kids[j]].tree_node]))
+                    continue;
                 const bool base_and_cut = k == NodeKind::difference && i == 0;
                 out.push_back({kids[i], kids[j], base_and_cut ? -1.0 : 1.0, base_and_cut ? 2.0 * iso : 0.0, o});
             }

@@ -477,9 +477,8 @@ private:
         /// Whether a line of the kind within `reach` of `box` was committed.
         [[nodiscard]] bool near(FeatureKind kind, const field::Box& box, double reach) const {
             const field::Box wide = box.inflated(reach);
-            return std::any_of(boxes.begin(), boxes.end(), [&](const auto& b) {
-                return b.first == kind && !field::Box{glm::max(wide.lo, b.second.lo), glm::min(wide.hi, b.second.hi)}.empty();
-            });
+            return std::any_of(boxes.begin(), boxes.end(),
+                               [&](const auto& b) { return b.first == kind && wide.overlaps(b.second); });
         }
     };
 
