@@ -19,6 +19,7 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <random>
 #include <sstream>
@@ -218,8 +219,9 @@ TEST_CASE("choose_batch with line stamps checks again only near new lines, and c
         const field::Box bounds{glm::dvec3(0.0), glm::dvec3(10.0)};
         engine::LineStamps stamps(bounds, 1.0);
         agents::TracedIndex traced(1.0);
-        std::size_t checks_plain = 0, checks_stamped = 0;
-        auto rules = [&](std::size_t& checks, const engine::LineStamps* with, std::uint64_t epoch) {
+        // Counted from choose_batch's parallel checks.
+        std::atomic<std::size_t> checks_plain{0}, checks_stamped{0};
+        auto rules = [&](std::atomic<std::size_t>& checks, const engine::LineStamps* with, std::uint64_t epoch) {
             return engine::BatchRules{8, 1, 1.5, 0.5,
                                       [&checks](FeatureKind) {
                                           ++checks;
@@ -252,8 +254,8 @@ TEST_CASE("choose_batch with line stamps checks again only near new lines, and c
                 stamps.stamp(box, it);
             }
         }
-        CAPTURE(checks_plain, checks_stamped);
-        CHECK(checks_stamped < checks_plain);
+        CAPTURE(checks_plain.load(), checks_stamped.load());
+        CHECK(checks_stamped.load() < checks_plain.load());
     }
 }
 
