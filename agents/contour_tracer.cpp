@@ -126,6 +126,7 @@ public:
         if (!t_.curved(ev, *s0, t_.predictor(ev, *s0, glm::dvec3(0.0)), 1.0))
             return std::nullopt;  // H = 0 on a flat part, not a sign change
         team[0].start(*s0);
+        first_ = true;
         start_ = p_ = *s0;
         start_tangent_ = tangent_ = tangent;
         hessian_ = start_hessian_;
@@ -133,6 +134,7 @@ public:
         return s0;
     }
     void turn(Team& team) override {
+        first_ = true;
         team[0].jump(start_);
         p_ = start_;
         tangent_ = start_tangent_;
@@ -198,6 +200,19 @@ public:
             }
             if (gradient_angle(p_.gradient, q->gradient) <= 0.25) break;
         }
+        // The first step from the start found no point of the silhouette at
+        // even the shortest try: its arc ends nearer than that (a ball that
+        // shows between two neighbours, its arc between their creases
+        // shorter than a step). Bisecting between the start and that try
+        // finds the arc's farthest point on the start's part; the path moves
+        // there, and its next step ends it at the crease.
+        if (first_ && t_.set() == ZeroSet::silhouette && (!prop.converged || prop.crease) && glm::dot(d, d) > 0.0)
+            if (auto far = arc_end(ev, d, 0.125 * s_.step)) {
+                prop.point = *far;
+                prop.converged = true;
+                prop.crease = false;
+                came_back = false;
+            }
         // Even the shortest step came back: the silhouette ends at the crease
         // just ahead.
         if (!prop.converged && came_back) {
@@ -210,6 +225,7 @@ public:
         return prop;
     }
     void moved(Team&, std::span<const Proposal> props) override {
+        first_ = false;
         const SurfacePoint& q = props[0].point;
         dir_ = t_.set() == ZeroSet::silhouette ? d_ : unit_or_zero(q.position - p_.position);
         p_ = q;
@@ -218,6 +234,33 @@ public:
     }
 
 private:
+    // The farthest point of the silhouette along d, within `reach` of p_,
+    // that is on p_'s part and smoothly reached: eight bisections of the
+    // step's length (to 1/256 of `reach`); none where even the least fails.
+    std::optional<SurfacePoint> arc_end(field::Evaluator& ev, const glm::dvec3& d, double reach) {
+        double lo = 0.0, hi = reach;
+        std::optional<SurfacePoint> best;
+        glm::dvec3 tangent(0.0);
+        glm::dmat3 hessian(0.0);
+        for (int k = 0; k < 8; ++k) {
+            const double mid = 0.5 * (lo + hi);
+            const glm::dvec3 predicted = p_.position + mid * d;
+            const auto q = t_.snap(ev, predicted, d, &tangent, 3.0 * mid, &hessian);
+            const bool on_arc = q && q->part == p_.part && glm::length(q->position - predicted) <= mid &&
+                                glm::dot(q->position - p_.position, d) >= 0.1 * mid &&
+                                !straddles(p_.gradient, q->gradient, s_.step_straddle_angle);
+            if (on_arc) {
+                lo = mid;
+                best = q;
+                next_tangent_ = tangent;
+                next_hessian_ = hessian;
+            } else {
+                hi = mid;
+            }
+        }
+        return best;
+    }
+
     // Where the next step goes: a silhouette's exact tangent at p_ (from
     // its last snap), else the predictor's direction; oriented like `previous`.
     glm::dvec3 direction(field::Evaluator& ev, const glm::dvec3& previous) const {
@@ -228,6 +271,7 @@ private:
     const ContourTracer t_;
     const TraceSettings& s_;
     SurfacePoint start_, p_;
+    bool first_ = true;  // no step taken yet in this direction
     glm::dvec3 d0_{0.0}, dir_{0.0}, d_{0.0};
     glm::dvec3 start_tangent_{0.0}, tangent_{0.0}, next_tangent_{0.0};  // silhouettes' exact tangents
     glm::dmat3 start_hessian_{0.0}, hessian_{0.0}, next_hessian_{0.0};  // silhouettes' Hessians there

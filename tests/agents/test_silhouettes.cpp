@@ -190,3 +190,70 @@ TEST_CASE("a silhouette ends where a crease cuts it, close to where the two meet
         }
     }
 }
+
+TEST_CASE("a silhouette arc shorter than the shortest step is traced from end to end") {
+    // Ball a between two neighbours b and c that cover its silhouette but
+    // for a short arc around +x, its ends on the creases a–b and a–c, far
+    // shorter than the eighth of a step the tracer tries last. The
+    // neighbours' centres lie on a's silhouette circle (seen along z from
+    // far), lifted towards the eye so that their own silhouettes pass
+    // elsewhere. From a seed on the arc, the first step of each way bisects
+    // down to the arc's end: a line of three points, each on a's
+    // silhouette and outside b and c, its ends within twice 1/256 of that
+    // eighth of a step of the closed-form junctions. Three arcs, three steps.
+    const double ra = kIsoRadius, theta = std::numbers::pi / 3.0, lift = 0.15;
+    for (const double chord : {0.003, 0.006, 0.01})
+        for (const double step : {0.1, 0.134, 0.2}) {
+            CAPTURE(chord, step);
+            const double phi0 = std::asin(0.5 * chord / ra);  // the arc spans −φ0..φ0
+            const double half = 2.0 * ra * std::sin(0.5 * (theta - phi0));
+            const double rb = std::sqrt(half * half + lift * lift);
+            const glm::dvec3 a(0.0), b(ra * std::cos(theta), ra * std::sin(theta), lift),
+                c(ra * std::cos(theta), -ra * std::sin(theta), lift);
+            test::TreeBuilder tb;
+            tb.op(field::NodeKind::union_,
+                  {tb.point(a, 1.0), tb.point(b, rb / kIsoRadius), tb.point(c, rb / kIsoRadius)});
+            field::Model m = tb.model();
+            m.camera.eye = {0.0, 0.0, 200.0};  // far: a's silhouette lies 1e-3 off z = 0
+            m.camera.target = a;
+            const field::Field f(m);
+            const glm::dvec3 tip(ra, 0.0, 0.0);
+            std::vector<glm::dvec3> junctions;
+            for (const glm::dvec3& j : test::union_silhouette_crease_junctions({{a, ra}, {b, rb}, {c, rb}}, m.camera.eye))
+                if (glm::length(j - tip) < 0.05) junctions.push_back(j);
+            REQUIRE(junctions.size() == 2);
+            const double arc = glm::length(junctions[0] - junctions[1]);
+            REQUIRE(arc > 0.5 * chord);
+            REQUIRE(arc < 2.0 * chord);
+            REQUIRE(arc < 0.125 * step);
+            blackboard::Blackboard board(f.bounds(), {64, 20});
+            agents::TraceSettings ts = test::trace_settings(f, board);
+            ts.step = step;
+            ts.criteria.loop_radius = 1.5 * step;
+            ts.criteria.min_loop_length = 4.0 * step;
+            ts.criteria.traced_radius = 0.0;
+            const agents::ContourTracer tracer(agents::ZeroSet::silhouette, m.camera, ts);
+            field::Evaluator ev(f, field::Restriction::full);
+            agents::TracedIndex traced(1.0);
+            agents::Smarticle sm(1, board, traced, ev);
+            sm.criteria = ts.criteria;
+            sm.kind = blackboard::FeatureKind::silhouette;
+            const agents::TraceOutcome o = tracer.trace(sm, tip);
+            CAPTURE(agents::to_string(o.forward), agents::to_string(o.backward), o.points.size());
+            REQUIRE(o.points.size() == 3);
+            for (const SurfacePoint& p : o.points) {
+                CHECK(std::abs(glm::length(p.position - a) - ra) < 1e-6);
+                CHECK(glm::length(p.position - b) > rb);
+                CHECK(glm::length(p.position - c) > rb);
+            }
+            const double tolerance = 2.0 * 0.125 * step / 256.0;
+            auto to_junction = [&](const glm::dvec3& p) {
+                return std::min(glm::length(p - junctions[0]), glm::length(p - junctions[1]));
+            };
+            const double d0 = to_junction(o.points.front().position), d1 = to_junction(o.points.back().position);
+            CAPTURE(d0, d1, arc);
+            CHECK(d0 <= tolerance);
+            CHECK(d1 <= tolerance);
+            CHECK(glm::length(o.points.front().position - o.points.back().position) >= arc - 2.0 * tolerance);
+        }
+}

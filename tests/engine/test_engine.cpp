@@ -233,12 +233,17 @@ TEST_CASE("engine::run traces random clusters of spheres") {
     // creases of neighbouring pairs, run side by side (told apart by their
     // parts). Four to six seeds of each size, both at 0.99 on each. Where a
     // visible silhouette ends on a crease, a traced silhouette point lies
-    // within ε at 98 % of the junctions of all seeds, and at 80 % of each
-    // seed's (measured: 407 of 413, the least 18 of 20; 402 of 413 when a
-    // silhouette stops at a neighbouring ball's task's stretch, which never
-    // traces its arc: Criteria::rivals by part). Of the six missed, five
-    // are arcs shorter than ε between two creases (0.03 to 0.33 % of the
-    // diagonal long). The sanitizer builds
+    // within ε at all the junctions of the seeds but one (measured: 412 of
+    // 413; 407 when a silhouette's first step does not bisect down to an
+    // arc shorter than its shortest try, so that a ball showing between two
+    // neighbours over less than a step is never drawn; 402 when a
+    // silhouette also stops at a neighbouring ball's task's stretch, which
+    // never traces its arc: Criteria::rivals by part). The one missed is
+    // the arc of a silhouette that dips into a neighbour by 0.002 and comes
+    // out again, 0.14 long, between that crease and the next: the crease
+    // team steps over both crossings, and the arc runs within 0.05 of the
+    // neighbour's traced silhouette, which covers a candidate of another
+    // part within that. The sanitizer builds
     // (another compiler, another rounding, other paths through these cases)
     // check one of each at 0.97.
     struct Case {
@@ -254,12 +259,12 @@ TEST_CASE("engine::run traces random clusters of spheres") {
             Junctions junctions;
             check_model(random_cluster(c.n, seed), kSanitized ? Targets{} : Targets{0.99, 0.99}, &junctions);
             CAPTURE(junctions.total, junctions.joined);
-            if (!kSanitized) CHECK(junctions.joined >= 0.8 * junctions.total);
+            if (!kSanitized) CHECK(junctions.joined + 1 >= junctions.total);
             all.total += junctions.total;
             all.joined += junctions.joined;
         }
     CAPTURE(all.total, all.joined);
-    if (!kSanitized) CHECK(all.joined >= 0.98 * all.total);
+    if (!kSanitized) CHECK(all.joined + 1 >= all.total);
 }
 
 TEST_CASE("engine::run gives the same features.json for 1, 2 and 8 threads") {
