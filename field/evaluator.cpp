@@ -1,6 +1,7 @@
 #include "field/evaluator.hpp"
 
 #include "field/detail/primitive_kernel.hpp"
+#include "field/detail/region_cache.hpp"
 #include "field/detail/warp_map.hpp"
 
 #include <algorithm>
@@ -330,14 +331,21 @@ const Tape& Evaluator::tape_for(const glm::dvec3& p) {
         if (key == last_key_) return last_region_->tape;
         auto it = cache_.find(key);
         if (it == cache_.end()) {
-            if (cache_.size() >= kMaxCachedRegions) cache_.clear();
+            if (cache_.size() >= kMaxCachedRegions) {
+                cache_.clear();
+                own_regions_.clear();
+            }
             const glm::dvec3 lo = s.lo + c * field_.region_size();
-            auto region = std::make_unique<Region>(make_region(Box{lo, lo + field_.region_size()}));
-            ++regions_built_;
-            it = cache_.emplace(key, std::move(region)).first;
+            auto build = [&] {
+                ++regions_built_;
+                return make_region(Box{lo, lo + field_.region_size()});
+            };
+            const Region* region = field_.regions().get(key, build);
+            if (!region) region = own_regions_.emplace_back(std::make_unique<Region>(build())).get();
+            it = cache_.emplace(key, region).first;
         }
         last_key_ = key;
-        last_region_ = it->second.get();
+        last_region_ = it->second;
         return last_region_->tape;
     }
     }

@@ -160,7 +160,8 @@ public:
     [[nodiscard]] Restriction restriction() const { return restriction_; }
     /// Evaluations this evaluator has counted.
     [[nodiscard]] std::uint64_t evaluations() const { return own_count_; }
-    /// Regions built by this evaluator's cache so far.
+    /// Regions this evaluator built so far (for the field's shared cache or
+    /// its own).
     [[nodiscard]] std::uint64_t regions_built() const { return regions_built_; }
 
 private:
@@ -195,8 +196,10 @@ private:
     std::vector<glm::dmat3> hessians_;     // parallel to values_ in Hessian walks
     std::vector<PointSecond> seconds_;     // parallel to points_ in Hessian walks
 
-    // Region cache: cell key → pruned tape, plus the last cell used.
-    std::unordered_map<std::uint64_t, std::unique_ptr<Region>> cache_;
+    // Region cache: cell key → pruned tape (the field's shared one's, or
+    // this evaluator's own where that is full), plus the last cell used.
+    std::unordered_map<std::uint64_t, const Region*> cache_;
+    std::vector<std::unique_ptr<Region>> own_regions_;
     std::uint64_t last_key_ = ~std::uint64_t{0};
     const Region* last_region_ = nullptr;
     Tape empty_tape_;

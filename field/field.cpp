@@ -2,6 +2,7 @@
 
 #include "field/detail/primitive_bvh.hpp"
 #include "field/detail/primitive_kernel.hpp"
+#include "field/detail/region_cache.hpp"
 #include "field/detail/warp_map.hpp"
 #include "field/loader.hpp"
 
@@ -41,7 +42,9 @@ double median(std::vector<double> v) {
 
 }  // namespace
 
-Field::Field(const Model& model, FieldOptions options) : iso_(model.iso), embree_config_(options.embree_config) {
+Field::Field(const Model& model, FieldOptions options)
+    : iso_(model.iso), embree_config_(options.embree_config),
+      regions_(std::make_unique<detail::RegionCache>(detail::kSharedRegions)) {
     if (!(iso_ > 0.0)) throw std::invalid_argument("iso must be positive");
     const BlobTree& tree = model.tree;
     validate(tree);

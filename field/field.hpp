@@ -8,8 +8,8 @@
 //   embedding host building one per request on its own threads): the
 //   Embree set-up is serialised inside (field/detail/primitive_bvh.hpp),
 //   the rest of the construction touches only the new Field.
-// - A constructed Field is immutable (but for its evaluation counter, which
-//   is thread-safe) and is shared by any number of threads and runs at
+// - A constructed Field is immutable (but for its evaluation counter and
+//   its cache of the regions' tapes, which are thread-safe) and is shared by any number of threads and runs at
 //   once; each thread evaluates it through its own Evaluator, which is not
 //   thread-safe.
 // - A Field must outlive its Evaluators and the runs that use it.
@@ -31,6 +31,7 @@ namespace detail {
 struct CompiledPrimitive;
 struct CompiledWarp;
 class PrimitiveBvh;
+class RegionCache;
 }  // namespace detail
 
 /// Options for compiling a field.
@@ -150,6 +151,8 @@ public:
     /// Field evaluations counted so far by all evaluators.
     [[nodiscard]] std::uint64_t evaluations() const { return counter_.total(); }
     EvaluationCounter& counter() const { return counter_; }
+    /// The regions' pruned tapes, shared by all evaluators (thread-safe).
+    detail::RegionCache& regions() const { return *regions_; }
 
     // Tables the evaluator walks.
     [[nodiscard]] const std::vector<detail::CompiledPrimitive>& primitives() const { return prims_; }
@@ -180,6 +183,7 @@ private:
     double region_size_ = 1.0;
     double hessian_step_ = 1e-5;
     mutable EvaluationCounter counter_;
+    std::unique_ptr<detail::RegionCache> regions_;
 };
 
 }  // namespace smarticles::field

@@ -1,6 +1,7 @@
 // The Embree-restricted evaluations equal the full tree's; batches equal
 // single points; evaluations are counted exactly, also across threads.
 
+#include "field/detail/region_cache.hpp"
 #include "field/evaluator.hpp"
 #include "field/loader.hpp"
 #include "tests/util/random_models.hpp"
@@ -12,6 +13,7 @@
 
 #include <filesystem>
 #include <random>
+#include <thread>
 #include <tuple>
 
 using namespace smarticles;
@@ -65,6 +67,52 @@ TEST_CASE("Evaluator restricted evaluation equals full-tree evaluation") {
             CHECK(er.regions_built() > 0);
         }
     }
+}
+
+TEST_CASE("evaluators on several threads build each region once for the field") {
+    // Four threads, each with its own evaluator, evaluate the same points
+    // (each thread in its own order): every region's tape is built once
+    // for them all (the field's shared cache), and each value and gradient
+    // is the full tree's, bit for bit. Three models, three point seeds.
+    for (const auto& [name, model] : std::vector<std::pair<std::string, field::Model>>{
+             {"cluster40", test::sphere_cluster(40, 5)},
+             {"cluster150", test::sphere_cluster(150, 11)},
+             {"blend200", test::sphere_cluster(200, 6, 8.0, 1.0, field::NodeKind::blend)}})
+        for (const unsigned seed : {1u, 2u, 3u}) {
+            CAPTURE(name, seed);
+            const field::Field f(model);
+            const std::vector<glm::dvec3> pts = random_points(f.bounds(), 4000, seed);
+            std::vector<field::Sample> full(pts.size());
+            {
+                field::Evaluator ev(f, field::Restriction::full);
+                ev.evaluate(pts, full);
+            }
+            constexpr int kThreads = 4;
+            std::vector<std::vector<field::Sample>> out(kThreads, std::vector<field::Sample>(pts.size()));
+            std::vector<std::uint64_t> built(kThreads, 0);
+            std::vector<std::thread> threads;
+            for (int t = 0; t < kThreads; ++t)
+                threads.emplace_back([&, t] {
+                    field::Evaluator ev(f, field::Restriction::region);
+                    // Thread t starts a quarter of the points further on.
+                    const std::size_t n = pts.size(), from = n * static_cast<std::size_t>(t) / kThreads;
+                    for (std::size_t k = 0; k < n; ++k) {
+                        const std::size_t i = (from + k) % n;
+                        out[t][i] = ev.sample(pts[i]);
+                    }
+                    built[t] = ev.regions_built();
+                });
+            for (auto& th : threads) th.join();
+            std::uint64_t total = 0;
+            for (const std::uint64_t b : built) total += b;
+            CHECK(total == f.regions().size());
+            CHECK(total > 10);
+            bool same = true;
+            for (int t = 0; t < kThreads; ++t)
+                for (std::size_t i = 0; i < pts.size(); ++i)
+                    same = same && out[t][i].value == full[i].value && out[t][i].gradient == full[i].gradient;
+            CHECK(same);
+        }
 }
 
 TEST_CASE("Evaluator::evaluate batch equals scalar") {
