@@ -173,8 +173,12 @@ int run_render(const RenderOptions& o) {
     const field::Field f(model);
     if (f.bounds().empty())
         throw InputError(o.input.display_name() + ": the model has no surface (its field is never positive)");
-    const ResourceEstimate need = estimate_run(f, model.tree.nodes.size(), o.resolution);
-    spdlog::debug("estimate: {} voxels, {} at --res {}", need.voxels, format_bytes(need.bytes), o.resolution);
+    // Without a limit, only -v shows the estimate: the bound is enough.
+    const ResourceEstimate need = o.max_memory_mib > 0
+                                      ? estimate_run(f, model.tree.nodes.size(), o.resolution, o.max_memory_mib << 20)
+                                      : bound_run(f, model.tree.nodes.size(), o.resolution);
+    spdlog::debug("estimate: {}{} voxels, {} at --res {}", need.whole_grid ? "at most " : "", need.voxels,
+                  format_bytes(need.bytes), o.resolution);
     if (o.max_memory_mib > 0 && need.bytes > (o.max_memory_mib << 20))
         throw InputError(fmt::format("render: --res {} needs about {} ({} blackboard voxels, {} BlobTree nodes), more "
                                      "than the limit of {} MiB: lower --res or raise --max-memory",

@@ -31,7 +31,30 @@ constexpr int kProbeResolution = 32;
 
 }  // namespace
 
-ResourceEstimate estimate_run(const field::Field& field, std::size_t nodes, int resolution) {
+namespace {
+
+ResourceEstimate with_bytes(double voxels, std::size_t nodes) {
+    ResourceEstimate e;
+    e.voxels = static_cast<std::uint64_t>(std::ceil(voxels));
+    e.bytes = static_cast<std::uint64_t>(kBaseBytes + kBytesPerVoxel * voxels + kBytesPerNode * static_cast<double>(nodes));
+    return e;
+}
+
+}  // namespace
+
+ResourceEstimate bound_run(const field::Field& field, std::size_t nodes, int resolution) {
+    const blackboard::Blackboard board(field.bounds(), {64, resolution});
+    const glm::dvec3 extent = field.bounds().hi - field.bounds().lo;
+    double cells = 1.0;
+    for (int a = 0; a < 3; ++a) cells *= std::ceil(extent[a] / board.voxel_size()) + 1.0;
+    ResourceEstimate e = with_bytes(cells * (resolution > kProbeResolution ? kVoxelMargin : 1.0), nodes);
+    e.whole_grid = true;
+    return e;
+}
+
+ResourceEstimate estimate_run(const field::Field& field, std::size_t nodes, int resolution, std::uint64_t limit) {
+    if (limit > 0)
+        if (ResourceEstimate bound = bound_run(field, nodes, resolution); bound.bytes <= limit) return bound;
     const int probe = std::min(resolution, kProbeResolution);
     blackboard::Blackboard board(field.bounds(), {64, probe});
     blackboard::PolygoniserOptions po;
@@ -39,11 +62,7 @@ ResourceEstimate estimate_run(const field::Field& field, std::size_t nodes, int 
     po.curvature = false;
     const blackboard::PolygonisationStats st = blackboard::polygonise(field, board, po);
     const double scale = static_cast<double>(resolution) / probe;
-    const double voxels = static_cast<double>(st.voxels) * scale * scale * (resolution > probe ? kVoxelMargin : 1.0);
-    ResourceEstimate e;
-    e.voxels = static_cast<std::uint64_t>(std::ceil(voxels));
-    e.bytes = static_cast<std::uint64_t>(kBaseBytes + kBytesPerVoxel * voxels + kBytesPerNode * static_cast<double>(nodes));
-    return e;
+    return with_bytes(static_cast<double>(st.voxels) * scale * scale * (resolution > probe ? kVoxelMargin : 1.0), nodes);
 }
 
 std::uint64_t default_memory_limit() {

@@ -852,6 +852,22 @@ TEST_CASE("render: a run that would exceed --max-memory is refused before the wo
     CHECK(line.find(" GiB (") != std::string::npos);
     CHECK(r.err.find("manager: polygonised") == std::string::npos);
     CHECK(fs::is_empty(dir));
+    SECTION("the probe runs only where the whole grid's bound would not fit") {
+        // At --res 20 even every voxel of the grid fits the default limit:
+        // no probe (it polygonised as much as the run's first stage).
+        const CliResult small = cli({"-v", "render", kPear, "--max-evals", "20000", "-o", (dir / "b.svg").string()});
+        CHECK(small.err.find("estimate: at most ") != std::string::npos);
+        // At --res 200 the grid's bound (202³ voxels) passes 4 GiB, the
+        // surface's voxels do not: the probe's count, and the run goes on.
+        const CliResult big = cli({"-v", "render", kPear, "--res", "200", "--max-memory", "4096", "--max-evals",
+                                   "20000", "-o", (dir / "c.svg").string()});
+        CHECK(big.err.find("estimate: at most ") == std::string::npos);
+        CHECK(big.err.find("estimate: ") != std::string::npos);
+        CHECK(big.err.find("more than the limit") == std::string::npos);
+        CHECK(big.err.find("manager: polygonised") != std::string::npos);
+        fs::remove_all(dir);
+        fs::create_directories(dir);
+    }
     SECTION("running out of memory anyway is one line, exit 2") {
         if (kSanitized) {
             WARN("sanitizer build: address-space limits do not apply");
