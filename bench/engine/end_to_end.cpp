@@ -2,10 +2,12 @@
 // clusters of 12, 40, 150, 500 and 2000 spheres and on the pear: wall time, field
 // evaluations, smarticle steps per second, and thread scaling 1..N with the
 // parallel efficiency T1 / (N · TN). Each configuration runs `--repeat`
-// times (default 3) and the fastest run counts. At the most threads, the
-// evaluations of each stage and the points traced and kept are printed too.
+// times (default 3) and the fastest run counts. The evaluations and seconds
+// of each stage and the points traced and kept are printed too.
 //
-//   bench_engine [--threads N] [--repeat K] [--csv out.csv]
+//   bench_engine [--threads N] [--repeat K] [--csv out.csv] [--case NAME]...
+//
+// --case runs only the named configurations (cluster12 ... cluster2000, pear).
 
 #include "engine/manager.hpp"
 #include "field/loader.hpp"
@@ -14,6 +16,7 @@
 #include <tbb/global_control.h>
 #include <tbb/task_arena.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -43,18 +46,29 @@ int main(int argc, char** argv) {
     int max_threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
     int repeat = 3;
     std::string csv;
+    std::vector<std::string> only;
     for (int i = 1; i < argc; ++i) {
         if (!std::strcmp(argv[i], "--threads") && i + 1 < argc) max_threads = std::atoi(argv[++i]);
         else if (!std::strcmp(argv[i], "--repeat") && i + 1 < argc) repeat = std::atoi(argv[++i]);
         else if (!std::strcmp(argv[i], "--csv") && i + 1 < argc) csv = argv[++i];
+        else if (!std::strcmp(argv[i], "--case") && i + 1 < argc) only.emplace_back(argv[++i]);
         else {
-            std::fprintf(stderr, "usage: bench_engine [--threads N] [--repeat K] [--csv out.csv]\n");
+            std::fprintf(stderr, "usage: bench_engine [--threads N] [--repeat K] [--csv out.csv] [--case NAME]...\n");
             return 2;
         }
     }
+    auto wanted = [&](const std::string& name) {
+        return only.empty() || std::find(only.begin(), only.end(), name) != only.end();
+    };
     std::vector<Case> cases;
-    for (int n : {12, 40, 150, 500, 2000}) cases.push_back({"cluster" + std::to_string(n), cluster(n)});
-    cases.push_back({"pear", field::load_model_file(SMARTICLES_SOURCE_DIR "/models/pear.json").model});
+    for (int n : {12, 40, 150, 500, 2000})
+        if (wanted("cluster" + std::to_string(n))) cases.push_back({"cluster" + std::to_string(n), cluster(n)});
+    if (wanted("pear")) cases.push_back({"pear", field::load_model_file(SMARTICLES_SOURCE_DIR "/models/pear.json").model});
+    if (cases.empty()) {
+        std::fprintf(stderr, "bench_engine: no configuration is named so (cluster12, cluster40, cluster150, "
+                             "cluster500, cluster2000, pear)\n");
+        return 2;
+    }
 
     tbb::global_control allow(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(max_threads));
     std::ofstream out;
@@ -86,12 +100,13 @@ int main(int argc, char** argv) {
                         static_cast<unsigned long long>(best.stats.steps), best.stats.steps / wall, traced, eff);
             if (out) out << c.name << ',' << threads << ',' << wall << ',' << best.stats.field_evals << ','
                          << best.stats.steps << ',' << best.stats.steps / wall << ',' << traced << ',' << eff << '\n';
-            if (threads == max_threads) {
-                // Where the evaluations went, and the tracing's waste.
-                std::printf("%-11s stages:", "");
+            {
+                // Where the evaluations and the time went, and the tracing's waste.
+                std::printf("%-11s stages (evaluations, seconds):", "");
                 for (std::size_t s = 0; s < engine::kRunStages; ++s)
-                    std::printf(" %s %llu", std::string(engine::to_string(static_cast<engine::RunStage>(s))).c_str(),
-                                static_cast<unsigned long long>(best.stats.stages[s].field_evals));
+                    std::printf(" %s %llu %.3f", std::string(engine::to_string(static_cast<engine::RunStage>(s))).c_str(),
+                                static_cast<unsigned long long>(best.stats.stages[s].field_evals),
+                                best.stats.stages[s].seconds);
                 std::printf("; points traced %llu, kept %llu\n",
                             static_cast<unsigned long long>(best.stats.points_traced),
                             static_cast<unsigned long long>(best.stats.points_kept));
