@@ -1,5 +1,6 @@
 #include "engine/manager.hpp"
 
+#include "agents/contour_tracer.hpp"
 #include "agents/polygon_processor.hpp"
 #include "blackboard/polygoniser.hpp"
 #include "blackboard/priority.hpp"
@@ -581,10 +582,7 @@ private:
                       evaluations_.total());
         progress(0.85, "hidden lines");
         for (const FeatureLine& l : rough_.lines) result_.lines.push_back({l, {}});
-        for (FeatureLine& l : lines_) {
-            stats().points_kept += l.points.size();
-            result_.lines.push_back({std::move(l), {}});
-        }
+        for (FeatureLine& l : lines_) result_.lines.push_back({std::move(l), {}});
         std::vector<const FeatureLine*> lines;
         for (const OutputLine& l : result_.lines) lines.push_back(&l.line);
         const Visibility visibility(field_, model_.camera, 0.2 * voxel_, &occluders());
@@ -596,7 +594,54 @@ private:
             [this] { return opt_.stop && opt_.stop->load(std::memory_order_relaxed); });
         should_stop();
         for (std::size_t i = 0; i < result_.lines.size(); ++i) result_.lines[i].visible = std::move(visible[i]);
-        spdlog::debug("manager: visibility of {} lines in {:.3f} s", lines.size(), stage_time());
+        // Where a traced line goes behind the surface, its visible run ends
+        // where it does (to a thirty-second of a step), not at its last
+        // visible point, up to a step short.
+        std::vector<FeatureLine*> traced;
+        std::vector<std::vector<bool>*> flags;
+        for (OutputLine& l : result_.lines)
+            if (l.line.stage == blackboard::Stage::traced) {
+                traced.push_back(&l.line);
+                flags.push_back(&l.visible);
+            }
+        RefineStats how;
+        const std::size_t changes = refine_visibility_changes(
+            visibility, model_.camera, traced, flags, [this]() -> field::Evaluator& { return evaluator(); },
+            [this](field::Evaluator& ev, FeatureKind k, const glm::dvec3& x, const glm::dvec3& along, double reach) {
+                return snap_to_feature(ev, k, x, along, reach);
+            },
+            5, [this] { return opt_.stop && opt_.stop->load(std::memory_order_relaxed); }, &how);
+        should_stop();
+        for (const FeatureLine* l : traced) stats().points_kept += l->points.size();
+        spdlog::debug("manager: visibility of {} lines in {:.3f} s ({} points where it changes: {} where an outline "
+                      "crosses, {} by bisection)",
+                      lines.size(), stage_time(), changes, how.from_outlines, how.by_bisection);
+    }
+
+    /// A point of a line's chord put onto its feature: a silhouette's or a
+    /// curvature line's by the tracer's corrector, a crease's by the
+    /// discontinuity between two points either side of the chord (a
+    /// quarter of its segment off); none farther than the segment.
+    std::optional<glm::dvec3> snap_to_feature(field::Evaluator& ev, FeatureKind k, const glm::dvec3& x,
+                                              const glm::dvec3& along, double reach) const {
+        std::optional<glm::dvec3> out;
+        if (k == FeatureKind::silhouette || k == FeatureKind::curvature) {
+            const agents::ContourTracer tracer(
+                k == FeatureKind::silhouette ? agents::ZeroSet::silhouette : agents::ZeroSet::mean_curvature,
+                model_.camera, ts_);
+            if (const auto q = tracer.snap(ev, x, along, nullptr, reach)) out = q->position;
+        } else if (k == FeatureKind::crease) {
+            const agents::SurfacePoint m = agents::correct_to_surface(ev, x, ts_.surface_steps);
+            const glm::dvec3 side = agents::unit_or_zero(glm::cross(along, m.gradient));
+            if (glm::dot(side, side) == 0.0) return std::nullopt;
+            const double off = 0.25 * reach;
+            const agents::SurfacePoint a = agents::correct_to_surface(ev, x + off * side, ts_.surface_steps);
+            const agents::SurfacePoint b = agents::correct_to_surface(ev, x - off * side, ts_.surface_steps);
+            if (const auto d = agents::find_discontinuity(ev, a, b, ts_.confirm_angle, ts_.precision, ts_.surface_steps))
+                out = d->point.position;
+        }
+        if (out && !(glm::length(*out - x) <= reach)) out.reset();
+        return out;
     }
 
     // The rough mesh's triangles in a BVH, for the visibility test's ray

@@ -9,6 +9,8 @@
 #include <cstdint>
 #include <iterator>
 #include <limits>
+#include <optional>
+#include <unordered_map>
 #include <utility>
 
 namespace smarticles::engine {
@@ -175,6 +177,281 @@ std::vector<std::vector<bool>> visible_points(const Visibility& visibility,
     for (std::size_t i = 0; i < lines.size(); ++i) out[i].assign(lines[i]->points.size(), false);
     for (std::size_t k = 0; k < refs.size(); ++k) out[refs[k].first][refs[k].second] = vis[k] != 0;
     return out;
+}
+
+namespace {
+
+// The camera's pixels: (x, y) and the depth along the view.
+class Projector {
+public:
+    explicit Projector(const field::Camera& c) : cam_(c) {
+        forward_ = glm::normalize(c.target - c.eye);
+        right_ = glm::normalize(glm::cross(forward_, c.up));
+        up_ = glm::cross(right_, forward_);
+        focal_ = c.orthographic ? c.height / c.ortho_height : 0.5 * c.height / std::tan(0.5 * glm::radians(c.fov_deg));
+    }
+    /// (x, y, depth); none behind the eye.
+    [[nodiscard]] std::optional<glm::dvec3> operator()(const glm::dvec3& p) const {
+        const glm::dvec3 d = p - cam_.eye;
+        const double x = glm::dot(d, right_), y = glm::dot(d, up_), z = glm::dot(d, forward_);
+        if (cam_.orthographic) return glm::dvec3(focal_ * x, -focal_ * y, z);
+        if (z <= 1e-9) return std::nullopt;
+        return glm::dvec3(focal_ * x / z, -focal_ * y / z, z);
+    }
+    /// The parameter along a 3D segment whose image is at `t` along the
+    /// segment's image (1/depth is linear in the image).
+    [[nodiscard]] double along(double t, double za, double zb) const {
+        if (cam_.orthographic) return t;
+        return t * za / ((1.0 - t) * zb + t * za);
+    }
+    [[nodiscard]] double depth(double t, double za, double zb) const {
+        if (cam_.orthographic) return (1.0 - t) * za + t * zb;
+        return 1.0 / ((1.0 - t) / za + t / zb);
+    }
+
+private:
+    const field::Camera& cam_;
+    glm::dvec3 forward_, right_, up_;
+    double focal_ = 1.0;
+};
+
+// The images of the segments of the lines that may hide a line's stretch
+// (silhouettes and creases: the outlines of the surface as the eye sees
+// it), in a grid of the image.
+class ImageSegments {
+public:
+    struct Segment {
+        glm::dvec3 a, b;  // (x, y, depth)
+        std::uint32_t line, index;
+    };
+    ImageSegments(const Projector& project, std::span<blackboard::FeatureLine* const> lines, double cell)
+        : cell_(cell) {
+        for (std::uint32_t i = 0; i < lines.size(); ++i) {
+            const blackboard::FeatureLine& l = *lines[i];
+            if (l.kind != blackboard::FeatureKind::silhouette && l.kind != blackboard::FeatureKind::crease) continue;
+            const std::size_t n = l.points.size();
+            const std::size_t segments = n < 2 ? 0 : l.closed ? n : n - 1;
+            for (std::size_t s = 0; s < segments; ++s) {
+                const auto pa = project(l.points[s]), pb = project(l.points[(s + 1) % n]);
+                if (!pa || !pb) continue;
+                const auto id = static_cast<std::uint32_t>(segments_.size());
+                segments_.push_back({*pa, *pb, i, static_cast<std::uint32_t>(s)});
+                for_cells(*pa, *pb, [&](std::uint64_t key) { grid_[key].push_back(id); });
+            }
+        }
+    }
+    /// f(segment) for each segment whose cells the box of (a, b) meets
+    /// (a segment may come more than once).
+    template <class F>
+    void near(const glm::dvec3& a, const glm::dvec3& b, F&& f) const {
+        for_cells(a, b, [&](std::uint64_t key) {
+            if (auto it = grid_.find(key); it != grid_.end())
+                for (const std::uint32_t id : it->second) f(segments_[id]);
+        });
+    }
+
+private:
+    template <class F>
+    void for_cells(const glm::dvec3& a, const glm::dvec3& b, F&& f) const {
+        constexpr double kLimit = 1 << 20;  // cells beyond are clamped: far off the image
+        auto cell = [&](double v) { return static_cast<std::int64_t>(std::floor(std::clamp(v / cell_, -kLimit, kLimit))); };
+        const std::int64_t x0 = cell(std::min(a.x, b.x)), x1 = cell(std::max(a.x, b.x));
+        const std::int64_t y0 = cell(std::min(a.y, b.y)), y1 = cell(std::max(a.y, b.y));
+        if ((x1 - x0 + 1) * (y1 - y0 + 1) > 4096) return;  // a segment across the whole image: not an outline's
+        for (std::int64_t y = y0; y <= y1; ++y)
+            for (std::int64_t x = x0; x <= x1; ++x)
+                f((static_cast<std::uint64_t>(x + (1 << 21)) << 32) | static_cast<std::uint64_t>(y + (1 << 21)));
+    }
+    double cell_;
+    std::vector<Segment> segments_;
+    std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> grid_;
+};
+
+// Where the lines through two segments' images meet: (t along the first,
+// u along the second), unbounded; none where they are parallel.
+std::optional<glm::dvec2> crossing_lines(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c,
+                                         const glm::dvec3& d) {
+    const glm::dvec2 r(b.x - a.x, b.y - a.y), q(d.x - c.x, d.y - c.y), w(c.x - a.x, c.y - a.y);
+    const double den = r.x * q.y - r.y * q.x;
+    if (std::abs(den) < 1e-12 * (glm::dot(r, r) + glm::dot(q, q))) return std::nullopt;
+    return glm::dvec2((w.x * q.y - w.y * q.x) / den, (w.x * r.y - w.y * r.x) / den);
+}
+
+// Where the images of two segments cross: (t along the first, u along the
+// second), both in [0, 1].
+std::optional<glm::dvec2> crossing(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c, const glm::dvec3& d) {
+    const auto tu = crossing_lines(a, b, c, d);
+    if (!tu || tu->x < 0.0 || tu->x > 1.0 || tu->y < 0.0 || tu->y > 1.0) return std::nullopt;
+    return tu;
+}
+
+}  // namespace
+
+std::size_t refine_visibility_changes(const Visibility& visibility, const field::Camera& camera,
+                                      std::span<blackboard::FeatureLine* const> lines,
+                                      std::span<std::vector<bool>* const> visible,
+                                      const std::function<field::Evaluator&()>& evaluator, const FeatureSnap& snap,
+                                      int bisections, const std::function<bool()>& stop, RefineStats* stats) {
+    const Projector project(camera);
+    const ImageSegments outlines(project, lines, 8.0);
+    std::vector<std::vector<std::pair<std::size_t, glm::dvec3>>> found(lines.size());  // after point s, the change's point
+    std::vector<std::array<std::size_t, 2>> how(lines.size(), {0, 0});                 // from outlines, by bisection
+    tbb::parallel_for(std::size_t{0}, lines.size(), [&](std::size_t i) {
+        if (stop && stop()) return;
+        const blackboard::FeatureLine& l = *lines[i];
+        const std::vector<bool>& vis = *visible[i];
+        const std::size_t n = l.points.size();
+        if (n < 2 || vis.size() != n) return;
+        field::Evaluator& ev = evaluator();
+        const std::size_t segments = l.closed ? n : n - 1;
+        for (std::size_t s = 0; s < segments; ++s) {
+            const std::size_t b = (s + 1) % n;
+            if (vis[s] == vis[b]) continue;
+            const glm::dvec3 &pa = l.points[s], &pb = l.points[b];
+            const double length = glm::length(pb - pa);
+            if (!(length > 0.0)) continue;
+            const glm::dvec3 along = (pb - pa) / length;
+            auto probe = [&](double t) { return snap(ev, l.kind, pa + t * (pb - pa), along, length); };
+            // Where an outline in front crosses the segment's image, the
+            // feature goes behind it (a T-junction): the crossing nearest
+            // the visible end, checked by one march from its point.
+            std::optional<glm::dvec3> shown;
+            const auto ia = project(pa), ib = project(pb);
+            if (ia && ib) {
+                double best = vis[s] ? 2.0 : -1.0;
+                const ImageSegments::Segment* by = nullptr;  // the outline crossing there
+                double by_u = 0.0;
+                outlines.near(*ia, *ib, [&](const ImageSegments::Segment& o) {
+                    if (o.line == i) {  // not the line's own stretch
+                        const std::size_t gap = o.index > s ? o.index - s : s - o.index;
+                        if (std::min(gap, segments - gap) <= 1) return;
+                    }
+                    const auto tu = crossing(*ia, *ib, o.a, o.b);
+                    if (!tu) return;
+                    const double line_depth = project.depth(tu->x, ia->z, ib->z);
+                    if (!(project.depth(tu->y, o.a.z, o.b.z) < line_depth * (1.0 - 1e-9))) return;  // behind it
+                    if (vis[s] ? tu->x < best : tu->x > best) {
+                        best = tu->x;
+                        by = &o;
+                        by_u = tu->y;
+                    }
+                });
+                if (by) {
+                    // u: the distance along the chord from the visible end.
+                    const double h = std::ldexp(1.0, -bisections);
+                    auto at = [&](double u) { return probe(vis[s] ? u : 1.0 - u); };
+                    double t = project.along(best, ia->z, ib->z);
+                    // Both chords lie off their curves (by their sagittas,
+                    // up to a pixel where an outline bends): the two
+                    // features' own points at the crossing, their images
+                    // and the chords' directions through them, meet nearer
+                    // the curves' crossing.
+                    const blackboard::FeatureLine& ol = *lines[by->line];
+                    const glm::dvec3 &oc = ol.points[by->index], &od = ol.points[(by->index + 1) % ol.points.size()];
+                    const double ol_length = glm::length(od - oc);
+                    const auto on_outline = ol_length > 0.0
+                                                ? snap(ev, ol.kind, oc + project.along(by_u, by->a.z, by->b.z) * (od - oc),
+                                                       (od - oc) / ol_length, ol_length)
+                                                : std::nullopt;
+                    const auto on_line = probe(t);
+                    if (on_outline && on_line)
+                        if (const auto io = project(*on_outline), il = project(*on_line); io && il) {
+                            const glm::dvec3 o2 = *io + (by->b - by->a), l2 = *il + (*ib - *ia);
+                            if (const auto tu = crossing_lines(*il, l2, *io, o2)) {
+                                // The meeting point's parameter along the segment's
+                                // image, less what the snap moved the line's point
+                                // along it (a probe near there moves as much).
+                                const glm::dvec2 ab(ib->x - ia->x, ib->y - ia->y);
+                                auto image_t = [&](const glm::dvec2& p) {
+                                    return glm::dot(p - glm::dvec2(ia->x, ia->y), ab) / glm::dot(ab, ab);
+                                };
+                                const glm::dvec2 m(il->x + tu->x * (l2.x - il->x), il->y + tu->x * (l2.y - il->y));
+                                const double moved = image_t(glm::dvec2(il->x, il->y)) - best;
+                                const double meet = image_t(m) - moved;
+                                if (meet >= -0.5 && meet <= 1.5) t = project.along(std::clamp(meet, 0.0, 1.0), ia->z, ib->z);
+                            }
+                        }
+                    double hidden = std::clamp((vis[s] ? t : 1.0 - t) + 0.5 * h, 0.0, 1.0);
+                    // The crossing, half a resolution towards the visible
+                    // end; where that is hidden still (the outline's chord
+                    // lies inside its curve), steps of h, 2h, 4h, 8h on
+                    // towards it, then bisection back to a bracket of h.
+                    std::optional<double> seen;
+                    double step = 0.5 * h;
+                    for (int k = 0; k < 5 && !seen; ++k, step = k == 1 ? h : 2.0 * step) {
+                        const double u = std::max(0.0, hidden - step);
+                        const auto q = at(u);
+                        if (!q) break;
+                        if (visibility.visible(ev, *q)) {
+                            seen = u;
+                            shown = q;
+                        } else {
+                            hidden = u;
+                        }
+                        if (u == 0.0) break;
+                    }
+                    while (seen && hidden - *seen > h) {
+                        const double u = 0.5 * (*seen + hidden);
+                        const auto q = at(u);
+                        if (!q) break;
+                        if (visibility.visible(ev, *q)) {
+                            seen = u;
+                            shown = q;
+                        } else {
+                            hidden = u;
+                        }
+                    }
+                }
+            }
+            if (shown) {
+                ++how[i][0];
+            } else {
+                // Elsewhere (the feature turns away, an outline not traced):
+                // bisection of the chord, each probe onto the feature and
+                // marched; the visible end of the final bracket is kept.
+                double lo = 0.0, hi = 1.0;  // lo on a's side
+                for (int k = 0; k < bisections; ++k) {
+                    const double t = 0.5 * (lo + hi);
+                    const std::optional<glm::dvec3> q = probe(t);
+                    if (!q) break;
+                    const bool seen = visibility.visible(ev, *q);
+                    (seen == vis[s] ? lo : hi) = t;
+                    if (seen) shown = q;
+                }
+                if (shown) ++how[i][1];
+            }
+            if (shown) found[i].push_back({s, *shown});
+        }
+    });
+    std::size_t total = 0;
+    for (std::size_t i = 0; i < lines.size(); ++i) {
+        const auto& at = found[i];
+        if (at.empty()) continue;
+        blackboard::FeatureLine& l = *lines[i];
+        std::vector<bool>& vis = *visible[i];
+        std::vector<glm::dvec3> points;
+        std::vector<bool> flags;
+        points.reserve(l.points.size() + at.size());
+        flags.reserve(l.points.size() + at.size());
+        std::size_t next = 0;
+        for (std::size_t s = 0; s < l.points.size(); ++s) {
+            points.push_back(l.points[s]);
+            flags.push_back(vis[s]);
+            if (next < at.size() && at[next].first == s) {
+                points.push_back(at[next].second);
+                flags.push_back(true);
+                ++next;
+            }
+        }
+        l.points = std::move(points);
+        vis = std::move(flags);
+        total += at.size();
+        if (stats) {
+            stats->from_outlines += how[i][0];
+            stats->by_bisection += how[i][1];
+        }
+    }
+    return total;
 }
 
 }  // namespace smarticles::engine

@@ -19,6 +19,7 @@
 
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <span>
 #include <vector>
@@ -59,5 +60,41 @@ std::vector<std::vector<bool>> visible_points(const Visibility& visibility,
                                               std::span<const blackboard::FeatureLine* const> lines,
                                               const std::function<field::Evaluator&()>& evaluator,
                                               const std::function<bool()>& stop = nullptr);
+
+/// Puts a point near `x` (on the chord between two points of a line of the
+/// kind, `along` it, `reach` long) onto the line's feature; none where it
+/// fails.
+using FeatureSnap = std::function<std::optional<glm::dvec3>(field::Evaluator&, blackboard::FeatureKind,
+                                                             const glm::dvec3& x, const glm::dvec3& along, double reach)>;
+
+/// How refine_visibility_changes found its points.
+struct RefineStats {
+    std::size_t from_outlines = 0;  ///< where an outline in front crosses the segment's image
+    std::size_t by_bisection = 0;   ///< elsewhere
+};
+
+/// Where a line's visibility changes between two of its points, the point
+/// of its feature where it changes is inserted between them as a visible
+/// point: the line's visible run then ends where its feature is hidden,
+/// not up to a whole step short. Mostly the feature goes behind another
+/// part of the surface (a T-junction, as the eye sees it): there a traced
+/// outline (silhouette or crease) in front crosses the segment's image.
+/// The crossing is refined on the features themselves (the outline's and
+/// the line's points there snapped onto their features, and their chords'
+/// directions through them met in the image), moved half of
+/// 1/2^bisections of the segment towards the visible end, snapped, and
+/// checked visible by one march (where it is not, steps towards the
+/// visible end and bisection back find it). Elsewhere the segment's chord
+/// is bisected `bisections` times, each probe snapped onto the feature and
+/// marched to the eye, and the visible end of the final bracket is the
+/// point. Where every snap fails, nothing is inserted. The changes are
+/// found in parallel over the lines (reading all of them), then inserted;
+/// the result does not depend on the threads. Returns the points inserted.
+std::size_t refine_visibility_changes(const Visibility& visibility, const field::Camera& camera,
+                                      std::span<blackboard::FeatureLine* const> lines,
+                                      std::span<std::vector<bool>* const> visible,
+                                      const std::function<field::Evaluator&()>& evaluator, const FeatureSnap& snap,
+                                      int bisections = 5, const std::function<bool()>& stop = nullptr,
+                                      RefineStats* stats = nullptr);
 
 }  // namespace smarticles::engine

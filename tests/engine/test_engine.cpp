@@ -267,6 +267,69 @@ TEST_CASE("engine::run traces random clusters of spheres") {
     if (!kSanitized) CHECK(all.joined + 1 >= all.total);
 }
 
+TEST_CASE("engine::run ends a visible run where its silhouette goes behind the surface") {
+    // Ball a in front of ball b, apart, each silhouette a circle; where b's
+    // silhouette passes behind a (as the eye sees it, a T-junction) its
+    // visible run ends at the point whose ray to the eye grazes a: within
+    // a sixteenth of the segment it lies on, from the last visible point to
+    // the first hidden one (the bisection keeps a thirty-second), not up to
+    // a whole step short. Every point is
+    // still on b's silhouette. Three placements of a, two junctions each.
+    for (const glm::dvec3 a : {glm::dvec3(0.55, 0.3, 1.2), glm::dvec3(-0.6, 0.1, 1.0), glm::dvec3(0.2, -0.65, 1.4)}) {
+        CAPTURE(a);
+        const glm::dvec3 b(0.0);
+        const SphereModel s = spheres_union({a, b}, 1.0, glm::dvec3(0.1, 0.2, 6.0));
+        const test::Sphere sa = s.union_spheres[0], sb = s.union_spheres[1];
+        const glm::dvec3 eye = s.model.camera.eye;
+        // b's silhouette circle, and where its point's ray to the eye
+        // grazes a (the distance from a's centre to the segment is a's radius).
+        const glm::dvec3 e = eye - sb.c;
+        const double d = glm::length(e);
+        const test::Circle sil{sb.c + (sb.r * sb.r / (d * d)) * e, e / d, sb.r * std::sqrt(1.0 - sb.r * sb.r / (d * d))};
+        auto graze = [&](double t) {
+            const glm::dvec3 p = sil.at(t), u = glm::normalize(eye - p);
+            const glm::dvec3 q = sa.c - p;
+            const double along = std::clamp(glm::dot(q, u), 0.0, glm::length(eye - p));
+            return glm::length(q - along * u) - sa.r;
+        };
+        std::vector<glm::dvec3> junctions;
+        for (const double t : test::sign_changes(graze, 4096)) junctions.push_back(sil.at(t));
+        REQUIRE(junctions.size() == 2);
+        const field::Field f(s.model);
+        const engine::RunResult r = engine::run(s.model, f);
+        field::Evaluator ev(f, field::Restriction::full);
+        std::size_t ends = 0;
+        for (const auto& l : r.lines) {
+            if (l.line.stage != Stage::traced || l.line.kind != FeatureKind::silhouette) continue;
+            const std::size_t n = l.line.points.size();
+            for (std::size_t i = 0; i < n; ++i) {
+                const glm::dvec3& p = l.line.points[i];
+                if (std::abs(glm::length(p - sb.c) - sb.r) > 1e-6) continue;  // a's silhouette
+                const field::Sample smp = ev.sample(p);
+                CHECK(std::abs(glm::dot(glm::normalize(smp.gradient), s.model.camera.view_vector(p))) <= 1e-3);
+                for (const std::size_t j : {i + 1, i + n - 1}) {
+                    if (!l.line.closed && (j == i + n - 1 ? i == 0 : i + 1 == n)) continue;
+                    const std::size_t k = j % n;
+                    if (!l.visible[i] || l.visible[k]) continue;
+                    // A visible end beside a hidden point: at a junction,
+                    // within a sixteenth of the segment it was found on
+                    // (from the point before it to the hidden one).
+                    double best = 1e300;
+                    for (const glm::dvec3& jn : junctions) best = std::min(best, glm::length(p - jn));
+                    const bool forward = k == (i + 1) % n;
+                    const bool has_before = l.line.closed || (forward ? i > 0 : i + 1 < n);
+                    const std::size_t before = forward ? (i + n - 1) % n : (i + 1) % n;
+                    const double segment = glm::length(l.line.points[k] - l.line.points[has_before ? before : i]);
+                    CAPTURE(i, k, best, segment);
+                    CHECK(best <= segment / 16.0 + 1e-5);
+                    ++ends;
+                }
+            }
+        }
+        CHECK(ends == 2);
+    }
+}
+
 TEST_CASE("engine::run gives the same features.json for 1, 2 and 8 threads") {
     tbb::global_control allow(tbb::global_control::max_allowed_parallelism, 8);
     const SphereModel s = random_cluster(12, 7);
