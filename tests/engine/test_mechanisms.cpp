@@ -1,8 +1,10 @@
 // The manager's mechanisms one by one, each in a test that fails without
 // it: line-end linking, the skip of covered candidates, priorities that
 // follow the work, the commit's key order under concurrent writes, hidden
-// line removal's fine march near occluders, per-run evaluation counts.
+// line removal's fine march near occluders, where visibility changes
+// along a line, per-run evaluation counts.
 
+#include "agents/contour_tracer.hpp"
 #include "blackboard/polygoniser.hpp"
 #include "blackboard/priority.hpp"
 #include "engine/batch.hpp"
@@ -21,6 +23,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <numbers>
 #include <random>
 #include <sstream>
 #include <thread>
@@ -847,5 +850,106 @@ TEST_CASE("the rough mesh's ray casts show where a point's occluder is: one samp
         CHECK(same == d.points.size());
         CHECK(hidden > d.points.size() / 2);
         CHECK(ratio <= 0.65);
+    }
+}
+
+TEST_CASE("refine_visibility_changes finds where a silhouette goes behind another from the outline in front") {
+    // Ball a in front of ball b; both silhouettes as exact points, 48 to a
+    // circle (a segment of b's is then a seventh of its radius), their
+    // visibility marched. Where b's goes behind a, the outline of a crosses
+    // b's segment's image: the point found from that crossing is within a
+    // sixteenth of the segment of the closed-form junction (where b's
+    // point's ray to the eye grazes a), for fewer evaluations than
+    // bisection needs; without a's line, bisection finds it as closely.
+    // Three placements of a.
+    for (const glm::dvec3 ca : {glm::dvec3(0.55, 0.3, 1.2), glm::dvec3(-0.6, 0.1, 1.0), glm::dvec3(0.2, -0.65, 1.4)}) {
+        CAPTURE(ca);
+        const glm::dvec3 cb(0.0);
+        const double r = kIsoRadius;
+        test::TreeBuilder tb;
+        tb.op(field::NodeKind::union_, {tb.point(ca, 1.0), tb.point(cb, 1.0)});
+        field::Model m = tb.model();
+        m.camera.eye = {0.1, 0.2, 6.0};
+        m.camera.target = 0.5 * (ca + cb);
+        const field::Field f(m);
+        auto silhouette = [&](const glm::dvec3& c, int n) {
+            const glm::dvec3 e = m.camera.eye - c;
+            const double d = glm::length(e);
+            const glm::dvec3 axis = e / d, centre = c + (r * r / (d * d)) * e;
+            const double rho = r * std::sqrt(1.0 - r * r / (d * d));
+            glm::dvec3 t1 = glm::normalize(glm::cross(axis, glm::dvec3(1.0, 0.0, 0.0))), t2 = glm::cross(axis, t1);
+            std::vector<glm::dvec3> out;
+            for (int i = 0; i < n; ++i) {
+                const double t = 2.0 * std::numbers::pi * (i + 0.37) / n;
+                out.push_back(centre + rho * (std::cos(t) * t1 + std::sin(t) * t2));
+            }
+            return out;
+        };
+        // The junctions on b's silhouette, fine samples and bisection.
+        const std::vector<glm::dvec3> fine = silhouette(cb, 1 << 14);
+        auto grazes = [&](const glm::dvec3& p) {
+            const glm::dvec3 u = glm::normalize(m.camera.eye - p), q = ca - p;
+            const double along = std::clamp(glm::dot(q, u), 0.0, glm::length(m.camera.eye - p));
+            return glm::length(q - along * u) < r;
+        };
+        std::vector<glm::dvec3> junctions;
+        for (std::size_t i = 0; i < fine.size(); ++i)
+            if (grazes(fine[i]) != grazes(fine[(i + 1) % fine.size()])) junctions.push_back(fine[i]);
+        REQUIRE(junctions.size() == 2);
+
+        const engine::Visibility visibility(f, m.camera, 0.02);
+        agents::TraceSettings ts;
+        ts.step = 0.05;
+        ts.precision = 1e-7;
+        const agents::ContourTracer tracer(agents::ZeroSet::silhouette, m.camera, ts);
+        const engine::FeatureSnap snap = [&](field::Evaluator& ev, FeatureKind, const glm::dvec3& x, const glm::dvec3& along,
+                                     double reach) -> std::optional<glm::dvec3> {
+            if (const auto q = tracer.snap(ev, x, along, nullptr, reach)) return q->position;
+            return std::nullopt;
+        };
+        struct Run {
+            std::size_t evaluations = 0;
+            engine::RefineStats how;
+            double worst = 0.0;  // the inserted points' distance to the junctions, over their segments
+        };
+        auto refine = [&](bool with_outline) {
+            FeatureLine la{FeatureKind::silhouette, Stage::traced, true, silhouette(ca, 48)};
+            FeatureLine lb{FeatureKind::silhouette, Stage::traced, true, silhouette(cb, 48)};
+            field::Evaluator ev(f, field::Restriction::full);
+            std::vector<bool> va, vb;
+            for (const glm::dvec3& p : la.points) va.push_back(visibility.visible(ev, p));
+            for (const glm::dvec3& p : lb.points) vb.push_back(visibility.visible(ev, p));
+            const std::vector<glm::dvec3> before = lb.points;
+            std::vector<FeatureLine*> lines{&lb};
+            std::vector<std::vector<bool>*> flags{&vb};
+            if (with_outline) {
+                lines.push_back(&la);
+                flags.push_back(&va);
+            }
+            Run run;
+            const std::uint64_t e0 = ev.evaluations();
+            const std::size_t added = engine::refine_visibility_changes(
+                visibility, m.camera, lines, flags, [&]() -> field::Evaluator& { return ev; }, snap, 5, nullptr, &run.how);
+            run.evaluations = ev.evaluations() - e0;
+            CHECK(added == 2);
+            CHECK(lb.points.size() == before.size() + 2);
+            const double segment = glm::length(before[1] - before[0]);
+            for (const glm::dvec3& p : lb.points) {
+                if (std::find(before.begin(), before.end(), p) != before.end()) continue;
+                CHECK(std::abs(glm::length(p - cb) - r) < 1e-6);
+                double best = 1e300;
+                for (const glm::dvec3& j : junctions) best = std::min(best, glm::length(p - j));
+                run.worst = std::max(run.worst, best / segment);
+            }
+            return run;
+        };
+        const Run outlined = refine(true), bisected = refine(false);
+        CAPTURE(outlined.evaluations, bisected.evaluations, outlined.worst, bisected.worst);
+        CHECK(outlined.how.from_outlines == 2);
+        CHECK(outlined.how.by_bisection == 0);
+        CHECK(bisected.how.by_bisection == 2);
+        CHECK(outlined.worst <= 1.0 / 16.0);
+        CHECK(bisected.worst <= 1.0 / 16.0);
+        CHECK(outlined.evaluations < bisected.evaluations);
     }
 }
