@@ -217,3 +217,63 @@ TEST_CASE("updating the neighbourhoods of the changed voxels gives what updating
             CHECK(keys.size() > 800);
         }
 }
+
+TEST_CASE("PriorityScratch::recomputed tells the voxels an update may have changed and only those") {
+    // After a dense update around a few changed voxels, recomputed() is true
+    // exactly for the voxels within n of one in every axis, and every other
+    // voxel's terms are what they were, to the bit; after an update of
+    // nothing it is false everywhere, after a sparse one (a changed key far
+    // out) and before any update true everywhere. Three seeds, n = 1 and 3.
+    const field::Box bounds{glm::dvec3(0.0), glm::dvec3(1.0)};
+    for (const unsigned seed : {3u, 8u, 21u})
+        for (const int n : {1, 3}) {
+            CAPTURE(seed, n);
+            Blackboard board(bounds, {64, 16});
+            std::mt19937 rng(seed);
+            std::uniform_int_distribution<int> coord(0, 15), corners(0, 8), count(0, 50);
+            for (int q = 0; q < 600; ++q)
+                board.update(VoxelKey{coord(rng), coord(rng), coord(rng)}, [&](Voxel& v) {
+                    v.corners_inside = corners(rng);
+                    v.tallies.samples = static_cast<std::uint64_t>(count(rng));
+                });
+            const std::vector<VoxelKey> all = board.keys();
+            update_priorities(board, all, n);
+            PriorityScratch scratch;
+            for (const VoxelKey& k : all) CHECK(scratch.recomputed(k));
+            std::vector<VoxelKey> changed;
+            for (std::size_t i = 0; i < all.size(); i += all.size() / 3) {
+                board.update(all[i], [&](Voxel& v) { v.tallies.samples += 400; });
+                changed.push_back(all[i]);
+            }
+            std::vector<PriorityTerms> before;
+            for (const VoxelKey& k : all) board.read(k, [&](const Voxel& v) { before.push_back(v.priority); });
+            update_priorities_around(board, changed, n, &scratch);
+            REQUIRE(scratch.last == PriorityScratch::Last::dense);
+            // Within n of a changed voxel in every axis.
+            auto near = [&](const VoxelKey& k) {
+                return std::any_of(changed.begin(), changed.end(), [&](const VoxelKey& c) {
+                    return std::abs(k.i - c.i) <= n && std::abs(k.j - c.j) <= n && std::abs(k.k - c.k) <= n;
+                });
+            };
+            std::size_t listed = 0, kept = 0;
+            for (std::size_t i = 0; i < all.size(); ++i) {
+                const bool in = near(all[i]);
+                CHECK(scratch.recomputed(all[i]) == in);
+                listed += in;
+                if (in) continue;
+                PriorityTerms now;
+                board.read(all[i], [&](const Voxel& v) { now = v.priority; });
+                kept += now.phi == before[i].phi && now.psi == before[i].psi && now.sigma == before[i].sigma;
+            }
+            CHECK(listed > 0);
+            CHECK(listed < all.size());
+            CHECK(kept == all.size() - listed);
+            CHECK_FALSE(scratch.recomputed(VoxelKey{400, 400, 400}));
+            update_priorities_around(board, {}, n, &scratch);
+            for (const VoxelKey& k : all) CHECK_FALSE(scratch.recomputed(k));
+            changed.push_back({600, -600, 600});
+            update_priorities_around(board, changed, n, &scratch);
+            for (const VoxelKey& k : all) CHECK(scratch.recomputed(k));
+        }
+}
+
