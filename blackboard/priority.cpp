@@ -242,28 +242,12 @@ void update_priorities(Blackboard& board, std::span<const VoxelKey> voxels, int 
     update_dense(board, g, s.marks, n, s);
 }
 
-bool PriorityScratch::recomputed(const VoxelKey& k) const {
-    switch (last) {
-    case Last::unknown: return true;
-    case Last::nothing: return false;
-    case Last::dense: break;
-    }
-    DenseGrid g;
-    g.lo = lo;
-    std::copy(std::begin(dims), std::end(dims), g.dims);
-    return g.contains(k) && marks_pass[g.at(k)] != 0;
-}
-
 void update_priorities_around(Blackboard& board, std::span<const VoxelKey> changed, int n, PriorityScratch* scratch) {
-    if (changed.empty()) {
-        if (scratch) scratch->last = PriorityScratch::Last::nothing;
-        return;
-    }
+    if (changed.empty()) return;
     // The voxels updated are within n of a changed one, their
     // neighbourhoods within 2n.
     DenseGrid g;
     if (!cover(changed, 2 * n, board.size(), g)) {
-        if (scratch) scratch->last = PriorityScratch::Last::unknown;
         const std::vector<VoxelKey> near = within_neighbourhoods(board, changed, n);
         return update_sparse(board, near, n);
     }
@@ -274,9 +258,6 @@ void update_priorities_around(Blackboard& board, std::span<const VoxelKey> chang
     for (const VoxelKey& k : changed) s.marks[g.at(k)] = 1;
     g.cube_max(s.marks, s.marks_pass, n);
     update_dense(board, g, s.marks_pass, n, s);
-    s.last = PriorityScratch::Last::dense;
-    s.lo = g.lo;
-    std::copy(std::begin(g.dims), std::end(g.dims), s.dims);
 }
 
 std::vector<VoxelKey> within_neighbourhoods(const Blackboard& board, std::span<const VoxelKey> changed, int n) {

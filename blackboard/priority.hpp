@@ -71,18 +71,6 @@ struct PriorityScratch {
     };
     std::vector<Cell> cells, pass;
     std::vector<char> marks, marks_pass;
-
-    /// After update_priorities_around with this scratch, whether it may
-    /// have given voxel k new terms (k is within n of a changed voxel):
-    /// false for the others, whose terms it left as they were. True for
-    /// every voxel before the first update and after one that went the
-    /// sparse way; false for all after one with nothing changed.
-    [[nodiscard]] bool recomputed(const VoxelKey& k) const;
-
-    enum class Last : std::uint8_t { unknown, nothing, dense };
-    Last last = Last::unknown;
-    VoxelKey lo{};                    ///< the dense update's grid ...
-    std::int64_t dims[3] = {0, 0, 0};  ///< ... and its size (marks_pass: the voxels updated)
 };
 
 /// What update_priorities(board, within_neighbourhoods(board, changed, n), n)

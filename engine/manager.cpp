@@ -321,8 +321,7 @@ private:
     // Φ, each voxel once. Every task gets its team from the free pool.
     std::vector<Task> choose() {
         const auto t = clock::now();
-        // The priorities changed only where the last update recomputed them.
-        tasks_.refresh(board_, &priority_scratch_);
+        tasks_.refresh(board_);
         // Tasks of a batch share their lines (share_lines): each gets at
         // least six steps of its line.
         const BatchRules rules{opt_.batch, 16, 4.0 * voxel_, std::max(voxel_, 6.0 * ts_.step),
@@ -568,7 +567,8 @@ private:
         const auto t0 = clock::now();
         // The terms are local (maxima over the neighbourhood, §3.3): only
         // the voxels with a changed one within n take new ones.
-        blackboard::update_priorities_around(board_, changed_, opt_.neighbourhood, &priority_scratch_);
+        if (!changed_.empty())
+            blackboard::update_priorities_around(board_, changed_, opt_.neighbourhood, &priority_scratch_);
         priorities_s_ += since(t0);
         progress(0.15 + 0.7 * static_cast<double>(tasks_.done()) /
                             static_cast<double>(std::max<std::size_t>(1, tasks_.size())),

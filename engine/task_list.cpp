@@ -37,7 +37,7 @@ void TaskList::mark_done(std::size_t i) {
     all_[i].done = true;
 }
 
-void TaskList::refresh(const blackboard::Blackboard& board, const blackboard::PriorityScratch* since) {
+void TaskList::refresh(const blackboard::Blackboard& board) {
     std::erase_if(order_, [&](std::size_t i) { return all_[i].done; });
     // Only the candidates whose Φ changed (after a commit, those near where
     // the work was) and the new ones move: the others keep their order,
@@ -47,10 +47,8 @@ void TaskList::refresh(const blackboard::Blackboard& board, const blackboard::Pr
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, order_.size(), 1024), [&](const tbb::blocked_range<std::size_t>& r) {
         for (std::size_t q = r.begin(); q != r.end(); ++q) {
             Candidate& c = all_[order_[q]];
-            if (!c.refreshed) c.voxel = board.key_of(c.point);
-            else if (since && !since->recomputed(c.voxel)) continue;  // moved[q] = 0: its Φ is as it was
             const double before = c.priority;
-            board.read(c.voxel, [&](const blackboard::Voxel& v) { c.priority = v.priority.phi; });
+            board.read(board.key_of(c.point), [&](const blackboard::Voxel& v) { c.priority = v.priority.phi; });
             if (!c.refreshed) c.first_priority = c.priority;
             moved[q] = !c.refreshed || c.priority != before;
             c.refreshed = true;

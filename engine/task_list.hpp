@@ -9,7 +9,6 @@
 
 #include "agents/behaviour.hpp"
 #include "blackboard/blackboard.hpp"
-#include "blackboard/priority.hpp"
 
 #include <cstdint>
 #include <unordered_map>
@@ -23,7 +22,6 @@ struct Candidate {
     const agents::BehaviourInfo* behaviour = nullptr;
     glm::dvec3 point{0.0};
     double priority = 0.0;   ///< Φ of its voxel, as last refreshed
-    blackboard::VoxelKey voxel{};  ///< that voxel (known from the first refresh on)
     double first_priority = 0.0;  ///< ... as at the first refresh after it was added
     bool refreshed = false;
     std::uint64_t order = 0; ///< age: the order it was added in
@@ -53,11 +51,7 @@ public:
              std::optional<agents::LineParts> parts = std::nullopt, double covered = 0.0);
     /// Reads every open candidate's Φ from the board and puts the open ones
     /// in the list's order (rank, Φ descending, age); drops the done ones.
-    /// With `since`, the scratch of the only priority update since the last
-    /// refresh, a candidate refreshed before is read again only where that
-    /// update may have given its voxel new terms (the same list, fewer
-    /// reads of the board).
-    void refresh(const blackboard::Blackboard& board, const blackboard::PriorityScratch* since = nullptr);
+    void refresh(const blackboard::Blackboard& board);
     /// The open candidates in order, as of the last refresh().
     [[nodiscard]] const std::vector<std::size_t>& order() const { return order_; }
     Candidate& operator[](std::size_t i) { return all_[i]; }

@@ -500,69 +500,6 @@ TEST_CASE("the task list's refresh keeps the list sorted as a full sort would, o
     }
 }
 
-TEST_CASE("the task list's refresh after a priority update reads only where it recomputed, and gives the same list") {
-    // A board of 16³ voxels with random inputs; each round a few voxels get
-    // work (samples, feature points), the priorities are updated around
-    // them, and two lists of the same candidates are refreshed, one with
-    // the update's scratch (reading Φ again only where it may have
-    // changed), one reading every candidate: the same order and the same
-    // Φ every round. Three seeds, n = 1 and 3.
-    for (const unsigned seed : {1u, 2u, 3u})
-        for (const int n : {1, 3}) {
-            CAPTURE(seed, n);
-            std::mt19937 rng(seed);
-            std::uniform_real_distribution<double> u(0.0, 1.0);
-            std::uniform_int_distribution<int> coord(0, 15), corners(0, 8), count(0, 50);
-            blackboard::Blackboard board(field::Box{{0, 0, 0}, {16, 16, 16}}, {8, 16});
-            for (int q = 0; q < 1500; ++q)
-                board.update(blackboard::VoxelKey{coord(rng), coord(rng), coord(rng)}, [&](blackboard::Voxel& v) {
-                    v.corners_inside = corners(rng);
-                    v.tallies.samples = static_cast<std::uint64_t>(count(rng));
-                });
-            const std::vector<blackboard::VoxelKey> all = board.keys();
-            blackboard::update_priorities(board, all, n);
-            const agents::BehaviourRegistry& reg = agents::builtin_behaviours();
-            const agents::BehaviourInfo* kinds[2] = {&reg.at("silhouette"), &reg.at("crease")};
-            engine::TaskList scoped(1.0), every(1.0);
-            auto add = [&](int count) {
-                for (int i = 0; i < count; ++i) {
-                    const agents::BehaviourInfo& b = *kinds[rng() % 2];
-                    const glm::dvec3 p{16.0 * u(rng), 16.0 * u(rng), 16.0 * u(rng)};
-                    scoped.add(b, p);
-                    every.add(b, p);
-                }
-            };
-            add(800);
-            blackboard::PriorityScratch scratch;
-            for (int round = 0; round < 10; ++round) {
-                CAPTURE(round);
-                scoped.refresh(board, &scratch);
-                every.refresh(board);
-                REQUIRE(scoped.order() == every.order());
-                for (const std::size_t i : every.order()) CHECK(scoped[i].priority == every[i].priority);
-                std::vector<blackboard::VoxelKey> changed;
-                for (int c = 0; c < 4; ++c) {
-                    const blackboard::VoxelKey k = all[rng() % all.size()];
-                    board.update(k, [&](blackboard::Voxel& v) {
-                        v.tallies.samples += 300;
-                        v.tallies.feature_points += 2;
-                    });
-                    changed.push_back(k);
-                }
-                std::sort(changed.begin(), changed.end());
-                changed.erase(std::unique(changed.begin(), changed.end()), changed.end());
-                if (round == 4) changed.clear();  // an iteration that changed nothing
-                blackboard::update_priorities_around(board, changed, n, &scratch);
-                for (int d = 0; d < 25; ++d) {
-                    const std::size_t i = rng() % every.size();
-                    scoped.mark_done(i);
-                    every.mark_done(i);
-                }
-                add(30);
-            }
-        }
-}
-
 TEST_CASE("the commit puts concurrent inbox writes in key order: the same blackboard for any interleaving") {
     // 64 writers (tasks) write segments and feature points into 20 shared
     // voxels at once, in a shuffled order, on 1 or 4 threads.
