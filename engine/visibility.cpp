@@ -377,7 +377,7 @@ std::size_t refine_visibility_changes(const Visibility& visibility, const field:
                     // lies inside its curve), steps of h, 2h, 4h, 8h on
                     // towards it, then bisection back to a bracket of h.
                     std::optional<double> seen;
-                    double step = 0.5 * h;
+                    double step = h;
                     for (int k = 0; k < 5 && !seen; ++k, step = k == 1 ? h : 2.0 * step) {
                         const double u = std::max(0.0, hidden - step);
                         const auto q = at(u);
