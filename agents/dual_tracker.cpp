@@ -45,7 +45,7 @@ std::optional<DualTracker::Sides> DualTracker::first_straddle(field::Evaluator& 
             const double a = phase + 2.0 * std::numbers::pi * k / kProbes;
             const glm::dvec3 q = c.position + radius * (std::cos(a) * t1 + std::sin(a) * t2);
             raw[k] = ev.sample(q);
-            probe[k] = correct_to_surface(ev, q, s_.surface_steps);
+            probe[k] = correct_to_surface(ev, q, raw[k], s_.surface_steps);
         }
         int bi = 0, bj = 0;
         double best = 0.0;

@@ -42,10 +42,12 @@ double crease_length(const field::Evaluator& ev) { return 1e-12 * ev.field().bou
 
 }  // namespace
 
-SurfacePoint correct_to_surface(field::Evaluator& ev, glm::dvec3 p, int steps, double tolerance, glm::dmat3* hessian) {
+namespace {
+
+SurfacePoint correct_from(field::Evaluator& ev, glm::dvec3 p, field::Sample s, int steps, double tolerance,
+                          glm::dmat3* hessian) {
     const double iso = ev.field().iso();
     auto sample = [&](const glm::dvec3& x) { return hessian ? ev.sample(x, *hessian) : ev.sample(x); };
-    field::Sample s = sample(p);
     for (int i = 0; i < steps && std::abs(s.value - iso) >= tolerance; ++i) {
         const double g2 = glm::dot(s.gradient, s.gradient);
         if (!(g2 > 0.0)) break;
@@ -67,6 +69,18 @@ SurfacePoint correct_to_surface(field::Evaluator& ev, glm::dvec3 p, int steps, d
         }
     }
     return SurfacePoint::at(p, s);
+}
+
+}  // namespace
+
+SurfacePoint correct_to_surface(field::Evaluator& ev, glm::dvec3 p, int steps, double tolerance, glm::dmat3* hessian) {
+    const field::Sample s = hessian ? ev.sample(p, *hessian) : ev.sample(p);
+    return correct_from(ev, p, s, steps, tolerance, hessian);
+}
+
+SurfacePoint correct_to_surface(field::Evaluator& ev, const glm::dvec3& p, const field::Sample& at_p, int steps,
+                                double tolerance) {
+    return correct_from(ev, p, at_p, steps, tolerance, nullptr);
 }
 
 void tangent_basis(const glm::dvec3& g, glm::dvec3& t1, glm::dvec3& t2) {

@@ -46,6 +46,10 @@ inline blackboard::LineParts crease_parts(const SurfacePoint& a, const SurfacePo
 /// the crease Newton's, whose samples take none).
 SurfacePoint correct_to_surface(field::Evaluator& ev, glm::dvec3 p, int steps, double tolerance = 1e-12,
                                 glm::dmat3* hessian = nullptr);
+/// The same from p with its sample already taken (`at_p`, from ev at p):
+/// one evaluation fewer, the same point to the bit.
+SurfacePoint correct_to_surface(field::Evaluator& ev, const glm::dvec3& p, const field::Sample& at_p, int steps,
+                                double tolerance = 1e-12);
 
 /// The least step s onto two planes at once, g1·s = r1 and g2·s = r2 (a
 /// Newton step for two equations in three unknowns); nothing where the

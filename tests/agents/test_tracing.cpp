@@ -86,6 +86,44 @@ TEST_CASE("correct_to_surface settles in a concave crease") {
     CHECK(glm::dot(dir, glm::normalize(glm::dvec3(0, 0.1, 0.5))) == Approx(1.0).margin(1e-6));
 }
 
+TEST_CASE("correct_to_surface from a sample taken gives the same point for one evaluation fewer") {
+    // Random points about the groove (near its crease too) and about a
+    // 40-ball union, three seeds: the overload that starts from the
+    // point's sample returns the same point, value and gradient to the bit,
+    // and counts one evaluation fewer than sampling there and correcting.
+    const field::Field groove_field(groove());
+    test::TreeBuilder tb;
+    std::mt19937 place(7);
+    std::uniform_real_distribution<double> c(-1.5, 1.5);
+    std::vector<std::uint32_t> balls;
+    for (int i = 0; i < 40; ++i) balls.push_back(tb.point({c(place), c(place), c(place)}, 1.0));
+    tb.op(field::NodeKind::union_, balls);
+    const field::Field cluster(tb.model());
+    for (const field::Field* f : {&groove_field, &cluster})
+        for (const unsigned seed : {1u, 2u, 3u}) {
+            CAPTURE(seed);
+            std::mt19937 rng(seed);
+            const field::Box box = f->bounds();
+            std::uniform_real_distribution<double> u(0.0, 1.0);
+            field::Evaluator ev(*f, field::Restriction::region);
+            for (int k = 0; k < 200; ++k) {
+                const glm::dvec3 p = box.lo + glm::dvec3(u(rng), u(rng), u(rng)) * box.extent();
+                const std::uint64_t e0 = ev.evaluations();
+                const field::Sample at = ev.sample(p);
+                const SurfacePoint a = agents::correct_to_surface(ev, p, at, 12);
+                const std::uint64_t with_sample = ev.evaluations() - e0;
+                const std::uint64_t e1 = ev.evaluations();
+                const SurfacePoint b = agents::correct_to_surface(ev, p, 12);
+                const std::uint64_t alone = ev.evaluations() - e1;
+                CHECK(a.position == b.position);
+                CHECK(a.value == b.value);
+                CHECK(a.gradient == b.gradient);
+                CHECK(a.part == b.part);
+                CHECK(with_sample == alone);  // the sample taken, plus the rest: as many as the plain call
+            }
+        }
+}
+
 TEST_CASE("find_discontinuity locates a deep groove's crease") {
     const field::Model m = groove();
     const field::Field f(m);
