@@ -377,29 +377,24 @@ std::size_t refine_visibility_changes(const Visibility& visibility, const field:
                     // lies inside its curve), steps of h, 2h, 4h, 8h on
                     // towards it, then bisection back to a bracket of h.
                     std::optional<double> seen;
+                    // The probe at u moves `seen` or `hidden` there; false where its snap failed.
+                    auto look = [&](double u) {
+                        const auto q = at(u);
+                        if (!q) return false;
+                        if (visibility.visible(ev, *q)) {
+                            seen = u;
+                            shown = q;
+                        } else {
+                            hidden = u;
+                        }
+                        return true;
+                    };
                     double step = h;
                     for (int k = 0; k < 5 && !seen; ++k, step = k == 1 ? h : 2.0 * step) {
                         const double u = std::max(0.0, hidden - step);
-                        const auto q = at(u);
-                        if (!q) break;
-                        if (visibility.visible(ev, *q)) {
-                            seen = u;
-                            shown = q;
-                        } else {
-                            hidden = u;
-                        }
-                        if (u == 0.0) break;
+                        if (!look(u) || u == 0.0) break;
                     }
-                    while (seen && hidden - *seen > h) {
-                        const double u = 0.5 * (*seen + hidden);
-                        const auto q = at(u);
-                        if (!q) break;
-                        if (visibility.visible(ev, *q)) {
-                            seen = u;
-                            shown = q;
-                        } else {
-                            hidden = u;
-                        }
+                    while (seen && hidden - *seen > h && look(0.5 * (*seen + hidden))) {
                     }
                 }
             }

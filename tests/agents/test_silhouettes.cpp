@@ -59,6 +59,34 @@ std::vector<glm::dvec3> inner_branch(int n) {
 
 }  // namespace
 
+// A silhouette tracer at `step` on the model and a smarticle to run it,
+// with the loop criteria of that step and no traced lines.
+struct SilhouetteRun {
+    SilhouetteRun(const field::Field& f, const field::Model& m, double step)
+        : board(f.bounds(), {64, 20}), ts(settings(f, board, step)),
+          tracer(agents::ZeroSet::silhouette, m.camera, ts), ev(f, field::Restriction::full), traced(1.0),
+          sm(1, board, traced, ev) {
+        sm.criteria = ts.criteria;
+        sm.kind = blackboard::FeatureKind::silhouette;
+    }
+    static agents::TraceSettings settings(const field::Field& f, const blackboard::Blackboard& board, double step) {
+        agents::TraceSettings ts = test::trace_settings(f, board);
+        ts.step = step;
+        ts.criteria.loop_radius = 1.5 * step;
+        ts.criteria.min_loop_length = 4.0 * step;
+        ts.criteria.traced_radius = 0.0;
+        return ts;
+    }
+    agents::TraceOutcome trace(const glm::dvec3& seed) { return tracer.trace(sm, seed); }
+
+    blackboard::Blackboard board;
+    agents::TraceSettings ts;
+    agents::ContourTracer tracer;
+    field::Evaluator ev;
+    agents::TracedIndex traced;
+    agents::Smarticle sm;
+};
+
 TEST_CASE("the silhouette tracer follows a torus's contour generator through its cusps") {
     test::TreeBuilder b;
     b.circle({0, 0, 0}, {0, 0, 1}, kRing, 0.9);
@@ -161,23 +189,12 @@ TEST_CASE("a silhouette ends where a crease cuts it, close to where the two meet
         const std::vector<glm::dvec3> junctions = test::silhouette_crossings(
             *test::intersection({c.a, kIsoRadius}, {c.b, kIsoRadius}), c.a, m.camera.eye);
         REQUIRE(junctions.size() == 2);
-        blackboard::Blackboard board(f.bounds(), {64, 20});
-        agents::TraceSettings ts = test::trace_settings(f, board);
-        ts.step = c.step;
-        ts.criteria.loop_radius = 1.5 * c.step;
-        ts.criteria.min_loop_length = 4.0 * c.step;
-        ts.criteria.traced_radius = 0.0;
-        const agents::ContourTracer tracer(agents::ZeroSet::silhouette, m.camera, ts);
-        field::Evaluator ev(f, field::Restriction::full);
-        agents::TracedIndex traced(1.0);
-        agents::Smarticle sm(1, board, traced, ev);
-        sm.criteria = ts.criteria;
-        sm.kind = blackboard::FeatureKind::silhouette;
+        SilhouetteRun run(f, m, c.step);
         // The seed: beside ball a's silhouette, on its side away from b.
         const glm::dvec3 view = glm::normalize(m.camera.eye - c.a);
         const glm::dvec3 from_b = glm::normalize(c.a - c.b);
         const glm::dvec3 away = glm::normalize(from_b - glm::dot(from_b, view) * view);
-        const agents::TraceOutcome o = tracer.trace(sm, c.a + kIsoRadius * away + 0.01 * glm::cross(away, view));
+        const agents::TraceOutcome o = run.trace(c.a + kIsoRadius * away + 0.01 * glm::cross(away, view));
         REQUIRE(o.points.size() > 5);
         CAPTURE(agents::to_string(o.forward), agents::to_string(o.backward));
         double off_ball = 0.0;
@@ -226,19 +243,8 @@ TEST_CASE("a silhouette arc shorter than the shortest step is traced from end to
             REQUIRE(arc > 0.5 * chord);
             REQUIRE(arc < 2.0 * chord);
             REQUIRE(arc < 0.125 * step);
-            blackboard::Blackboard board(f.bounds(), {64, 20});
-            agents::TraceSettings ts = test::trace_settings(f, board);
-            ts.step = step;
-            ts.criteria.loop_radius = 1.5 * step;
-            ts.criteria.min_loop_length = 4.0 * step;
-            ts.criteria.traced_radius = 0.0;
-            const agents::ContourTracer tracer(agents::ZeroSet::silhouette, m.camera, ts);
-            field::Evaluator ev(f, field::Restriction::full);
-            agents::TracedIndex traced(1.0);
-            agents::Smarticle sm(1, board, traced, ev);
-            sm.criteria = ts.criteria;
-            sm.kind = blackboard::FeatureKind::silhouette;
-            const agents::TraceOutcome o = tracer.trace(sm, tip);
+            SilhouetteRun run(f, m, step);
+            const agents::TraceOutcome o = run.trace(tip);
             CAPTURE(agents::to_string(o.forward), agents::to_string(o.backward), o.points.size());
             REQUIRE(o.points.size() == 3);
             for (const SurfacePoint& p : o.points) {
