@@ -17,10 +17,10 @@
 #include <sys/stat.h>
 
 #include <algorithm>
+#include <cctype>
 #include <filesystem>
 #include <fstream>
 #include <random>
-#include <cctype>
 #include <set>
 #include <sstream>
 
@@ -889,6 +889,39 @@ TEST_CASE("render: a run that would exceed --max-memory is refused before the wo
             CHECK(fs::is_empty(dir));
         }
     }
+}
+
+TEST_CASE("render: the whole grid's bound is never below the probe's estimate") {
+    // The estimate without the probe (every voxel of the grid, `-v` with no
+    // limit) against the probe's count (a limit of 1 MiB refuses the run
+    // and names it), for the pear, the locomotive and the shell at --res 12,
+    // 20, 32, 40 and 64: the bound is at least the count, so skipping the
+    // probe where the bound fits never lets through a run the probe would
+    // have refused.
+    auto number_before = [](const std::string& text, const std::string& what) -> std::uint64_t {
+        const std::size_t at = text.find(what);
+        if (at == std::string::npos) return 0;
+        std::size_t start = at;
+        while (start > 0 && std::isdigit(static_cast<unsigned char>(text[start - 1]))) --start;
+        return std::stoull(text.substr(start, at - start));
+    };
+    const fs::path dir = scratch("bound");
+    for (const std::string model : {kPear, (kModels / "locomotive.json").string(), (kModels / "shell.json").string()})
+        for (const std::string res : {"12", "20", "32", "40", "64"}) {
+            CAPTURE(model, res);
+            const CliResult probe = cli({"render", model, "--res", res, "--max-memory", "1", "-o", (dir / "a.svg").string()});
+            REQUIRE(probe.status == 2);
+            const std::uint64_t counted = number_before(probe.err, " blackboard voxels");
+            const CliResult bound = cli({"-v", "render", model, "--res", res, "--max-memory", "0", "--max-evals", "1000",
+                                         "-o", (dir / "b.svg").string()});
+            const std::string tag = "estimate: at most ";
+            const std::size_t at = bound.err.find(tag);
+            REQUIRE(at != std::string::npos);
+            const std::uint64_t most = std::stoull(bound.err.substr(at + tag.size()));
+            CAPTURE(counted, most);
+            CHECK(counted > 0);
+            CHECK(most >= counted);
+        }
 }
 
 TEST_CASE("smarticles: bytes from the model file are escaped when printed") {
