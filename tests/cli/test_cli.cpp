@@ -894,10 +894,10 @@ TEST_CASE("render: a run that would exceed --max-memory is refused before the wo
 TEST_CASE("render: the whole grid's bound is never below the probe's estimate") {
     // The estimate without the probe (every voxel of the grid, `-v` with no
     // limit) against the probe's count (a limit of 1 MiB refuses the run
-    // and names it), for the pear, the locomotive and the shell at --res 12,
-    // 20, 32, 40 and 64: the bound is at least the count, so skipping the
-    // probe where the bound fits never lets through a run the probe would
-    // have refused.
+    // and names it), for the pear, the tooth and the plate at --res 12, 20,
+    // 40 and 64 (below the probe's 32 and above): the bound is at least the
+    // count, so skipping the probe where the bound fits never lets through a
+    // run the probe would have refused.
     auto number_before = [](const std::string& text, const std::string& what) -> std::uint64_t {
         const std::size_t at = text.find(what);
         if (at == std::string::npos) return 0;
@@ -906,8 +906,8 @@ TEST_CASE("render: the whole grid's bound is never below the probe's estimate") 
         return std::stoull(text.substr(start, at - start));
     };
     const fs::path dir = scratch("bound");
-    for (const std::string model : {kPear, (kModels / "locomotive.json").string(), (kModels / "shell.json").string()})
-        for (const std::string res : {"12", "20", "32", "40", "64"}) {
+    for (const std::string model : {kPear, (kModels / "tooth.json").string(), (kModels / "plate.json").string()})
+        for (const std::string res : {"12", "20", "40", "64"}) {
             CAPTURE(model, res);
             const CliResult probe = cli({"render", model, "--res", res, "--max-memory", "1", "-o", (dir / "a.svg").string()});
             REQUIRE(probe.status == 2);
