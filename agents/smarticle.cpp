@@ -18,8 +18,45 @@ TracedIndex::Key TracedIndex::key(FeatureKind kind, const glm::dvec3& p) const {
             static_cast<std::uint8_t>(kind)};
 }
 
+TracedIndex::TracedIndex(double cell, const field::Box& bounds, std::size_t max_cells) : cell_(cell) {
+    if (bounds.empty() || !(cell > 0.0)) return;
+    const glm::dvec3 lo = glm::floor(bounds.lo / cell) - 1.0, hi = glm::floor(bounds.hi / cell) + 1.0;
+    const glm::dvec3 n = hi - lo + 1.0;
+    if (!(n.x * n.y * n.z * static_cast<double>(blackboard::kFeatureKinds) <= static_cast<double>(max_cells))) return;
+    for (int a = 0; a < 3; ++a) {
+        lo_[a] = static_cast<std::int64_t>(lo[a]);
+        dims_[a] = static_cast<std::int64_t>(n[a]);
+    }
+    dense_.assign(static_cast<std::size_t>(dims_[0] * dims_[1] * dims_[2]) * blackboard::kFeatureKinds, 0);
+}
+
+std::size_t TracedIndex::dense_index(const Key& k) const {
+    const std::int64_t i = k.i - lo_[0], j = k.j - lo_[1], l = k.k - lo_[2];
+    if (dense_.empty() || i < 0 || j < 0 || l < 0 || i >= dims_[0] || j >= dims_[1] || l >= dims_[2])
+        return static_cast<std::size_t>(-1);
+    return static_cast<std::size_t>(((k.kind * dims_[2] + l) * dims_[1] + j) * dims_[0] + i);
+}
+
+const std::vector<TracedIndex::Entry>* TracedIndex::find(const Key& k) const {
+    if (const std::size_t d = dense_index(k); d != static_cast<std::size_t>(-1))
+        return dense_[d] != 0 ? &slots_[dense_[d] - 1] : nullptr;
+    auto it = cells_.find(k);
+    return it == cells_.end() ? nullptr : &it->second;
+}
+
+std::vector<TracedIndex::Entry>& TracedIndex::at(const Key& k) {
+    if (const std::size_t d = dense_index(k); d != static_cast<std::size_t>(-1)) {
+        if (dense_[d] == 0) {
+            slots_.emplace_back();
+            dense_[d] = static_cast<std::uint32_t>(slots_.size());
+        }
+        return slots_[dense_[d] - 1];
+    }
+    return cells_[k];
+}
+
 void TracedIndex::add(FeatureKind kind, const glm::dvec3& p, const glm::dvec3& tangent) {
-    cells_[key(kind, p)].push_back({p, tangent, p});
+    at(key(kind, p)).push_back({p, tangent, p});
 }
 
 void TracedIndex::add(FeatureKind kind, const std::vector<glm::dvec3>& points, std::span<const LineParts> parts) {
@@ -27,7 +64,7 @@ void TracedIndex::add(FeatureKind kind, const std::vector<glm::dvec3>& points, s
     for (std::size_t i = 0; i < points.size(); ++i) {
         const glm::dvec3& a = points[i > 0 ? i - 1 : i];
         const glm::dvec3& b = points[i + 1 < points.size() ? i + 1 : i];
-        cells_[key(kind, points[i])].push_back({points[i], unit_or_zero(b - a), b, with_parts ? parts[i] : LineParts{}, with_parts});
+        at(key(kind, points[i])).push_back({points[i], unit_or_zero(b - a), b, with_parts ? parts[i] : LineParts{}, with_parts});
         longest_ = std::max(longest_, glm::length(b - points[i]));
     }
 }
@@ -43,9 +80,9 @@ bool TracedIndex::any_within(FeatureKind kind, const glm::dvec3& p, double radiu
     for (std::int64_t k = lo.k; k <= hi.k; ++k)
         for (std::int64_t j = lo.j; j <= hi.j; ++j)
             for (std::int64_t i = lo.i; i <= hi.i; ++i) {
-                auto it = cells_.find({i, j, k, lo.kind});
-                if (it == cells_.end()) continue;
-                for (const Entry& e : it->second) {
+                const std::vector<Entry>* cell = find({i, j, k, lo.kind});
+                if (!cell) continue;
+                for (const Entry& e : *cell) {
                     const double r = distance(e);
                     if (r > radius) continue;
                     if (on && e.has_parts && !on->matches(e.parts) && r > on->other_radius) continue;

@@ -21,6 +21,7 @@
 #include "agents/surface_probe.hpp"
 #include "blackboard/blackboard.hpp"
 #include "blackboard/feature.hpp"
+#include "field/box.hpp"
 
 #include <array>
 #include <cstdint>
@@ -67,9 +68,17 @@ struct OnPart {
 
 /// A fine spatial grid of points on traced lines, by kind (§2.4.1's "fine
 /// spatial grid"): to tell whether a feature was traced already.
+///
+/// The cells over the model's bounds, when given, are an array (a query
+/// looks each of its cells up by index); cells beyond them, or all of them
+/// where the array would pass `max_cells`, are in a hash map. Either way
+/// the same points answer the same queries.
 class TracedIndex {
 public:
     explicit TracedIndex(double cell = 1.0) : cell_(cell) {}
+    /// @param bounds the region held densely (widened by a cell)
+    /// @param max_cells the array's size at most (cells of all kinds)
+    TracedIndex(double cell, const field::Box& bounds, std::size_t max_cells = std::size_t{1} << 22);
     /// Adds a point of a line with the line's unit tangent there (zero if unknown).
     void add(FeatureKind kind, const glm::dvec3& p, const glm::dvec3& tangent = glm::dvec3(0.0));
     /// Adds a polyline's points with their tangents and, when given (one
@@ -90,7 +99,9 @@ public:
                                  const glm::dvec3& direction = glm::dvec3(0.0),
                                  const std::optional<OnPart>& on = std::nullopt) const;
     [[nodiscard]] double cell() const { return cell_; }
-    [[nodiscard]] bool empty() const { return cells_.empty(); }
+    [[nodiscard]] bool empty() const { return cells_.empty() && slots_.empty(); }
+    /// Whether the cells over the bounds are an array (false: all hashed).
+    [[nodiscard]] bool dense() const { return !dense_.empty(); }
 
 private:
     struct Key {
@@ -102,6 +113,12 @@ private:
         std::size_t operator()(const Key& k) const;
     };
     Key key(FeatureKind kind, const glm::dvec3& p) const;
+    struct Entry;
+    /// The cell's entries (null: none yet).
+    [[nodiscard]] const std::vector<Entry>* find(const Key& k) const;
+    std::vector<Entry>& at(const Key& k);
+    /// The array index of a cell, or npos beyond the array.
+    [[nodiscard]] std::size_t dense_index(const Key& k) const;
     struct Entry {
         glm::dvec3 position, tangent;
         glm::dvec3 next;  ///< the polyline's next point (position itself at its end or for a single point)
@@ -116,7 +133,11 @@ private:
                     const std::optional<OnPart>& on, Distance distance) const;
     double cell_;
     double longest_ = 0.0;  ///< the longest segment added
-    std::unordered_map<Key, std::vector<Entry>, KeyHash> cells_;
+    std::unordered_map<Key, std::vector<Entry>, KeyHash> cells_;  ///< beyond the array
+    std::int64_t lo_[3] = {0, 0, 0};    ///< the array's first cell
+    std::int64_t dims_[3] = {0, 0, 0};  ///< ... and its cells along each axis (per kind)
+    std::vector<std::uint32_t> dense_;  ///< 1 + the cell's slot, 0 for none
+    std::vector<std::vector<Entry>> slots_;
 };
 
 enum class Action : std::uint8_t { move, stop, report, communicate, identify_feature };

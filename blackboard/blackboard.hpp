@@ -54,6 +54,16 @@ public:
         fn(static_cast<const Voxel&>(*it->second));
         return true;
     }
+    /// The voxel, or null when absent. Its address holds for the board's
+    /// life (voxels are never removed); reading it through the pointer,
+    /// without its shard's lock, is safe only while nothing updates the
+    /// board (between a run's phases, as the manager's task list does).
+    [[nodiscard]] const Voxel* find(const VoxelKey& k) const {
+        const Shard& s = shard(k);
+        std::shared_lock lock(s.mutex);
+        auto it = s.voxels.find(k);
+        return it == s.voxels.end() ? nullptr : it->second.get();
+    }
     /// Runs fn(Voxel&) under an exclusive lock, creating the voxel if absent;
     /// returns true when it was created.
     template <class Fn>

@@ -46,12 +46,16 @@ std::vector<Task> choose_batch(TaskList& list, const agents::TracedIndex& traced
     // Whether a committed line covers each candidate: the checks read only
     // committed lines and do not change within the choice, so they run in
     // parallel, a block of the list at a time as the walk reaches it.
-    constexpr std::size_t kBlock = 1024;
+    // The blocks grow (1 024, 2 048, 4 096 candidates): a batch that
+    // fills early checks few beyond what it walked, one that walks the
+    // whole list (most of it crowded out) starts few parallel loops.
+    std::size_t block = 1024;
     std::vector<signed char> covered(order.size(), -1);
     auto is_covered = [&](std::size_t q) {
         if (covered[q] < 0) {
-            const std::size_t end = std::min(order.size(), q + kBlock);
-            tbb::parallel_for(tbb::blocked_range<std::size_t>(q, end, 64), [&](const tbb::blocked_range<std::size_t>& r) {
+            const std::size_t end = std::min(order.size(), q + block);
+            block = std::min<std::size_t>(2 * block, 4096);
+            tbb::parallel_for(tbb::blocked_range<std::size_t>(q, end, 128), [&](const tbb::blocked_range<std::size_t>& r) {
                 for (std::size_t u = r.begin(); u != r.end(); ++u) {
                     Candidate& c = list[order[u]];
                     // Not covered before, and no line committed near since.

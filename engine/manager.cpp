@@ -85,8 +85,8 @@ public:
         : model_(model), field_(field), opt_(opt),
           behaviours_(opt.behaviours ? *opt.behaviours : agents::builtin_behaviours()),
           board_(field.bounds(), {64, opt.resolution}), voxel_(board_.voxel_size()),
-          traced_(std::max(covered_radius(FeatureKind::silhouette), 2.5 * voxel_ / opt.lod)),
-          stamps_(field.bounds(), traced_.cell()), barren_(voxel_), tasks_(voxel_), pool_(board_, traced_) {
+          traced_(std::max(covered_radius(FeatureKind::silhouette), 2.5 * voxel_ / opt.lod), field.bounds()),
+          stamps_(field.bounds(), traced_.cell()), barren_(voxel_), tasks_(voxel_, field.bounds()), pool_(board_, traced_) {
         for (const UserTask& t : opt.tasks) user_behaviours_.push_back(&behaviours_.at(t.behaviour));
     }
 

@@ -20,16 +20,14 @@ void TaskList::add(const agents::BehaviourInfo& behaviour, const glm::dvec3& p, 
     c.scale = scale;
     c.parts = parts;
     c.covered = covered;
-    for (int dk = -1; dk <= 1; ++dk)
-        for (int dj = -1; dj <= 1; ++dj)
-            for (int di = -1; di <= 1; ++di)
-                if (auto it = refinements_.find(cell_key(p, cell_, di, dj, dk)); it != refinements_.end())
-                    for (const Refinement& r : it->second)
-                        if (r.behaviour == &behaviour && glm::length(r.point - p) <= r.radius)
-                            c.scale = c.scale > 0.0 ? std::min(c.scale, r.scale) : r.scale;
+    refinements_.around(p, [&](const std::vector<Refinement>& cell) {
+        for (const Refinement& r : cell)
+            if (r.behaviour == &behaviour && glm::length(r.point - p) <= r.radius)
+                c.scale = c.scale > 0.0 ? std::min(c.scale, r.scale) : r.scale;
+    });
     all_.push_back(c);
     order_.push_back(i);
-    grid_[cell_key(p, cell_)].push_back(i);
+    grid_.bin(p).push_back(i);
 }
 
 void TaskList::mark_done(std::size_t i) {
@@ -44,11 +42,14 @@ void TaskList::refresh(const blackboard::Blackboard& board) {
     // and the moved ones, sorted, are merged in. The same list as sorting
     // all of them, in one pass instead of a sort.
     std::vector<char> moved(order_.size(), 0);
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, order_.size(), 1024), [&](const tbb::blocked_range<std::size_t>& r) {
+    // A read is a few nanoseconds: a list of fewer than 16 384 is read by
+    // one thread, which does not wake the others.
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, order_.size(), 16384), [&](const tbb::blocked_range<std::size_t>& r) {
         for (std::size_t q = r.begin(); q != r.end(); ++q) {
             Candidate& c = all_[order_[q]];
             const double before = c.priority;
-            board.read(board.key_of(c.point), [&](const blackboard::Voxel& v) { c.priority = v.priority.phi; });
+            if (!c.voxel) c.voxel = board.find(board.key_of(c.point));
+            if (c.voxel) c.priority = c.voxel->priority.phi;
             if (!c.refreshed) c.first_priority = c.priority;
             moved[q] = !c.refreshed || c.priority != before;
             c.refreshed = true;
@@ -63,6 +64,7 @@ void TaskList::refresh(const blackboard::Blackboard& board) {
     };
     std::vector<std::size_t> stay, move;
     stay.reserve(order_.size());
+    move.reserve(order_.size());
     for (std::size_t q = 0; q < order_.size(); ++q) (moved[q] ? move : stay).push_back(order_[q]);
     tbb::parallel_sort(move.begin(), move.end(), before);
     std::merge(stay.begin(), stay.end(), move.begin(), move.end(), order_.begin(), before);
@@ -70,15 +72,10 @@ void TaskList::refresh(const blackboard::Blackboard& board) {
 
 template <class F>
 void TaskList::for_each_around(const agents::BehaviourInfo* behaviour, const glm::dvec3& p, double radius, F&& f) {
-    for (int dk = -1; dk <= 1; ++dk)
-        for (int dj = -1; dj <= 1; ++dj)
-            for (int di = -1; di <= 1; ++di) {
-                auto it = grid_.find(cell_key(p, cell_, di, dj, dk));
-                if (it == grid_.end()) continue;
-                for (const std::size_t i : it->second)
-                    if (!all_[i].done && all_[i].behaviour == behaviour && glm::length(all_[i].point - p) <= radius)
-                        f(i);
-            }
+    grid_.around(p, [&](const std::vector<std::size_t>& cell) {
+        for (const std::size_t i : cell)
+            if (!all_[i].done && all_[i].behaviour == behaviour && glm::length(all_[i].point - p) <= radius) f(i);
+    });
 }
 
 void TaskList::mark_around(const agents::BehaviourInfo* behaviour, const glm::dvec3& p, double radius, double scale) {
@@ -96,7 +93,7 @@ void TaskList::mark_around(const agents::BehaviourInfo* behaviour, const glm::dv
 }
 
 void TaskList::refine_around(const agents::BehaviourInfo* behaviour, const glm::dvec3& p, double radius, double scale) {
-    refinements_[cell_key(p, cell_)].push_back({behaviour, p, radius, scale});
+    refinements_.bin(p).push_back({behaviour, p, radius, scale});
     for_each_around(behaviour, p, radius, [&](std::size_t i) {
         Candidate& c = all_[i];
         c.scale = c.scale > 0.0 ? std::min(c.scale, scale) : scale;

@@ -9,6 +9,8 @@
 
 #include "agents/behaviour.hpp"
 #include "blackboard/blackboard.hpp"
+#include "engine/line_linking.hpp"
+#include "field/box.hpp"
 
 #include <cstdint>
 #include <unordered_map>
@@ -38,12 +40,72 @@ struct Candidate {
     /// The epoch (LineStamps) at which no committed line covered it; 0: not
     /// known. Until a line is committed near it, it is still not covered.
     std::uint64_t clear_at = 0;
+    /// The voxel that holds it, once refresh() found it (Blackboard::find).
+    const blackboard::Voxel* voxel = nullptr;
+};
+
+/// Items filed by the grid cell their point is in. Over the bounds given
+/// the cells are an array (points beyond them go to its border cells),
+/// else, or where the array would pass `max_cells`, a hash map. around(p)
+/// visits the cells within one of p's in every axis: every item within a
+/// cell of p is in one of them, either way.
+template <class T>
+class CellBins {
+public:
+    CellBins(double cell, const field::Box& bounds, std::size_t max_cells = std::size_t{1} << 22) : cell_(cell) {
+        if (bounds.empty() || !(cell > 0.0)) return;
+        const glm::dvec3 n = glm::floor(bounds.extent() / cell) + 1.0;
+        if (!(n.x * n.y * n.z <= static_cast<double>(max_cells))) return;
+        lo_ = bounds.lo;
+        dims_ = glm::ivec3(n);
+        dense_.resize(static_cast<std::size_t>(dims_.x) * dims_.y * dims_.z);
+    }
+    std::vector<T>& bin(const glm::dvec3& p) {
+        if (dense_.empty()) return sparse_[cell_key(p, cell_)];
+        const glm::ivec3 c = dense_cell(p);
+        return dense_[index(c)];
+    }
+    /// f(const std::vector<T>&) for each cell around p (no cell twice).
+    template <class F>
+    void around(const glm::dvec3& p, F&& f) const {
+        if (dense_.empty()) {
+            for (int dk = -1; dk <= 1; ++dk)
+                for (int dj = -1; dj <= 1; ++dj)
+                    for (int di = -1; di <= 1; ++di)
+                        if (auto it = sparse_.find(cell_key(p, cell_, di, dj, dk)); it != sparse_.end()) f(it->second);
+            return;
+        }
+        const glm::ivec3 c = dense_cell(p);
+        const glm::ivec3 a = glm::max(c - 1, glm::ivec3(0)), b = glm::min(c + 1, dims_ - 1);
+        for (int k = a.z; k <= b.z; ++k)
+            for (int j = a.y; j <= b.y; ++j)
+                for (int i = a.x; i <= b.x; ++i)
+                    if (const std::vector<T>& v = dense_[index({i, j, k})]; !v.empty()) f(v);
+    }
+
+private:
+    [[nodiscard]] glm::ivec3 dense_cell(const glm::dvec3& p) const {
+        const glm::dvec3 c = glm::floor((p - lo_) / cell_);
+        glm::ivec3 out(0);
+        for (int a = 0; a < 3; ++a)  // (a NaN goes to cell 0)
+            out[a] = c[a] >= 0.0 ? (c[a] < dims_[a] - 1 ? static_cast<int>(c[a]) : dims_[a] - 1) : 0;
+        return out;
+    }
+    [[nodiscard]] std::size_t index(const glm::ivec3& c) const {
+        return (static_cast<std::size_t>(c.z) * dims_.y + c.y) * dims_.x + c.x;
+    }
+    double cell_;
+    glm::dvec3 lo_{0.0};
+    glm::ivec3 dims_{0};
+    std::vector<std::vector<T>> dense_;
+    std::unordered_map<std::uint64_t, std::vector<T>> sparse_;
 };
 
 class TaskList {
 public:
     /// @param cell the grid cell for mark_around (at least its radius)
-    explicit TaskList(double cell) : cell_(cell) {}
+    /// @param bounds where the candidates are (CellBins: an array of cells over them)
+    explicit TaskList(double cell, const field::Box& bounds = {}) : cell_(cell), grid_(cell, bounds), refinements_(cell, bounds) {}
 
     /// @param parts the parts of the surface at p, when known (Candidate::parts)
     /// @param covered Candidate::covered
@@ -51,6 +113,8 @@ public:
              std::optional<agents::LineParts> parts = std::nullopt, double covered = 0.0);
     /// Reads every open candidate's Φ from the board and puts the open ones
     /// in the list's order (rank, Φ descending, age); drops the done ones.
+    /// Reads the voxels without their locks: only while nothing updates
+    /// the board.
     void refresh(const blackboard::Blackboard& board);
     /// The open candidates in order, as of the last refresh().
     [[nodiscard]] const std::vector<std::size_t>& order() const { return order_; }
@@ -79,13 +143,13 @@ private:
     std::vector<Candidate> all_;
     std::vector<std::size_t> order_;
     std::size_t done_ = 0;
-    std::unordered_map<std::uint64_t, std::vector<std::size_t>> grid_;
+    CellBins<std::size_t> grid_;
     struct Refinement {
         const agents::BehaviourInfo* behaviour;
         glm::dvec3 point;
         double radius, scale;
     };
-    std::unordered_map<std::uint64_t, std::vector<Refinement>> refinements_;  // by cell, as grid_
+    CellBins<Refinement> refinements_;
 };
 
 /// Exploration targets (§3.5.3's last priority, §5.6): the surface voxels no

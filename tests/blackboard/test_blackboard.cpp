@@ -93,6 +93,23 @@ TEST_CASE("Blackboard::neighbourhood lists existing voxels within n") {
     CHECK_FALSE(b.contains({9, 9, 9}));
 }
 
+TEST_CASE("Blackboard::find gives the voxel read() and update() reach, at an address that holds") {
+    Blackboard b(unit_box(), {8, 20});
+    CHECK(b.find({1, 2, 3}) == nullptr);
+    b.update({1, 2, 3}, [](Voxel& v) { v.priority.phi = 0.25; });
+    const Voxel* v = b.find({1, 2, 3});
+    REQUIRE(v != nullptr);
+    CHECK(v->key == VoxelKey{1, 2, 3});
+    CHECK(v->priority.phi == 0.25);
+    // Many more voxels (the shards' maps rehash): the address still holds,
+    // and reads through it see the board's later updates.
+    for (int i = 0; i < 2000; ++i) b.update({i % 20, (i / 20) % 20, i / 400}, [](Voxel&) {});
+    b.update({1, 2, 3}, [](Voxel& w) { w.priority.phi = 0.5; });
+    CHECK(b.find({1, 2, 3}) == v);
+    CHECK(v->priority.phi == 0.5);
+    CHECK(b.find({40, 40, 40}) == nullptr);
+}
+
 TEST_CASE("Voxel::add_gradient_direction tracks the largest angle") {
     Voxel v;
     v.add_gradient_direction({1, 0, 0});

@@ -953,3 +953,99 @@ TEST_CASE("refine_visibility_changes finds where a silhouette goes behind anothe
         CHECK(outlined.evaluations < bisected.evaluations);
     }
 }
+
+TEST_CASE("a TracedIndex over the model's bounds answers every query as a hashed one does, beyond the bounds too") {
+    // Polylines of every kind with random parts, some running beyond the
+    // bounds; an index that holds the cells over the bounds in an array, one
+    // that hashes every cell, and one whose array would be too large.
+    const field::Box bounds{{-3.0, -3.0, -3.0}, {3.0, 3.0, 3.0}};
+    const double cell = 0.4;
+    for (const unsigned seed : {1u, 2u, 3u, 4u}) {
+        CAPTURE(seed);
+        std::mt19937 rng(seed);
+        std::uniform_real_distribution<double> u(-5.0, 5.0), r01(0.0, 1.0);
+        agents::TracedIndex arrayed(cell, bounds), hashed(cell), too_large(cell, bounds, 1000);
+        std::vector<glm::dvec3> all;
+        CHECK(arrayed.dense());
+        CHECK_FALSE(hashed.dense());
+        CHECK_FALSE(too_large.dense());
+        for (int l = 0; l < 60; ++l) {
+            const auto kind = static_cast<FeatureKind>(l % 3);
+            glm::dvec3 p{u(rng), u(rng), u(rng)};
+            const glm::dvec3 dir = agents::unit_or_zero(glm::dvec3{u(rng), u(rng), u(rng)});
+            std::vector<glm::dvec3> pts;
+            std::vector<blackboard::LineParts> parts;
+            for (int i = 0; i < 12; ++i, p += 0.15 * dir) {
+                pts.push_back(p);
+                parts.push_back({static_cast<std::uint64_t>(l % 5), static_cast<std::uint64_t>(l % 7)});
+            }
+            all.insert(all.end(), pts.begin(), pts.end());
+            for (agents::TracedIndex* ix : {&arrayed, &hashed, &too_large})
+                l % 4 == 0 ? ix->add(kind, pts) : ix->add(kind, pts, parts);
+        }
+        int near = 0, far = 0;
+        for (int q = 0; q < 3000; ++q) {
+            const auto kind = static_cast<FeatureKind>(q % 3);
+            const double radius = cell * r01(rng);
+            // Half the queries by a line's point, half anywhere.
+            const glm::dvec3 p = q % 2 ? all[static_cast<std::size_t>(r01(rng) * (all.size() - 1))] +
+                                             0.1 * glm::dvec3{u(rng), u(rng), u(rng)}
+                                       : glm::dvec3{1.2 * u(rng), 1.2 * u(rng), 1.2 * u(rng)};
+            const glm::dvec3 dir = q % 2 ? glm::dvec3(0.0) : glm::dvec3{u(rng), u(rng), u(rng)};
+            std::optional<agents::OnPart> on;
+            if (q % 3 == 1) on = agents::OnPart{static_cast<std::uint64_t>(q % 5), 0.3 * radius};
+            const bool a = arrayed.near(kind, p, radius, dir, on);
+            CHECK(a == hashed.near(kind, p, radius, dir, on));
+            CHECK(a == too_large.near(kind, p, radius, dir, on));
+            const bool b = arrayed.near_line(kind, p, radius, dir, on);
+            CHECK(b == hashed.near_line(kind, p, radius, dir, on));
+            (b ? near : far) += 1;
+        }
+        CHECK(near > 40);  // the queries meet lines and miss them
+        CHECK(far > 100);
+    }
+}
+
+TEST_CASE("a TaskList over the model's bounds marks and refines the candidates a hashed one does") {
+    // The same adds, refinements and failed seeds on two lists: one whose
+    // cells over the bounds are an array (points beyond them in its border
+    // cells), one that hashes every cell.
+    const agents::BehaviourRegistry& reg = agents::builtin_behaviours();
+    const agents::BehaviourInfo* kinds[] = {&reg.at("silhouette"), &reg.at("crease")};
+    const field::Box bounds{{-2.0, -2.0, -2.0}, {2.0, 2.0, 2.0}};
+    for (const unsigned seed : {1u, 2u, 3u}) {
+        CAPTURE(seed);
+        std::mt19937 rng(seed);
+        std::uniform_real_distribution<double> u(-3.0, 3.0), r01(0.0, 1.0);
+        engine::TaskList arrayed(0.5, bounds), hashed(0.5);
+        auto point = [&] { return glm::dvec3{u(rng), u(rng), u(rng)}; };
+        for (int i = 0; i < 40; ++i) {
+            const glm::dvec3 p = point();
+            const double radius = 0.5 * r01(rng), scale = 0.05 + 0.1 * r01(rng);
+            arrayed.refine_around(kinds[i % 2], p, radius, scale);
+            hashed.refine_around(kinds[i % 2], p, radius, scale);
+        }
+        for (int i = 0; i < 1500; ++i) {
+            const glm::dvec3 p = point();
+            arrayed.add(*kinds[i % 2], p);
+            hashed.add(*kinds[i % 2], p);
+        }
+        for (int i = 0; i < 150; ++i) {
+            const glm::dvec3 p = point();
+            const double radius = 0.5 * r01(rng), scale = i % 3 ? 0.0 : 0.1 * r01(rng);
+            arrayed.mark_around(kinds[i % 2], p, radius, scale);
+            hashed.mark_around(kinds[i % 2], p, radius, scale);
+        }
+        REQUIRE(arrayed.size() == hashed.size());
+        std::size_t refined = 0;
+        for (std::size_t i = 0; i < arrayed.size(); ++i) {
+            CHECK(arrayed[i].done == hashed[i].done);
+            CHECK(arrayed[i].scale == hashed[i].scale);
+            refined += arrayed[i].scale > 0.0;
+        }
+        CHECK(arrayed.done() == hashed.done());
+        CHECK(arrayed.done() > 20);  // both rules had candidates to act on
+        CHECK(refined > 10);
+        CHECK(arrayed.done() < arrayed.size());
+    }
+}
