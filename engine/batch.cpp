@@ -4,6 +4,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <array>
 
 namespace smarticles::engine {
 
@@ -84,6 +85,9 @@ std::vector<Task> choose_batch(TaskList& list, const agents::TracedIndex& traced
         }
         return covered[q] == 1;
     };
+    // The batch's seeds by kind, side by side (the walk compares most of
+    // the list with them).
+    std::array<std::vector<glm::dvec3>, blackboard::kFeatureKinds> seeds;
     for (const double radius : {rules.exclusion, rules.fill_exclusion}) {
         if (batch.size() >= rules.few) break;
         for (std::size_t q = 0; q < order.size(); ++q) {
@@ -95,12 +99,12 @@ std::vector<Task> choose_batch(TaskList& list, const agents::TracedIndex& traced
                 list.mark_done(i);
                 continue;
             }
-            const blackboard::FeatureKind kind = c.behaviour->kind;
-            const bool crowded = std::any_of(batch.begin(), batch.end(), [&](const Task& t) {
-                return t.behaviour->kind == kind && glm::length(t.seed - c.point) < radius;
-            });
+            std::vector<glm::dvec3>& near = seeds[static_cast<std::size_t>(c.behaviour->kind)];
+            const bool crowded = std::any_of(near.begin(), near.end(),
+                                             [&](const glm::dvec3& seed) { return glm::length(seed - c.point) < radius; });
             if (crowded) continue;
             list.mark_done(i);
+            near.push_back(c.point);
             batch.push_back({c.behaviour, c.point, c.priority, c.first_priority, 0, c.scale, c.parts, nullptr, {}});
         }
     }
