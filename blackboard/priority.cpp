@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 namespace smarticles::blackboard {
 
@@ -242,8 +243,112 @@ void update_priorities(Blackboard& board, std::span<const VoxelKey> voxels, int 
     update_dense(board, g, s.marks, n, s);
 }
 
+namespace {
+
+DenseGrid grid_of(const PriorityScratch::Held& h) {
+    DenseGrid g;
+    g.lo = h.lo;
+    for (int a = 0; a < 3; ++a) g.dims[a] = h.dims[a];
+    return g;
+}
+
+// The held maxima again from every voxel of the board, over a grid that
+// holds the board and the changed keys' cubes; false where that grid would
+// be too large.
+bool build_held(const Blackboard& board, std::span<const VoxelKey> changed, int n, PriorityScratch& s) {
+    PriorityScratch::Held& h = s.held;
+    h.n = -1;
+    std::vector<VoxelKey> keys = board.keys();
+    keys.insert(keys.end(), changed.begin(), changed.end());
+    DenseGrid g;
+    if (!cover(keys, n, board.size(), g)) return false;
+    ++h.builds;
+    h.lo = g.lo;
+    for (int a = 0; a < 3; ++a) h.dims[a] = g.dims[a];
+    h.inputs.assign(g.cells(), Cell{});
+    tbb::parallel_for(std::uint32_t{0}, board.shard_count(), [&](std::uint32_t shard) {
+        board.read_shard(shard, [&](const Voxel& v) {
+            h.inputs[g.at(v.key)] = {corner_workload(v.corners_inside), v.priority.theta,
+                                     static_cast<double>(v.tallies.samples)};
+        });
+    });
+    h.maxima = h.inputs;
+    g.cube_max(h.maxima, s.pass, n);
+    h.maxima.swap(s.pass);
+    h.n = n;
+    return true;
+}
+
+// With the maxima held: the changed voxels' inputs raise the maxima of the
+// cells within n of them, which are the cells whose voxels take new terms.
+// False (nothing done) where the held grid cannot serve this update.
+bool update_held(Blackboard& board, std::span<const VoxelKey> changed, int n, PriorityScratch& s) {
+    PriorityScratch::Held& h = s.held;
+    bool fits = h.n == n;
+    DenseGrid g = grid_of(h);
+    for (const VoxelKey& k : changed) {
+        if (!fits) break;
+        fits = g.contains(k + VoxelKey{-n, -n, -n}) && g.contains(k + VoxelKey{n, n, n});
+    }
+    std::vector<std::optional<Cell>> now(changed.size());  // each changed voxel's inputs
+    if (fits)
+        for (std::size_t q = 0; q < changed.size() && fits; ++q)
+            board.read(changed[q], [&](const Voxel& v) {
+                const Cell x{corner_workload(v.corners_inside), v.priority.theta, static_cast<double>(v.tallies.samples)};
+                const Cell& before = h.inputs[g.at(changed[q])];
+                if (x.psi_c < before.psi_c || x.theta < before.theta || x.samples < before.samples) fits = false;
+                now[q] = x;
+            });
+    if (!fits) {
+        if (!build_held(board, changed, n, s)) return false;
+        g = grid_of(h);
+        now.assign(changed.size(), std::nullopt);  // the maxima are the board's now
+    }
+    for (std::size_t q = 0; q < changed.size(); ++q)
+        if (now[q]) h.inputs[g.at(changed[q])] = *now[q];
+    // Each k-slab of the grid raises its own cells, from every changed cube
+    // that meets it: no cell is written by two threads, and a maximum does
+    // not depend on the order.
+    s.marks.assign(g.cells(), 0);
+    const std::int64_t d0 = g.dims[0], d1 = g.dims[1];
+    tbb::parallel_for(std::int64_t{0}, g.dims[2], [&](std::int64_t kz) {
+        const std::int64_t z = g.lo.k + kz;
+        for (std::size_t q = 0; q < changed.size(); ++q) {
+            const VoxelKey& k = changed[q];
+            if (z < k.k - n || z > k.k + n) continue;
+            const std::optional<Cell>& x = now[q];
+            for (std::int64_t y = k.j - n; y <= k.j + n; ++y) {
+                const std::size_t row = static_cast<std::size_t>((kz * d1 + (y - g.lo.j)) * d0);
+                for (std::int64_t xi = k.i - n; xi <= k.i + n; ++xi) {
+                    const std::size_t c = row + static_cast<std::size_t>(xi - g.lo.i);
+                    s.marks[c] = 1;
+                    if (x) h.maxima[c] = max(h.maxima[c], *x);
+                }
+            }
+        }
+    });
+    tbb::parallel_for(std::uint32_t{0}, board.shard_count(), [&](std::uint32_t shard) {
+        board.update_shard(shard, [&](Voxel& v) {
+            if (!g.contains(v.key)) return;
+            const std::size_t c = g.at(v.key);
+            if (!s.marks[c]) return;
+            NeighbourhoodMaxima m;
+            m.psi_c = h.maxima[c].psi_c;
+            m.theta = h.maxima[c].theta;
+            m.samples = h.maxima[c].samples;
+            const double theta = v.priority.theta;
+            v.priority = compute_priority(workload_input(v), m);
+            v.priority.theta = theta;
+        });
+    });
+    return true;
+}
+
+}  // namespace
+
 void update_priorities_around(Blackboard& board, std::span<const VoxelKey> changed, int n, PriorityScratch* scratch) {
     if (changed.empty()) return;
+    if (scratch && update_held(board, changed, n, *scratch)) return;
     // The voxels updated are within n of a changed one, their
     // neighbourhoods within 2n.
     DenseGrid g;

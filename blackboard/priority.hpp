@@ -71,6 +71,21 @@ struct PriorityScratch {
     };
     std::vector<Cell> cells, pass;
     std::vector<char> marks, marks_pass;
+    /// The maxima held from one update to the next: over a grid of the
+    /// whole board, every voxel's inputs and every cube's maxima. The inputs
+    /// only grow (samples, gradient angles; the corners are fixed), so an
+    /// update raises the maxima over the changed voxels' cubes alone rather
+    /// than sweeping the board. An input that shrank, or a changed voxel
+    /// whose cube leaves the grid, builds it again from the board.
+    /// A scratch that holds maxima serves one board, and each update must
+    /// list every voxel whose inputs changed since the one before.
+    struct Held {
+        VoxelKey lo{0, 0, 0};
+        std::int64_t dims[3] = {0, 0, 0};
+        int n = -1;  ///< the radius the maxima are of (-1: none held)
+        std::vector<Cell> inputs, maxima;
+        std::size_t builds = 0;  ///< how often the grid was built from the board
+    } held;
 };
 
 /// What update_priorities(board, within_neighbourhoods(board, changed, n), n)

@@ -217,3 +217,71 @@ TEST_CASE("updating the neighbourhoods of the changed voxels gives what updating
             CHECK(keys.size() > 800);
         }
 }
+
+TEST_CASE("update_priorities_around with held maxima gives every round's terms as a full update does") {
+    // Rounds of work on a board of random voxels: each round a few voxels
+    // gain samples, gradient angle and feature points; one round a voxel
+    // appears beyond every voxel so far, one round an input shrinks. A
+    // board updated with a scratch that holds its maxima, one updated
+    // without, and one whose every voxel is updated afresh agree to the bit.
+    const field::Box bounds{glm::dvec3(0.0), glm::dvec3(1.0)};
+    for (const unsigned seed : {2u, 5u, 13u})
+        for (const int n : {1, 3}) {
+            CAPTURE(seed, n);
+            Blackboard held(bounds, {64, 16}), plain(bounds, {64, 16}), full(bounds, {64, 16});
+            Blackboard* boards[] = {&held, &plain, &full};
+            std::mt19937 rng(seed);
+            std::uniform_int_distribution<int> coord(0, 15), corners(0, 8), count(0, 50);
+            std::uniform_real_distribution<double> angle(0.0, 3.0);
+            for (int q = 0; q < 800; ++q) {
+                const VoxelKey k{coord(rng), coord(rng), coord(rng)};
+                const int c = corners(rng);
+                const double a = angle(rng);
+                const auto m = static_cast<std::uint64_t>(count(rng));
+                for (Blackboard* b : boards)
+                    b->update(k, [&](Voxel& v) {
+                        v.corners_inside = c;
+                        v.priority.theta = a;
+                        v.tallies.samples = m;
+                    });
+            }
+            for (Blackboard* b : boards) update_priorities(*b, b->keys(), n);
+            PriorityScratch scratch;
+            std::size_t checked = 0;
+            for (int round = 0; round < 8; ++round) {
+                CAPTURE(round);
+                const std::vector<VoxelKey> keys = held.keys();
+                std::vector<VoxelKey> changed;
+                for (int q = 0; q < 6; ++q) changed.push_back(keys[rng() % keys.size()]);
+                if (round == 4) changed.push_back({40, 3, 3});  // beyond the held grid
+                const std::uint64_t more = rng() % 300;
+                const double turn = angle(rng);
+                for (const VoxelKey& k : changed)
+                    for (Blackboard* b : boards)
+                        b->update(k, [&](Voxel& v) {
+                            v.tallies.samples = round == 6 ? v.tallies.samples / 2 : v.tallies.samples + more;
+                            v.tallies.feature_points += 1;
+                            v.priority.theta = std::max(v.priority.theta, turn);
+                        });
+                update_priorities_around(held, changed, n, &scratch);
+                update_priorities_around(plain, changed, n);
+                update_priorities(full, full.keys(), n);
+                for (const VoxelKey& k : full.keys()) {
+                    PriorityTerms a, b, c;
+                    held.read(k, [&](const Voxel& v) { a = v.priority; });
+                    plain.read(k, [&](const Voxel& v) { b = v.priority; });
+                    full.read(k, [&](const Voxel& v) { c = v.priority; });
+                    const bool same = a.phi == c.phi && a.psi == c.psi && a.sigma == c.sigma && a.psi_g == c.psi_g;
+                    const bool same_plain = b.phi == c.phi && b.psi == c.psi && b.sigma == c.sigma && b.psi_g == c.psi_g;
+                    CHECK(same);
+                    CHECK(same_plain);
+                    ++checked;
+                }
+            }
+            CHECK(checked > 8 * 700);
+            // Built at the first update, again where the new voxel left the
+            // grid and where an input shrank: the other rounds raised the
+            // maxima held.
+            CHECK(scratch.held.builds == 3);
+        }
+}
