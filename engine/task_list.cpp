@@ -41,7 +41,11 @@ void TaskList::refresh(const blackboard::Blackboard& board) {
     // the work was) and the new ones move: the others keep their order,
     // and the moved ones, sorted, are merged in. The same list as sorting
     // all of them, in one pass instead of a sort.
-    std::vector<char> moved(order_.size(), 0);
+    // Each open candidate's place in the order as a value (rank, Φ, age):
+    // the sort and the merge compare these side by side, not through the
+    // candidates.
+    entries_.resize(order_.size());
+    moved_.assign(order_.size(), 0);
     // A read is a few nanoseconds: a list of fewer than 16 384 is read by
     // one thread, which does not wake the others.
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, order_.size(), 16384), [&](const tbb::blocked_range<std::size_t>& r) {
@@ -51,23 +55,23 @@ void TaskList::refresh(const blackboard::Blackboard& board) {
             if (!c.voxel) c.voxel = board.find(board.key_of(c.point));
             if (c.voxel) c.priority = c.voxel->priority.phi;
             if (!c.refreshed) c.first_priority = c.priority;
-            moved[q] = !c.refreshed || c.priority != before;
+            moved_[q] = !c.refreshed || c.priority != before;
             c.refreshed = true;
+            entries_[q] = {c.behaviour->rank, c.priority, c.order, order_[q]};
         }
     });
     // A strict total order (age breaks ties): the same list for any threads.
-    auto before = [&](std::size_t a, std::size_t b) {
-        const Candidate &x = all_[a], &y = all_[b];
-        if (x.behaviour->rank != y.behaviour->rank) return x.behaviour->rank < y.behaviour->rank;
+    auto before = [](const Entry& x, const Entry& y) {
+        if (x.rank != y.rank) return x.rank < y.rank;
         if (x.priority != y.priority) return x.priority > y.priority;
-        return x.order < y.order;
+        return x.age < y.age;
     };
-    std::vector<std::size_t> stay, move;
-    stay.reserve(order_.size());
-    move.reserve(order_.size());
-    for (std::size_t q = 0; q < order_.size(); ++q) (moved[q] ? move : stay).push_back(order_[q]);
-    tbb::parallel_sort(move.begin(), move.end(), before);
-    std::merge(stay.begin(), stay.end(), move.begin(), move.end(), order_.begin(), before);
+    stay_.clear();
+    move_.clear();
+    for (std::size_t q = 0; q < order_.size(); ++q) (moved_[q] ? move_ : stay_).push_back(entries_[q]);
+    tbb::parallel_sort(move_.begin(), move_.end(), before);
+    std::merge(stay_.begin(), stay_.end(), move_.begin(), move_.end(), entries_.begin(), before);
+    for (std::size_t q = 0; q < order_.size(); ++q) order_[q] = entries_[q].index;
 }
 
 template <class F>

@@ -142,6 +142,15 @@ private:
     double cell_;
     std::vector<Candidate> all_;
     std::vector<std::size_t> order_;
+    /// refresh()'s arrays, kept from one refresh to the next.
+    struct Entry {
+        decltype(agents::BehaviourInfo::rank) rank;
+        double priority;
+        std::uint64_t age;
+        std::size_t index;
+    };
+    std::vector<Entry> entries_, stay_, move_;
+    std::vector<char> moved_;
     std::size_t done_ = 0;
     CellBins<std::size_t> grid_;
     struct Refinement {
