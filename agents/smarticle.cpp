@@ -56,7 +56,7 @@ std::vector<TracedIndex::Entry>& TracedIndex::at(const Key& k) {
 }
 
 void TracedIndex::add(FeatureKind kind, const glm::dvec3& p, const glm::dvec3& tangent) {
-    at(key(kind, p)).push_back({p, tangent, p});
+    at(key(kind, p)).push_back({p, tangent, p, LineParts{}, false});
 }
 
 void TracedIndex::add(FeatureKind kind, const std::vector<glm::dvec3>& points, std::span<const LineParts> parts) {

@@ -308,12 +308,12 @@ private:
     // there later) lie on the same small feature and take its step too.
     void add_small_feature_seeds(const BehaviourInfo& b, const std::vector<glm::dvec3>& points,
                                  const std::vector<double>& scales) {
-        for (std::size_t q = 0; q < points.size(); ++q) {
-            for (const FeatureKind k : {FeatureKind::silhouette, FeatureKind::crease, FeatureKind::curvature})
-                if (const BehaviourInfo* t = behaviours_.tracer_for(k))
-                    tasks_.refine_around(t, points[q], std::min(voxel_, 10.0 * scales[q]), scales[q]);
-            tasks_.add(b, points[q], scales[q]);
-        }
+        std::vector<const BehaviourInfo*> tracers;
+        for (const FeatureKind k : {FeatureKind::silhouette, FeatureKind::crease, FeatureKind::curvature})
+            if (const BehaviourInfo* t = behaviours_.tracer_for(k)) tracers.push_back(t);
+        std::vector<double> radii(points.size());
+        for (std::size_t q = 0; q < points.size(); ++q) radii[q] = std::min(voxel_, 10.0 * scales[q]);
+        tasks_.add_small_features(tracers, b, points, radii, scales);
     }
 
     // The next batch from the task list; when no outline is left, explorers

@@ -12,6 +12,11 @@ namespace smarticles::engine {
 
 void TaskList::add(const agents::BehaviourInfo& behaviour, const glm::dvec3& p, double scale,
                    std::optional<agents::LineParts> parts, double covered) {
+    push(behaviour, p, refined_scale(behaviour, p, scale), parts, covered);
+}
+
+void TaskList::push(const agents::BehaviourInfo& behaviour, const glm::dvec3& p, double scale,
+                    std::optional<agents::LineParts> parts, double covered) {
     const std::size_t i = all_.size();
     Candidate c;
     c.behaviour = &behaviour;
@@ -20,14 +25,51 @@ void TaskList::add(const agents::BehaviourInfo& behaviour, const glm::dvec3& p, 
     c.scale = scale;
     c.parts = parts;
     c.covered = covered;
-    refinements_.around(p, [&](const std::vector<Refinement>& cell) {
-        for (const Refinement& r : cell)
-            if (r.behaviour == &behaviour && glm::length(r.point - p) <= r.radius)
-                c.scale = c.scale > 0.0 ? std::min(c.scale, r.scale) : r.scale;
-    });
     all_.push_back(c);
     order_.push_back(i);
     grid_.bin(p).push_back(i);
+}
+
+double TaskList::refined_scale(const agents::BehaviourInfo& behaviour, const glm::dvec3& p, double scale) const {
+    refinements_.around(p, [&](const std::vector<Refinement>& cell) {
+        for (const Refinement& r : cell)
+            if (r.behaviour == &behaviour && glm::length(r.point - p) <= r.radius)
+                scale = scale > 0.0 ? std::min(scale, r.scale) : r.scale;
+    });
+    return scale;
+}
+
+void TaskList::add_small_features(std::span<const agents::BehaviourInfo* const> refined,
+                                  const agents::BehaviourInfo& behaviour, std::span<const glm::dvec3> points,
+                                  std::span<const double> radii, std::span<const double> scales) {
+    // Every refinement first: each candidate listed before takes those
+    // that reach it (refine_around's for_each_around, turned round: the
+    // candidate looks for the refinements, one candidate per thread) ...
+    for (std::size_t q = 0; q < points.size(); ++q)
+        for (const agents::BehaviourInfo* t : refined) refinements_.bin(points[q]).push_back({t, points[q], radii[q], scales[q]});
+    // (A refinement of an earlier call reaching it again changes nothing:
+    // the least scale is the same.)
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, all_.size(), 1024), [&](const tbb::blocked_range<std::size_t>& r) {
+        for (std::size_t i = r.begin(); i != r.end(); ++i) {
+            Candidate& c = all_[i];
+            if (c.done) continue;
+            bool reached = false;
+            refinements_.around(c.point, [&](const std::vector<Refinement>& cell) {
+                for (const Refinement& f : cell)
+                    if (f.behaviour == c.behaviour && glm::length(c.point - f.point) <= f.radius) {
+                        c.scale = c.scale > 0.0 ? std::min(c.scale, f.scale) : f.scale;
+                        reached = true;
+                    }
+            });
+            if (reached) c.clear_at = 0;  // its covered radius changed
+        }
+    });
+    // ... and each new candidate all of them (add's own scan), found in
+    // parallel and listed in order.
+    std::vector<double> scale(points.size());
+    tbb::parallel_for(std::size_t{0}, points.size(),
+                      [&](std::size_t q) { scale[q] = refined_scale(behaviour, points[q], scales[q]); });
+    for (std::size_t q = 0; q < points.size(); ++q) push(behaviour, points[q], scale[q]);
 }
 
 void TaskList::mark_done(std::size_t i) {

@@ -15,6 +15,7 @@
 #include <cstdint>
 #include <unordered_map>
 #include <optional>
+#include <span>
 #include <vector>
 
 namespace smarticles::engine {
@@ -134,8 +135,21 @@ public:
     /// there), a feature scale of at most `scale`: they lie by a feature
     /// smaller than the voxels, and trace it with steps to match.
     void refine_around(const agents::BehaviourInfo* behaviour, const glm::dvec3& p, double radius, double scale);
+    /// What, for each q in turn, refine_around(t, points[q], radii[q],
+    /// scales[q]) for every t of `refined` and then add(behaviour,
+    /// points[q], scales[q]) do, with the candidates' scans in parallel. The
+    /// same list: a candidate's scale ends as the least of its own and of
+    /// every refinement of its behaviour that reaches it, in any order
+    /// (scales are positive).
+    void add_small_features(std::span<const agents::BehaviourInfo* const> refined, const agents::BehaviourInfo& behaviour,
+                            std::span<const glm::dvec3> points, std::span<const double> radii,
+                            std::span<const double> scales);
 
 private:
+    void push(const agents::BehaviourInfo& behaviour, const glm::dvec3& p, double scale,
+              std::optional<agents::LineParts> parts = std::nullopt, double covered = 0.0);
+    /// `scale` (0: none) lowered to every refinement of the behaviour within its radius of p.
+    [[nodiscard]] double refined_scale(const agents::BehaviourInfo& behaviour, const glm::dvec3& p, double scale) const;
     template <class F>
     void for_each_around(const agents::BehaviourInfo* behaviour, const glm::dvec3& p, double radius, F&& f);
 

@@ -560,7 +560,7 @@ TEST_CASE("triple_junction settles where three balls of different sizes meet at 
         // creeps on), with a quarter of it from the first iteration 13 to 16
         // of 20.
         CHECK(found >= 17);
-        CHECK(evals <= 39 * tried);
+        CHECK(evals <= 39u * static_cast<unsigned>(tried));
     }
 }
 

@@ -1049,3 +1049,57 @@ TEST_CASE("a TaskList over the model's bounds marks and refines the candidates a
         CHECK(arrayed.done() < arrayed.size());
     }
 }
+
+TEST_CASE("TaskList::add_small_features lists what refining around each point and adding it, in turn, lists") {
+    // Rough candidates of three behaviours, a few of them done, then two
+    // calls of small-feature seeds (as the manager's primitive and crease
+    // seeds): point by point against all at once.
+    const agents::BehaviourRegistry& reg = agents::builtin_behaviours();
+    const agents::BehaviourInfo* tracers[] = {&reg.at("silhouette"), &reg.at("crease"), &reg.at("curvature")};
+    const field::Box bounds{{-2.0, -2.0, -2.0}, {2.0, 2.0, 2.0}};
+    for (const unsigned seed : {1u, 2u, 3u}) {
+        CAPTURE(seed);
+        std::mt19937 rng(seed);
+        std::uniform_real_distribution<double> u(-2.5, 2.5), r01(0.0, 1.0);
+        engine::TaskList in_turn(0.5, bounds), at_once(0.5, bounds);
+        for (int i = 0; i < 2000; ++i) {
+            const glm::dvec3 p{u(rng), u(rng), u(rng)};
+            in_turn.add(*tracers[i % 3], p);
+            at_once.add(*tracers[i % 3], p);
+        }
+        for (std::size_t i = 0; i < in_turn.size(); i += 7) {
+            in_turn.mark_done(i);
+            at_once.mark_done(i);
+        }
+        for (const int call : {0, 1}) {
+            const agents::BehaviourInfo& b = *tracers[call];
+            std::vector<glm::dvec3> points;
+            std::vector<double> radii, scales;
+            for (int q = 0; q < 150; ++q) {
+                points.push_back({u(rng), u(rng), u(rng)});
+                scales.push_back(0.01 + 0.1 * r01(rng));
+                radii.push_back(std::min(0.5, 10.0 * scales.back()));
+            }
+            for (std::size_t q = 0; q < points.size(); ++q) {
+                for (const agents::BehaviourInfo* t : tracers) in_turn.refine_around(t, points[q], radii[q], scales[q]);
+                in_turn.add(b, points[q], scales[q]);
+            }
+            at_once.add_small_features(tracers, b, points, radii, scales);
+        }
+        REQUIRE(at_once.size() == in_turn.size());
+        std::size_t refined = 0;
+        for (std::size_t i = 0; i < in_turn.size(); ++i) {
+            CHECK(at_once[i].scale == in_turn[i].scale);
+            CHECK(at_once[i].behaviour == in_turn[i].behaviour);
+            CHECK(at_once[i].point == in_turn[i].point);
+            refined += i < 2000 && in_turn[i].scale > 0.0;
+        }
+        CHECK(refined > 100);  // the rough candidates were reached
+        // Later candidates near a seed take its scale too, either way.
+        const glm::dvec3 near = in_turn[2000].point + glm::dvec3(0.001, 0.0, 0.0);
+        in_turn.add(*tracers[0], near);
+        at_once.add(*tracers[0], near);
+        CHECK(at_once[at_once.size() - 1].scale == in_turn[in_turn.size() - 1].scale);
+        CHECK(in_turn[in_turn.size() - 1].scale > 0.0);
+    }
+}
