@@ -198,6 +198,30 @@ bool cover(std::span<const VoxelKey> keys, int pad, std::size_t voxels, DenseGri
            cells <= static_cast<double>(kCellsPerVoxel) * static_cast<double>(voxels + 1);
 }
 
+// The inputs of a voxel's neighbourhood maxima.
+Cell maxima_inputs(const Voxel& v) {
+    return {corner_workload(v.corners_inside), v.priority.theta, static_cast<double>(v.tallies.samples)};
+}
+
+// The terms of every voxel whose cell `chosen` marks, from its cell's
+// maxima (θ, an input of its own, is kept).
+void write_terms(Blackboard& board, const DenseGrid& g, const std::vector<char>& chosen, const std::vector<Cell>& maxima) {
+    tbb::parallel_for(std::uint32_t{0}, board.shard_count(), [&](std::uint32_t shard) {
+        board.update_shard(shard, [&](Voxel& v) {
+            if (!g.contains(v.key)) return;
+            const std::size_t c = g.at(v.key);
+            if (!chosen[c]) return;
+            NeighbourhoodMaxima m;
+            m.psi_c = maxima[c].psi_c;
+            m.theta = maxima[c].theta;
+            m.samples = maxima[c].samples;
+            const double theta = v.priority.theta;
+            v.priority = compute_priority(workload_input(v), m);
+            v.priority.theta = theta;
+        });
+    });
+}
+
 // Reads every input first, then writes: each voxel's terms depend on its
 // neighbours' inputs as they were, whatever the order. The maxima over the
 // cube of radius n are separable: a running maximum along i, then j, then
@@ -209,26 +233,11 @@ void update_dense(Blackboard& board, const DenseGrid& g, const std::vector<char>
     s.cells.assign(g.cells(), Cell{});
     tbb::parallel_for(std::uint32_t{0}, board.shard_count(), [&](std::uint32_t shard) {
         board.read_shard(shard, [&](const Voxel& v) {
-            if (g.contains(v.key))
-                s.cells[g.at(v.key)] = {corner_workload(v.corners_inside), v.priority.theta,
-                                        static_cast<double>(v.tallies.samples)};
+            if (g.contains(v.key)) s.cells[g.at(v.key)] = maxima_inputs(v);
         });
     });
     g.cube_max(s.cells, s.pass, n);
-    tbb::parallel_for(std::uint32_t{0}, board.shard_count(), [&](std::uint32_t shard) {
-        board.update_shard(shard, [&](Voxel& v) {
-            if (!g.contains(v.key)) return;
-            const std::size_t c = g.at(v.key);
-            if (!chosen[c]) return;
-            NeighbourhoodMaxima m;
-            m.psi_c = s.pass[c].psi_c;
-            m.theta = s.pass[c].theta;
-            m.samples = s.pass[c].samples;
-            const double theta = v.priority.theta;
-            v.priority = compute_priority(workload_input(v), m);
-            v.priority.theta = theta;
-        });
-    });
+    write_terms(board, g, chosen, s.pass);
 }
 
 }  // namespace
@@ -268,8 +277,7 @@ bool build_held(const Blackboard& board, std::span<const VoxelKey> changed, int 
     h.inputs.assign(g.cells(), Cell{});
     tbb::parallel_for(std::uint32_t{0}, board.shard_count(), [&](std::uint32_t shard) {
         board.read_shard(shard, [&](const Voxel& v) {
-            h.inputs[g.at(v.key)] = {corner_workload(v.corners_inside), v.priority.theta,
-                                     static_cast<double>(v.tallies.samples)};
+            h.inputs[g.at(v.key)] = maxima_inputs(v);
         });
     });
     h.maxima = h.inputs;
@@ -294,7 +302,7 @@ bool update_held(Blackboard& board, std::span<const VoxelKey> changed, int n, Pr
     if (fits)
         for (std::size_t q = 0; q < changed.size() && fits; ++q)
             board.read(changed[q], [&](const Voxel& v) {
-                const Cell x{corner_workload(v.corners_inside), v.priority.theta, static_cast<double>(v.tallies.samples)};
+                const Cell x = maxima_inputs(v);
                 const Cell& before = h.inputs[g.at(changed[q])];
                 if (x.psi_c < before.psi_c || x.theta < before.theta || x.samples < before.samples) fits = false;
                 now[q] = x;
@@ -327,20 +335,7 @@ bool update_held(Blackboard& board, std::span<const VoxelKey> changed, int n, Pr
             }
         }
     });
-    tbb::parallel_for(std::uint32_t{0}, board.shard_count(), [&](std::uint32_t shard) {
-        board.update_shard(shard, [&](Voxel& v) {
-            if (!g.contains(v.key)) return;
-            const std::size_t c = g.at(v.key);
-            if (!s.marks[c]) return;
-            NeighbourhoodMaxima m;
-            m.psi_c = h.maxima[c].psi_c;
-            m.theta = h.maxima[c].theta;
-            m.samples = h.maxima[c].samples;
-            const double theta = v.priority.theta;
-            v.priority = compute_priority(workload_input(v), m);
-            v.priority.theta = theta;
-        });
-    });
+    write_terms(board, g, s.marks, h.maxima);
     return true;
 }
 
