@@ -49,11 +49,12 @@ struct Candidate {
 /// the cells are an array (points beyond them go to its border cells),
 /// else, or where the array would pass `max_cells`, a hash map. around(p)
 /// visits the cells within one of p's in every axis: every item within a
-/// cell of p is in one of them, either way.
+/// cell of p is in one of them, either way. (An array cell is an empty
+/// vector, 24 bytes: a million cells, 24 MiB, at most by default.)
 template <class T>
 class CellBins {
 public:
-    CellBins(double cell, const field::Box& bounds, std::size_t max_cells = std::size_t{1} << 22) : cell_(cell) {
+    CellBins(double cell, const field::Box& bounds, std::size_t max_cells = std::size_t{1} << 20) : cell_(cell) {
         if (bounds.empty() || !(cell > 0.0)) return;
         const glm::dvec3 n = glm::floor(bounds.extent() / cell) + 1.0;
         if (!(n.x * n.y * n.z <= static_cast<double>(max_cells))) return;
