@@ -107,7 +107,7 @@ class TaskList {
 public:
     /// @param cell the grid cell for mark_around (at least its radius)
     /// @param bounds where the candidates are (CellBins: an array of cells over them)
-    explicit TaskList(double cell, const field::Box& bounds = {}) : cell_(cell), grid_(cell, bounds), refinements_(cell, bounds) {}
+    explicit TaskList(double cell, const field::Box& bounds = {}) : grid_(cell, bounds), refinements_(cell, bounds) {}
 
     /// @param parts the parts of the surface at p, when known (Candidate::parts)
     /// @param covered Candidate::covered
@@ -154,7 +154,6 @@ private:
     template <class F>
     void for_each_around(const agents::BehaviourInfo* behaviour, const glm::dvec3& p, double radius, F&& f);
 
-    double cell_;
     std::vector<Candidate> all_;
     std::vector<std::size_t> order_;
     /// refresh()'s arrays, kept from one refresh to the next.
