@@ -12,6 +12,8 @@ namespace smarticles::agents {
 namespace {
 /// How far a side's gradient may turn in one step of the team.
 constexpr double kMaxSideTurn = std::numbers::pi / 6.0;  // 30°
+/// |f − iso| at which a side's surface correction stops.
+constexpr double kSideTolerance = 1e-9;
 }  // namespace
 
 // A straddle point of each part, κ from a point on the feature, in the part's
@@ -380,8 +382,11 @@ private:
         end_ = start_.feature;
         junction_.reset();
     }
+    // The sides only lend their planes and gradients to the search for the
+    // crease point, which locate() puts on the surface to 1e-8 itself: a
+    // side settles at kSideTolerance, a Newton step short of 1e-12.
     SurfacePoint surface(Team& team, const glm::dvec3& p) const {
-        return correct_to_surface(team.evaluator(), p, s_.surface_steps);
+        return correct_to_surface(team.evaluator(), p, s_.surface_steps, kSideTolerance);
     }
     // A point of the crease line: on both sides' parts.
     static SurfacePoint on_both(SurfacePoint p, const SurfacePoint& left, const SurfacePoint& right) {

@@ -611,11 +611,19 @@ TEST_CASE("crease tracing on the bundled jug, tooth, plate and heart costs a bou
     // at the whole step where a quarter step lands on another part. 52.5
     // and 52.4 per kept point (76.5 and more with the quarter step alone,
     // whose searches failed 150 times of 177).
+    // The sides' own surface corrections stop at |f − iso| < 1e-9 (the
+    // crease point is located to 1e-8 between them): jug 30.8 and 33.0,
+    // tooth 30.9 and 31.5, plate 23.2 and 22.7, heart 49.6 and 53.2,
+    // against 33.1 and 35.4, 32.2 and 32.9, 24.4 and 24.9, 51.8 and 51.6
+    // with them at 1e-12. (The sanitizer builds, another compiler, keep
+    // the looser bounds.)
     struct Case {
         const char* model;
         double limit;
+        double sanitized_limit;
     };
-    for (const Case c : {Case{"jug", 37.0}, Case{"tooth", 34.5}, Case{"plate", 26.5}, Case{"heart", 56.0}})
+    for (const Case c : {Case{"jug", 34.0, 37.0}, Case{"tooth", 32.5, 34.5}, Case{"plate", 24.0, 26.5},
+                         Case{"heart", 56.0, 56.0}})
         for (const std::uint64_t seed : {1u, 2u}) {
             CAPTURE(c.model, seed);
             const field::LoadResult loaded =
@@ -634,7 +642,7 @@ TEST_CASE("crease tracing on the bundled jug, tooth, plate and heart costs a bou
             const double per_point = static_cast<double>(evals) / static_cast<double>(std::max<std::size_t>(kept, 1));
             CAPTURE(evals, kept, per_point);
             CHECK(kept > 50);
-            CHECK(per_point <= c.limit);
+            CHECK(per_point <= (test::kSanitized ? c.sanitized_limit : c.limit));
         }
 }
 
