@@ -254,8 +254,9 @@ public:
             next.left = props[0].point;
             next.right = props[1].point;
             t_.cross_back(ev, sides_.left, sides_.right, next.left, next.right);
-            // Racetrack correction: right into the plane through left ⟂ D.
-            next.right = surface(team, next.right.position - glm::dot(next.right.position - next.left.position, d_) * d_);
+            // Racetrack correction: right into the plane through left ⟂ D
+            // (a sample there: its plane is what the crease search needs).
+            next.right = sampled(team, next.right.position - glm::dot(next.right.position - next.left.position, d_) * d_);
             if (on_third(next.left)) third = next.left;
             else if (on_third(next.right)) third = next.right;
             // Sides that still straddle the crease, each on its own part,
@@ -276,12 +277,18 @@ public:
             }
             if (f) {
                 next.feature = f->point;
-                // Straddle corrector W (eq 5.15), then back to the surface (eq 5.16).
+                // Straddle corrector W (eq 5.15). The sides go back onto the
+                // surface (eq 5.16) with the next step's proposals from them,
+                // each corrected anyway, not here too: a side's sample where W
+                // put it gives the gradients the step needs (the feature's
+                // direction, the straddle, the parts). Off the surface there
+                // by 5 % of κ on average (at most about κ, where W moved a side
+                // several κ) on a union of 150 balls, the heart and the locomotive.
                 const DualTracker::Sides before = next;
                 for (SurfacePoint* side : {&next.left, &next.right}) {
                     const glm::dvec3 to_f = next.feature.position - side->position;
                     const double l = glm::length(to_f);
-                    if (l > 0.0) *side = surface(team, side->position + (to_f / l) * (l - kappa));
+                    if (l > 0.0) *side = sampled(team, side->position + (to_f / l) * (l - kappa));
                 }
                 if (!straddles(next.left.gradient, next.right.gradient, s_.confirm_angle)) {
                     next = t_.place(ev, next.feature.position, before.left.gradient, before.right.gradient, kappa,
@@ -388,6 +395,10 @@ private:
     SurfacePoint surface(Team& team, const glm::dvec3& p) const {
         return correct_to_surface(team.evaluator(), p, s_.surface_steps, kSideTolerance);
     }
+    // A side moved a little off the surface (racetrack, W): the field's
+    // sample where it is, one evaluation; a correction would take three or
+    // four, and the next proposal from it is corrected anyway.
+    static SurfacePoint sampled(Team& team, const glm::dvec3& p) { return SurfacePoint::at(p, team.evaluator().sample(p)); }
     // A point of the crease line: on both sides' parts.
     static SurfacePoint on_both(SurfacePoint p, const SurfacePoint& left, const SurfacePoint& right) {
         p.part = left.part;

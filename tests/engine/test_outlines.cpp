@@ -552,7 +552,10 @@ TEST_CASE("tracing a union of 150 balls costs a bounded number of evaluations pe
     // advances: 47.5 and 38.3 (51.1 and 40.2 with the five tries back).
     // Since crease searches close in with the sides' tangent planes, the
     // triple junction samples a quarter of its last step out and tasks
-    // share a line only on its parts: 44.4 and 36.8.
+    // share a line only on its parts: 44.4 and 36.8. Since a crease team's
+    // sides settle at |f − iso| < 1e-9 and are sampled, not corrected,
+    // where the racetrack and W move them: 39.1 and 32.3 (42.0 and 34.4
+    // with those corrections).
     // (The sanitizer builds, another compiler, have a looser bound.)
     for (const unsigned seed : {1150u, 7u}) {
         CAPTURE(seed);
@@ -563,7 +566,7 @@ TEST_CASE("tracing a union of 150 balls costs a bounded number of evaluations pe
                                  static_cast<double>(r.stats.points_kept);
         CAPTURE(per_point, r.stats.points_kept);
         CHECK(r.stats.points_kept > 4000);
-        CHECK(per_point <= (test::kSanitized ? 53.0 : 46.5));
+        CHECK(per_point <= (test::kSanitized ? 53.0 : 41.0));
     }
 }
 
@@ -615,15 +618,18 @@ TEST_CASE("crease tracing on the bundled jug, tooth, plate and heart costs a bou
     // crease point is located to 1e-8 between them): jug 30.8 and 33.0,
     // tooth 30.9 and 31.5, plate 23.2 and 22.7, heart 49.6 and 53.2,
     // against 33.1 and 35.4, 32.2 and 32.9, 24.4 and 24.9, 51.8 and 51.6
-    // with them at 1e-12. (The sanitizer builds, another compiler, keep
-    // the looser bounds.)
+    // with them at 1e-12. Since the racetrack and the straddle corrector
+    // W sample the side they move rather than correct it to the surface
+    // (the next proposals from it are): jug 27.0 and 28.2, tooth 25.4 and
+    // 26.0, plate 22.6 and 19.2, heart 43.6 and 47.5. (The sanitizer
+    // builds, another compiler, keep the looser bounds.)
     struct Case {
         const char* model;
         double limit;
         double sanitized_limit;
     };
-    for (const Case c : {Case{"jug", 34.0, 37.0}, Case{"tooth", 32.5, 34.5}, Case{"plate", 24.0, 26.5},
-                         Case{"heart", 56.0, 56.0}})
+    for (const Case c : {Case{"jug", 30.0, 37.0}, Case{"tooth", 28.0, 34.5}, Case{"plate", 24.0, 26.5},
+                         Case{"heart", 50.0, 56.0}})
         for (const std::uint64_t seed : {1u, 2u}) {
             CAPTURE(c.model, seed);
             const field::LoadResult loaded =
