@@ -367,7 +367,7 @@ private:
         const SurfacePoint parts[3] = {sides_.left, sides_.right, third};
         const double reach = 2.0 * scale_ * s_.step;
         const auto j = triple_junction(ev, parts, sides_.junction, reach, scale_ * t_.straddle_distance(), s_.precision,
-                                       kMaxSideTurn, s_.surface_steps);
+                                       kMaxSideTurn);
         if (!j) return false;
         const glm::dvec3 ahead = j->point.position - sides_.feature.position;
         if (glm::dot(ahead, d_) <= 0.0 || glm::length(ahead) > reach) return false;

@@ -116,8 +116,7 @@ SurfacePoint step_off(field::Evaluator& ev, const glm::dvec3& at, const glm::dve
 }
 
 std::optional<TripleJunction> triple_junction(field::Evaluator& ev, const SurfacePoint (&parts)[3], Junction junction,
-                                            double reach, double beside, double precision, double max_turn,
-                                            int steps) {
+                                            double reach, double beside, double precision, double max_turn) {
     constexpr int kIterations = 8;
     const double iso = ev.field().iso();
     SurfacePoint s[3] = {parts[0], parts[1], parts[2]};
@@ -154,7 +153,10 @@ std::optional<TripleJunction> triple_junction(field::Evaluator& ev, const Surfac
                 // The other parts' gradients point into them.
                 glm::dvec3 t = in_plane(s[(k + 1) % 3].gradient) + in_plane(s[(k + 2) % 3].gradient);
                 if (junction == Junction::groove) t = -t;
-                fresh[k] = correct_to_surface(ev, x + h * unit_or_zero(t), steps);
+                // Not corrected to the surface: the part's linearisation
+                // where it is sampled is what the next estimate needs.
+                const glm::dvec3 q = x + h * unit_or_zero(t);
+                fresh[k] = SurfacePoint::at(q, ev.sample(q));
                 if (gradient_angle(fresh[k].gradient, parts[k].gradient) > max_turn) return false;
             }
             return true;

@@ -96,8 +96,11 @@ SurfacePoint step_off(field::Evaluator& ev, const glm::dvec3& at, const glm::dve
 /// linearised surfaces meet and samples every part afresh beside it, in the
 /// part's own tangent plane on the side where it is the surface (away from
 /// the other two in a groove, towards them at an edge), as far as the first
-/// step was long, then a quarter of the last step, but at most `beside`. Nothing when the planes are (nearly) dependent, when a
-/// fresh sample lands on another part (its gradient turns by more than
+/// step was long, then a quarter of the last step, but at most `beside`.
+/// The samples are not corrected to the surface (one evaluation each): a
+/// part's plane is its linearisation where it was sampled, on the surface
+/// or off it. Nothing when the planes are (nearly) dependent, when a fresh
+/// sample lands on another part (its gradient turns by more than
 /// `max_turn` from the part's), when the estimate leaves `reach` of where it
 /// started, or when it does not settle to `precision` on the surface.
 struct TripleJunction {
@@ -105,8 +108,7 @@ struct TripleJunction {
     SurfacePoint parts[3];  ///< the last samples of the parts beside it
 };
 std::optional<TripleJunction> triple_junction(field::Evaluator& ev, const SurfacePoint (&parts)[3], Junction junction,
-                                            double reach, double beside, double precision, double max_turn,
-                                            int steps);
+                                            double reach, double beside, double precision, double max_turn);
 
 /// Angle between two gradients (0 when either vanishes).
 double gradient_angle(const glm::dvec3& a, const glm::dvec3& b);

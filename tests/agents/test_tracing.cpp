@@ -440,14 +440,15 @@ TEST_CASE("triple_junction finds where three balls meet, and the creases that le
             }
             const std::uint64_t e0 = ev.evaluations();
             const auto j = agents::triple_junction(ev, parts, agents::Junction::groove, 2.0 * ts.step,
-                                                   tracker.straddle_distance(), ts.precision, std::numbers::pi / 6.0,
-                                                   ts.surface_steps);
+                                                   tracker.straddle_distance(), ts.precision, std::numbers::pi / 6.0);
             const std::uint64_t evals = ev.evaluations() - e0;
             REQUIRE(j);
             CAPTURE(evals);
             CHECK(glm::length(j->point.position - junction) < 1e-9);
             CHECK(std::abs(j->point.value - f.iso()) < 1e-8);
-            CHECK(evals <= 60);
+            // Measured 13 and 16 (uncorrected samples, one evaluation
+            // each; 31 and 34 with each corrected to the surface).
+            CHECK(evals <= 20);
             for (int k = 0; k < 3; ++k)
                 CHECK(agents::gradient_angle(j->parts[k].gradient, t.centres[k] - j->parts[k].position) < 1e-6);
 
@@ -484,8 +485,7 @@ TEST_CASE("triple_junction finds where three balls meet, and the creases that le
                                        agents::correct_to_surface(ev, x + 0.5 * ts.step * u, 12),
                                        agents::correct_to_surface(ev, y - 0.5 * ts.step * u, 12)};
         CHECK_FALSE(agents::triple_junction(ev, parts, agents::Junction::groove, 2.0 * ts.step,
-                                            tracker.straddle_distance(), ts.precision, std::numbers::pi / 6.0,
-                                            ts.surface_steps));
+                                            tracker.straddle_distance(), ts.precision, std::numbers::pi / 6.0));
     }
 }
 
@@ -545,8 +545,7 @@ TEST_CASE("triple_junction settles where three balls of different sizes meet at 
             ++tried;
             const std::uint64_t e0 = ev.evaluations();
             const auto j = agents::triple_junction(ev, parts, agents::Junction::groove, 2.0 * ts.step,
-                                                   scene.tracker.straddle_distance(), ts.precision, std::numbers::pi / 6.0,
-                                                   ts.surface_steps);
+                                                   scene.tracker.straddle_distance(), ts.precision, std::numbers::pi / 6.0);
             evals += ev.evaluations() - e0;
             if (!j) continue;
             ++found;
@@ -558,9 +557,10 @@ TEST_CASE("triple_junction settles where three balls of different sizes meet at 
         // another ball), 36 evaluations a call; with every sample as far
         // out as the last step was long, the same junctions in 41 to 42 (it
         // creeps on), with a quarter of it from the first iteration 13 to 16
-        // of 20.
+        // of 20. Since the samples are not corrected to the surface: the
+        // same 18 or 19 of 20, in 15 evaluations a call (36 corrected).
         CHECK(found >= 17);
-        CHECK(evals <= 39u * static_cast<unsigned>(tried));
+        CHECK(evals <= 20u * static_cast<unsigned>(tried));
     }
 }
 

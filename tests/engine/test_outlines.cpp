@@ -555,7 +555,9 @@ TEST_CASE("tracing a union of 150 balls costs a bounded number of evaluations pe
     // share a line only on its parts: 44.4 and 36.8. Since a crease team's
     // sides settle at |f − iso| < 1e-9 and are sampled, not corrected,
     // where the racetrack and W move them: 39.1 and 32.3 (42.0 and 34.4
-    // with those corrections).
+    // with those corrections). Since the triple junction's samples are not
+    // corrected to the surface: 35.7 and 30.4 (the creases alone 56.0 and
+    // 45.6, against 64.3 and 50.8 before these three).
     // (The sanitizer builds, another compiler, have a looser bound.)
     for (const unsigned seed : {1150u, 7u}) {
         CAPTURE(seed);
@@ -566,7 +568,7 @@ TEST_CASE("tracing a union of 150 balls costs a bounded number of evaluations pe
                                  static_cast<double>(r.stats.points_kept);
         CAPTURE(per_point, r.stats.points_kept);
         CHECK(r.stats.points_kept > 4000);
-        CHECK(per_point <= (test::kSanitized ? 53.0 : 41.0));
+        CHECK(per_point <= (test::kSanitized ? 53.0 : 38.0));
     }
 }
 
@@ -621,15 +623,17 @@ TEST_CASE("crease tracing on the bundled jug, tooth, plate and heart costs a bou
     // with them at 1e-12. Since the racetrack and the straddle corrector
     // W sample the side they move rather than correct it to the surface
     // (the next proposals from it are): jug 27.0 and 28.2, tooth 25.4 and
-    // 26.0, plate 22.6 and 19.2, heart 43.6 and 47.5. (The sanitizer
-    // builds, another compiler, keep the looser bounds.)
+    // 26.0, plate 22.6 and 19.2, heart 43.6 and 47.5; since the triple
+    // junction's samples are not corrected to the surface either: plate
+    // 22.3 and 19.2, heart 41.3 and 44.0. (The sanitizer builds, another
+    // compiler, keep the looser bounds.)
     struct Case {
         const char* model;
         double limit;
         double sanitized_limit;
     };
     for (const Case c : {Case{"jug", 30.0, 37.0}, Case{"tooth", 28.0, 34.5}, Case{"plate", 24.0, 26.5},
-                         Case{"heart", 50.0, 56.0}})
+                         Case{"heart", 46.0, 56.0}})
         for (const std::uint64_t seed : {1u, 2u}) {
             CAPTURE(c.model, seed);
             const field::LoadResult loaded =
