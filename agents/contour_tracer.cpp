@@ -184,10 +184,14 @@ public:
                                !(t_.set() == ZeroSet::silhouette &&
                                  turns_smoothly(p_, hessian_, *q, next_hessian_, 0.5 * s_.confirm_angle)))) {
                 // Where the path meets a discontinuity, if it is one, the
-                // smarticle notices a crease point.
+                // smarticle notices a crease point. It is located as the
+                // crease team's first straddle is: bisection that closes in
+                // with the two ends' tangent planes (25 evaluations a crease
+                // met, against 58 by bisection alone, on a union of 150 balls).
                 bool crossed = met && resembles(q->gradient, met->right.gradient, met->left.gradient);
                 if (!crossed)
-                    if (auto c = find_discontinuity(ev, p_, *q, s_.confirm_angle, s_.precision, s_.surface_steps)) {
+                    if (auto c = find_discontinuity(ev, p_, *q, s_.confirm_angle, s_.precision, s_.surface_steps, 40,
+                                                    true)) {
                         if (tries == 0)
                             team[0].notice({c->point.position, FeatureKind::crease, crease_parts(c->left, c->right)});
                         met = c;

@@ -557,8 +557,11 @@ TEST_CASE("tracing a union of 150 balls costs a bounded number of evaluations pe
     // where the racetrack and W move them: 39.1 and 32.3 (42.0 and 34.4
     // with those corrections). Since the triple junction's samples are not
     // corrected to the surface: 35.7 and 30.4 (the creases alone 56.0 and
-    // 45.6, against 64.3 and 50.8 before these three).
-    // (The sanitizer builds, another compiler, have a looser bound.)
+    // 45.6, against 64.3 and 50.8 before these three). Since a silhouette
+    // locates the crease it meets with the parts' tangent planes, not by
+    // bisection alone: 33.5 and 28.4; the silhouettes alone 16.3 and 17.0
+    // (20.5 and 20.4 by bisection), the creases 56.2 and 45.6.
+    // (The sanitizer builds, another compiler, have looser bounds.)
     for (const unsigned seed : {1150u, 7u}) {
         CAPTURE(seed);
         const field::Model m = test::dense_cluster(150, seed);
@@ -566,9 +569,21 @@ TEST_CASE("tracing a union of 150 balls costs a bounded number of evaluations pe
         const engine::RunResult r = engine::run(m, f);
         const double per_point = static_cast<double>(r.stats.stage(engine::RunStage::tracing).field_evals) /
                                  static_cast<double>(r.stats.points_kept);
-        CAPTURE(per_point, r.stats.points_kept);
+        std::uint64_t evals[2] = {0, 0};
+        std::size_t kept[2] = {0, 0};
+        for (const engine::TaskRecord& t : r.tasks)
+            for (const int k : {0, 1})
+                if (t.behaviour == (k == 0 ? "silhouette" : "crease")) {
+                    evals[k] += t.field_evals;
+                    kept[k] += t.kept;
+                }
+        const double silhouettes = static_cast<double>(evals[0]) / static_cast<double>(std::max<std::size_t>(kept[0], 1));
+        const double creases = static_cast<double>(evals[1]) / static_cast<double>(std::max<std::size_t>(kept[1], 1));
+        CAPTURE(per_point, r.stats.points_kept, silhouettes, creases);
         CHECK(r.stats.points_kept > 4000);
-        CHECK(per_point <= (test::kSanitized ? 53.0 : 38.0));
+        CHECK(per_point <= (test::kSanitized ? 53.0 : 35.0));
+        CHECK(silhouettes <= (test::kSanitized ? 24.0 : 20.0));
+        CHECK(creases <= (test::kSanitized ? 68.0 : 59.0));
     }
 }
 
