@@ -475,7 +475,7 @@ void DualTracker::identify_branches(Smarticle& sm, const SurfacePoint& end) cons
         const SurfacePoint &a = ring[k], &b = ring[(k + 1) % kProbes];
         if (std::abs(a.value - iso) > 1e-6 || std::abs(b.value - iso) > 1e-6) continue;
         if (!straddles(a.gradient, b.gradient, s_.crease_angle)) continue;
-        if (const auto d = find_discontinuity(ev, a, b, s_.confirm_angle, s_.precision, s_.surface_steps))
+        if (const auto d = find_discontinuity(ev, a, b, s_.confirm_angle, s_.precision, s_.surface_steps, 40, true))
             sm.notice({d->point.position, FeatureKind::crease, crease_parts(d->left, d->right)});
     }
 }

@@ -75,7 +75,7 @@ public:
         const double bend = g > 0.0 ? -step_ * step_ * glm::dot(d_, hessian_ * d_) / (2.0 * g * g) : 0.0;
         glm::dvec3 x = p_.position + step_ * d_ + bend * p_.gradient;
         x.y = s0_.position.y;
-        prop.point = prop.line_point = correct_to_surface(ev, x, s_.surface_steps, 1e-12, &next_hessian_);
+        prop.point = prop.line_point = correct_to_surface(ev, x, s_.surface_steps, 1e-9, &next_hessian_);
         // A step must go somewhere: in a groove the correction can fall back
         // onto the crease point it started from, step after step, and the
         // walk would never lengthen.
@@ -93,7 +93,7 @@ public:
         // tracer does).
         if (straddles(p_.gradient, q.gradient, s_.step_straddle_angle) &&
             !turns_smoothly(p_, hessian_, q, next_hessian_, 0.5 * s_.confirm_angle)) {
-            if (auto c = find_discontinuity(team.evaluator(), p_, q, s_.confirm_angle, s_.precision, s_.surface_steps))
+            if (auto c = find_discontinuity(team.evaluator(), p_, q, s_.confirm_angle, s_.precision, s_.surface_steps, 40, true))
                 sm.notice({c->point.position, FeatureKind::crease, crease_parts(c->left, c->right)});
         } else {
             const field::Camera& cam = e_.camera();
