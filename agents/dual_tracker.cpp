@@ -256,7 +256,8 @@ public:
             t_.cross_back(ev, sides_.left, sides_.right, next.left, next.right);
             // Racetrack correction: right into the plane through left ⟂ D
             // (a sample there: its plane is what the crease search needs).
-            next.right = sampled(team, next.right.position - glm::dot(next.right.position - next.left.position, d_) * d_);
+            next.right =
+                sampled(team, next.right.position - glm::dot(next.right.position - next.left.position, d_) * d_);
             if (on_third(next.left)) third = next.left;
             else if (on_third(next.right)) third = next.right;
             // Sides that still straddle the crease, each on its own part,
@@ -398,7 +399,9 @@ private:
     // A side moved a little off the surface (racetrack, W): the field's
     // sample where it is, one evaluation; a correction would take three or
     // four, and the next proposal from it is corrected anyway.
-    static SurfacePoint sampled(Team& team, const glm::dvec3& p) { return SurfacePoint::at(p, team.evaluator().sample(p)); }
+    static SurfacePoint sampled(Team& team, const glm::dvec3& p) {
+        return SurfacePoint::at(p, team.evaluator().sample(p));
+    }
     // A point of the crease line: on both sides' parts.
     static SurfacePoint on_both(SurfacePoint p, const SurfacePoint& left, const SurfacePoint& right) {
         p.part = left.part;

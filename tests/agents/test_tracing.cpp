@@ -544,8 +544,9 @@ TEST_CASE("triple_junction settles where three balls of different sizes meet at 
             if (!own) continue;  // a sample on another ball: not the configuration wanted
             ++tried;
             const std::uint64_t e0 = ev.evaluations();
-            const auto j = agents::triple_junction(ev, parts, agents::Junction::groove, 2.0 * ts.step,
-                                                   scene.tracker.straddle_distance(), ts.precision, std::numbers::pi / 6.0);
+            const auto j =
+                agents::triple_junction(ev, parts, agents::Junction::groove, 2.0 * ts.step,
+                                        scene.tracker.straddle_distance(), ts.precision, std::numbers::pi / 6.0);
             evals += ev.evaluations() - e0;
             if (!j) continue;
             ++found;

@@ -577,8 +577,10 @@ TEST_CASE("tracing a union of 150 balls costs a bounded number of evaluations pe
                     evals[k] += t.field_evals;
                     kept[k] += t.kept;
                 }
-        const double silhouettes = static_cast<double>(evals[0]) / static_cast<double>(std::max<std::size_t>(kept[0], 1));
-        const double creases = static_cast<double>(evals[1]) / static_cast<double>(std::max<std::size_t>(kept[1], 1));
+        auto per_kept = [&](int k) {
+            return static_cast<double>(evals[k]) / static_cast<double>(std::max<std::size_t>(kept[k], 1));
+        };
+        const double silhouettes = per_kept(0), creases = per_kept(1);
         CAPTURE(per_point, r.stats.points_kept, silhouettes, creases);
         CHECK(r.stats.points_kept > 4000);
         CHECK(per_point <= (test::kSanitized ? 53.0 : 35.0));
