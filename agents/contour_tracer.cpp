@@ -127,6 +127,7 @@ public:
             return std::nullopt;  // H = 0 on a flat part, not a sign change
         team[0].start(*s0);
         first_ = true;
+        first_try_ = 0;
         start_ = p_ = *s0;
         start_tangent_ = tangent_ = tangent;
         hessian_ = start_hessian_;
@@ -135,6 +136,7 @@ public:
     }
     void turn(Team& team) override {
         first_ = true;
+        first_try_ = 0;
         team[0].jump(start_);
         p_ = start_;
         tangent_ = start_tangent_;
@@ -152,7 +154,14 @@ public:
         bool came_back = false;  // a snap came back behind the last point
         // The step halves where the surface turns fast (smooth but with a
         // wide angle between the two gradients) or the correctors fail.
-        for (double step = s_.step, tries = 0; tries < 4; step *= 0.5, ++tries) {
+        // It starts at the length the last step was taken at where the
+        // surface turned fast there (its curvature changes little from one
+        // step to the next), and at twice that where it turned by less than
+        // half the limit: a try that would turn too far is not made again
+        // at every step (on a ball of radius 2.5 steps, every step's first).
+        next_first_try_ = 0;
+        for (int tries = first_try_; tries < 4; ++tries) {
+            const double step = std::ldexp(s_.step, -tries);
             std::optional<SurfacePoint> q;
             if (glm::dot(d, d) > 0.0)
                 q = t_.snap(ev, p_.position + step * d, d, &next_tangent_, 3.0 * step, &next_hessian_);
@@ -192,7 +201,7 @@ public:
                 if (!crossed)
                     if (auto c = find_discontinuity(ev, p_, *q, s_.confirm_angle, s_.precision, s_.surface_steps, 40,
                                                     true)) {
-                        if (tries == 0)
+                        if (tries == first_try_)
                             team[0].notice({c->point.position, FeatureKind::crease, crease_parts(c->left, c->right)});
                         met = c;
                         crossed = true;
@@ -202,7 +211,10 @@ public:
                     continue;  // a shorter step may still reach closer to the crease
                 }
             }
-            if (gradient_angle(p_.gradient, q->gradient) <= 0.25) break;
+            if (const double turn = gradient_angle(p_.gradient, q->gradient); turn <= kMaxTurn) {
+                next_first_try_ = turn <= 0.5 * kMaxTurn ? std::max(tries - 1, 0) : tries;
+                break;
+            }
         }
         // The first step from the start found no point of the silhouette at
         // even the shortest try: its arc ends nearer than that (a ball that
@@ -230,6 +242,7 @@ public:
     }
     void moved(Team&, std::span<const Proposal> props) override {
         first_ = false;
+        first_try_ = next_first_try_;
         const SurfacePoint& q = props[0].point;
         dir_ = t_.set() == ZeroSet::silhouette ? d_ : unit_or_zero(q.position - p_.position);
         p_ = q;
@@ -276,6 +289,10 @@ private:
     const TraceSettings& s_;
     SurfacePoint start_, p_;
     bool first_ = true;  // no step taken yet in this direction
+    /// The angle a step's normal may turn by before the step halves (rad).
+    static constexpr double kMaxTurn = 0.25;
+    int first_try_ = 0;       // the next step's first try is s_.step / 2^first_try_
+    int next_first_try_ = 0;  // ... once the proposal is taken
     glm::dvec3 d0_{0.0}, dir_{0.0}, d_{0.0};
     glm::dvec3 start_tangent_{0.0}, tangent_{0.0}, next_tangent_{0.0};  // silhouettes' exact tangents
     glm::dmat3 start_hessian_{0.0}, hessian_{0.0}, next_hessian_{0.0};  // silhouettes' Hessians there

@@ -560,7 +560,11 @@ TEST_CASE("tracing a union of 150 balls costs a bounded number of evaluations pe
     // 45.6, against 64.3 and 50.8 before these three). Since a silhouette
     // locates the crease it meets with the parts' tangent planes, not by
     // bisection alone: 33.5 and 28.4; the silhouettes alone 16.3 and 17.0
-    // (20.5 and 20.4 by bisection), the creases 56.2 and 45.6.
+    // (20.5 and 20.4 by bisection), the creases 56.2 and 45.6. Since a
+    // silhouette's step starts at the length its last step was taken at
+    // where the surface turned fast (on these balls nearly every first try
+    // at the whole step turned too far): 29.0 and 23.8; the silhouettes
+    // 9.3 and 9.4, the creases 55.0 and 45.2.
     // (The sanitizer builds, another compiler, have looser bounds.)
     for (const unsigned seed : {1150u, 7u}) {
         CAPTURE(seed);
@@ -583,8 +587,8 @@ TEST_CASE("tracing a union of 150 balls costs a bounded number of evaluations pe
         const double silhouettes = per_kept(0), creases = per_kept(1);
         CAPTURE(per_point, r.stats.points_kept, silhouettes, creases);
         CHECK(r.stats.points_kept > 4000);
-        CHECK(per_point <= (test::kSanitized ? 53.0 : 35.0));
-        CHECK(silhouettes <= (test::kSanitized ? 24.0 : 20.0));
+        CHECK(per_point <= (test::kSanitized ? 53.0 : 31.0));
+        CHECK(silhouettes <= (test::kSanitized ? 24.0 : 12.0));
         CHECK(creases <= (test::kSanitized ? 68.0 : 59.0));
     }
 }
