@@ -93,6 +93,19 @@ std::optional<DualTracker::Sides> DualTracker::first_straddle(field::Evaluator& 
     return std::nullopt;
 }
 
+namespace {
+
+// How fast a part's gradient turns between two of its samples, relative to
+// its length: the curvature of its level sets there, near enough.
+double curvature_between(const SurfacePoint& p, const SurfacePoint& q) {
+    const double apart = glm::length(q.position - p.position);
+    const double g = glm::length(q.gradient);
+    if (!(apart > 0.0) || !(g > 0.0)) return 0.0;
+    return glm::length(q.gradient - p.gradient) / (apart * g);
+}
+
+}  // namespace
+
 std::optional<Discontinuity> DualTracker::locate(field::Evaluator& ev, const SurfacePoint& left,
                                                 const SurfacePoint& right, Junction junction, bool* smooth) const {
     if (smooth) *smooth = false;
@@ -101,10 +114,11 @@ std::optional<Discontinuity> DualTracker::locate(field::Evaluator& ev, const Sur
     const double bracket = glm::length(right.position - left.position);
     if (!(bracket > 0.0)) return std::nullopt;
     const glm::dvec3 mid = 0.5 * (left.position + right.position);
-    SurfacePoint a = left, b = right;
+    SurfacePoint a = left, b = right, a_before = left, b_before = right;
     glm::dvec3 x = mid;
     double moved = bracket;
     bool both = true;  // the last samples were one of each part
+    bool settled = false;
     for (int it = 0; it < kIterations; ++it) {
         const glm::dvec3 &ga = a.gradient, &gb = b.gradient;
         const auto step = least_step(ga, iso - a.value - glm::dot(ga, x - a.position), gb,
@@ -116,10 +130,29 @@ std::optional<Discontinuity> DualTracker::locate(field::Evaluator& ev, const Sur
         // sides' chord than they are from each other, but not further than
         // the sides keep from it): another crease, or none.
         if (glm::length(x - mid) > std::max(bracket, 2.0 * straddle_distance())) return std::nullopt;
-        if (moved <= 0.1 * s_.precision) break;
+        // The error the planes' own linearisation leaves at x: a plane
+        // sampled d away is off by ½ k d², k the part's curvature measured
+        // between its last two samples, and the crease by that over the sine
+        // of the angle the planes meet at.
+        double error = moved;
+        if (it > 0 && both) {
+            const double d = std::max(glm::length(x - a.position), glm::length(x - b.position));
+            const double k = std::max(curvature_between(a_before, a), curvature_between(b_before, b));
+            const double sine = std::max(std::sin(gradient_angle(ga, gb)), 0.05);
+            error = std::min(error, 0.5 * k * d * d / sine);
+        }
+        // Settled: the step, or four times the error left, within a tenth
+        // of the precision.
+        settled = moved <= 0.1 * s_.precision || 4.0 * error <= 0.1 * s_.precision;
+        if (settled) break;
         // Fresh samples of both parts as far beside x as x may still be
-        // from the crease, so that each part's plane is its own there.
-        const double h = std::max(std::min(2.0 * moved, 0.25 * bracket), s_.precision);
+        // from the crease, so that each part's plane is its own there: twice
+        // that error (twice the step just taken, at first). With the step
+        // alone, the samples lag one iteration behind the error and Newton
+        // converges at order √2.
+        const double h = std::max(std::min(2.0 * error, 0.25 * bracket), s_.precision);
+        a_before = a;
+        b_before = b;
         // Not corrected to the surface (0 steps): the linearisation of a
         // part's own field is what the next iteration needs.
         SurfacePoint na = step_off(ev, x, ga, gb, h, 0, junction);
@@ -146,7 +179,7 @@ std::optional<Discontinuity> DualTracker::locate(field::Evaluator& ev, const Sur
     }
     // Converged on planes of both parts from samples beside x (not on one
     // part's plane and another's from further back).
-    if (moved > 0.1 * s_.precision || !both) return std::nullopt;
+    if (!settled || !both) return std::nullopt;
     if (gradient_angle(a.gradient, b.gradient) < s_.confirm_angle) {  // smooth after all
         if (smooth) *smooth = true;
         return std::nullopt;

@@ -75,10 +75,13 @@ public:
     /// The feature point between two straddle points, one on each part:
     /// Newton's method for the crease line where both parts meet (the least
     /// step onto both parts' tangent planes), each iteration with fresh
-    /// samples of both parts beside the estimate (step_off, at the last
-    /// step's length, the junction telling which side each part is on, not
-    /// corrected to the surface: a part's field is its own off the surface
-    /// too, and its linearisation is what Newton needs): quadratic, two
+    /// samples of both parts beside the estimate (step_off, at twice the
+    /// error the last planes leave there, their curvature times the
+    /// squared distance to their samples, the junction telling which side
+    /// each part is on, not corrected to the surface: a part's field is its
+    /// own off the surface too, and its linearisation is what Newton
+    /// needs): quadratic, stopping where four times that error is within a
+    /// tenth of the precision, two
     /// evaluations per iteration, where bisection (find_discontinuity)
     /// takes a surface correction per halving. Nothing when it
     /// does not settle on the surface within the bracket with both parts

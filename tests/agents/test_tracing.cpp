@@ -256,9 +256,13 @@ TEST_CASE("the dual tracker's Newton locates a crease point as bisection does, i
                 CHECK(agents::gradient_angle(fast->left.gradient, fast->right.gradient) > ts.confirm_angle);
                 CHECK(2 * newton < bisection);
                 // Two samples an iteration, taken as they fall (a part's
-                // linearisation holds off the surface too): 7–13 measured,
-                // 15–31 with each sample corrected to the surface.
-                CHECK(newton <= 13);
+                // linearisation holds off the surface too), at twice the
+                // error the last planes leave, and no iteration once four
+                // times that error is within the tolerance: 5–7 measured,
+                // the point within 2e-10 of the circle (7–13 with samples
+                // at twice the last step, which lags an iteration behind;
+                // 15–31 with each sample corrected to the surface).
+                CHECK(newton <= 7);
             }
         }
     }

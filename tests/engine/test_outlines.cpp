@@ -564,7 +564,11 @@ TEST_CASE("tracing a union of 150 balls costs a bounded number of evaluations pe
     // silhouette's step starts at the length its last step was taken at
     // where the surface turned fast (on these balls nearly every first try
     // at the whole step turned too far): 29.0 and 23.8; the silhouettes
-    // 9.3 and 9.4, the creases 55.0 and 45.2.
+    // 9.3 and 9.4, the creases 55.0 and 45.2. Since the crease search
+    // samples its parts beside the estimate at twice the error the planes
+    // leave (not twice the last step, which lags an iteration behind) and
+    // stops where four times that error is within its tolerance: 25.9 and
+    // 21.5; the creases 47.3 and 39.6.
     // (The sanitizer builds, another compiler, have looser bounds.)
     for (const unsigned seed : {1150u, 7u}) {
         CAPTURE(seed);
@@ -587,9 +591,9 @@ TEST_CASE("tracing a union of 150 balls costs a bounded number of evaluations pe
         const double silhouettes = per_kept(0), creases = per_kept(1);
         CAPTURE(per_point, r.stats.points_kept, silhouettes, creases);
         CHECK(r.stats.points_kept > 4000);
-        CHECK(per_point <= (test::kSanitized ? 53.0 : 31.0));
+        CHECK(per_point <= (test::kSanitized ? 53.0 : 28.0));
         CHECK(silhouettes <= (test::kSanitized ? 24.0 : 12.0));
-        CHECK(creases <= (test::kSanitized ? 68.0 : 59.0));
+        CHECK(creases <= (test::kSanitized ? 68.0 : 50.0));
     }
 }
 
@@ -646,15 +650,18 @@ TEST_CASE("crease tracing on the bundled jug, tooth, plate and heart costs a bou
     // (the next proposals from it are): jug 27.0 and 28.2, tooth 25.4 and
     // 26.0, plate 22.6 and 19.2, heart 43.6 and 47.5; since the triple
     // junction's samples are not corrected to the surface either: plate
-    // 22.3 and 19.2, heart 41.3 and 44.0. (The sanitizer builds, another
-    // compiler, keep the looser bounds.)
+    // 22.3 and 19.2, heart 41.3 and 44.0; since the crease search samples
+    // its parts at twice the error its planes leave, not twice its last
+    // step: jug 24.3 and 25.5, tooth 23.7 and 24.3, plate 19.1 and 18.8,
+    // heart 38.7 and 39.4. (The sanitizer builds, another compiler, keep
+    // the looser bounds.)
     struct Case {
         const char* model;
         double limit;
         double sanitized_limit;
     };
-    for (const Case c : {Case{"jug", 30.0, 37.0}, Case{"tooth", 28.0, 34.5}, Case{"plate", 24.0, 26.5},
-                         Case{"heart", 46.0, 56.0}})
+    for (const Case c : {Case{"jug", 27.0, 37.0}, Case{"tooth", 25.0, 34.5}, Case{"plate", 21.0, 26.5},
+                         Case{"heart", 41.0, 56.0}})
         for (const std::uint64_t seed : {1u, 2u}) {
             CAPTURE(c.model, seed);
             const field::LoadResult loaded =
