@@ -276,7 +276,10 @@ Tape Field::compile(std::span<const std::uint32_t> active) const {
     // `active` holds preorder indices, sorted, closed under taking parents.
     // Point primitives directly under a blend are gathered into one
     // point_blend per blend (SoA, summed in preorder), emitted when the blend
-    // closes; the blend then sums its other operands and that one.
+    // closes; the blend then sums its other operands and that one. Those
+    // directly under a union are gathered into one point_union (the largest,
+    // the first of tied ones in preorder, pushed as its own node's value),
+    // which the union then takes as one operand among its others.
     Tape tape;
     struct Open {
         std::uint32_t node, active_children = 0;
@@ -301,15 +304,20 @@ Tape Field::compile(std::span<const std::uint32_t> active) const {
                 tape.points.x.push_back(c.p0.x);
                 tape.points.y.push_back(c.p0.y);
                 tape.points.z.push_back(c.p0.z);
+                tape.points.r2.push_back(c.r2);
                 tape.points.inv_r2.push_back(c.inv_r2);
                 tape.points.weight.push_back(c.weight);
                 tape.points.primitive.push_back(p);
+                tape.points.node.push_back(prim_flat_[p]);
             }
             const auto count = static_cast<std::uint32_t>(o.points.size());
-            tape.code.push_back({Opcode::point_blend, 0, begin, count, o.node});
+            const bool blend = n.kind == NodeKind::blend;
+            tape.code.push_back({blend ? Opcode::point_blend : Opcode::point_union, 0, begin, count, o.node});
             push_value();
             operands = operands - count + 1;
-            if (operands == 1) return;  // the point_blend is the whole blend
+            // The point_blend is the whole blend; a union still selects
+            // (the part, and the omitted operands' zero).
+            if (blend && operands == 1) return;
         }
         Instruction ins{Opcode::blend, 0, n.arg, operands, o.node};
         switch (n.kind) {
@@ -339,7 +347,8 @@ Tape Field::compile(std::span<const std::uint32_t> active) const {
             if (idx == open.back().node + 1) open.back().base_active = true;
         }
         const FlatNode& n = flat_[idx];
-        if (n.kind == NodeKind::point && !open.empty() && flat_[open.back().node].kind == NodeKind::blend) {
+        if (n.kind == NodeKind::point && !open.empty() &&
+            (flat_[open.back().node].kind == NodeKind::blend || flat_[open.back().node].kind == NodeKind::union_)) {
             open.back().points.push_back(n.arg);
             ++tape.primitives;
         } else if (is_primitive(n.kind)) {

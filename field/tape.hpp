@@ -15,6 +15,7 @@ namespace smarticles::field {
 enum class Opcode : std::uint8_t {
     prim,         ///< push one primitive's value
     point_blend,  ///< push the sum of `count` point primitives stored SoA from `arg`
+    point_union,  ///< push the largest of `count` point primitives stored SoA from `arg`, as its own node
     blend, union_, intersection, difference, ricci,
     warp_push, warp_pop,
 };
@@ -37,11 +38,13 @@ struct Instruction {
 inline constexpr std::uint8_t kHasInactive = 1;   ///< an omitted operand (value 0) takes part
 inline constexpr std::uint8_t kBaseInactive = 2;  ///< difference: the base child is omitted (value 0)
 
-/// Point primitives of point_blend instructions, structure of arrays, so
-/// that the commonest kernel (a blend of spheres) is one tight loop.
+/// Point primitives of point_blend and point_union instructions, structure
+/// of arrays, so that the commonest kernels (a blend or a union of spheres)
+/// are one tight loop each.
 struct PointBlock {
-    std::vector<double> x, y, z, inv_r2, weight;
+    std::vector<double> x, y, z, r2, inv_r2, weight;
     std::vector<std::uint32_t> primitive;
+    std::vector<std::uint32_t> node;  ///< each point's tree node (preorder index)
 
     [[nodiscard]] std::size_t size() const { return x.size(); }
 };

@@ -2,7 +2,8 @@
 // density (each point inside a handful of supports), full-tree against
 // Embree-restricted evaluation.
 //
-//   bench_field --benchmark_filter='Eval'      steady-state costs
+//   bench_field --benchmark_filter='Eval'      steady-state costs (blends;
+//                                              EvalRegionUnion: a union)
 //   bench_field --benchmark_filter='Build'     cost of building regions
 //   (curvature samples: bench/field/curvature.cpp)
 //
@@ -35,9 +36,9 @@ struct Scene {
     std::vector<glm::dvec3> random;  // the same points shuffled
 };
 
-Scene& scene(int n) {
-    static std::map<int, Scene> scenes;
-    auto it = scenes.find(n);
+Scene& scene(int n, field::NodeKind op = field::NodeKind::blend) {
+    static std::map<std::pair<int, field::NodeKind>, Scene> scenes;
+    auto it = scenes.find({n, op});
     if (it != scenes.end()) return it->second;
     Scene s;
     std::mt19937 rng(1234 + n);
@@ -49,7 +50,7 @@ Scene& scene(int n) {
         const glm::dvec3 cell(i % side, (i / side) % side, i / (side * side));
         kids.push_back(b.point(kSpacing * (cell + glm::dvec3{jitter(rng), jitter(rng), jitter(rng)}), kRadius));
     }
-    b.op(field::NodeKind::blend, kids);
+    b.op(op, kids);
     s.field = std::make_unique<field::Field>(b.model());
     const field::Box box = s.field->bounds();
     std::uniform_real_distribution<double> u(0.0, 1.0);
@@ -63,11 +64,12 @@ Scene& scene(int n) {
     }
     s.random = s.walk;
     std::shuffle(s.random.begin(), s.random.end(), rng);
-    return scenes.emplace(n, std::move(s)).first->second;
+    return scenes.emplace(std::pair{n, op}, std::move(s)).first->second;
 }
 
-void run(benchmark::State& state, field::Restriction r, bool random_order) {
-    Scene& s = scene(static_cast<int>(state.range(0)));
+void run(benchmark::State& state, field::Restriction r, bool random_order,
+         field::NodeKind op = field::NodeKind::blend) {
+    Scene& s = scene(static_cast<int>(state.range(0)), op);
     const auto& pts = random_order ? s.random : s.walk;
     field::Evaluator ev(*s.field, r);
     std::vector<field::Sample> out(pts.size());
@@ -89,6 +91,10 @@ void BM_EvalFull(benchmark::State& st) { run(st, field::Restriction::full, false
 void BM_EvalPointQuery(benchmark::State& st) { run(st, field::Restriction::point_query, false); }
 void BM_EvalRegion(benchmark::State& st) { run(st, field::Restriction::region, false); }
 void BM_EvalRegionRandom(benchmark::State& st) { run(st, field::Restriction::region, true); }
+// The same points under a union (the largest point, one point_union block).
+void BM_EvalRegionUnion(benchmark::State& st) {
+    run(st, field::Restriction::region, false, field::NodeKind::union_);
+}
 
 // Building one region: one Embree box query and a pruned tape.
 void BM_BuildRegion(benchmark::State& state) {
@@ -116,6 +122,7 @@ BENCHMARK(BM_EvalFull)->Apply(sizes);
 BENCHMARK(BM_EvalPointQuery)->Apply(sizes);
 BENCHMARK(BM_EvalRegion)->Apply(sizes);
 BENCHMARK(BM_EvalRegionRandom)->Apply(sizes);
+BENCHMARK(BM_EvalRegionUnion)->Apply(sizes);
 BENCHMARK(BM_BuildRegion)->Apply(sizes);
 
 BENCHMARK_MAIN();

@@ -7,6 +7,9 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <limits>
+#include <memory>
+#include <vector>
 #include <map>
 #include <random>
 #include <set>
@@ -215,4 +218,114 @@ TEST_CASE("Sample::part names the operand each union, intersection and differenc
 
     // A blend alone makes no selection.
     for (int i = 0; i < 200; ++i) CHECK(eb.sample(glm::dvec3(u(rng), u(rng), u(rng))).part == 0);
+}
+
+TEST_CASE("a union of point primitives is its largest point, with that point's gradient, Hessian and part") {
+    // The points directly under a union are evaluated as one block: the
+    // largest of them (the first of tied ones), its gradient and Hessian
+    // alone. Each point's own field, in a model of its own under the same
+    // warp, is the reference, bit for bit; points of another kind under the
+    // same union (a segment, a blend of two balls) are operands beside it.
+    for (const unsigned seed : {1u, 2u, 3u}) {
+        for (const bool warped : {false, true}) {
+            for (const bool mixed : {false, true}) {
+                CAPTURE(seed, warped, mixed);
+                std::mt19937 rng(seed);
+                std::uniform_real_distribution<double> centre(-1.0, 1.0), radius(0.5, 1.5), weight(-0.5, 1.5);
+                field::WarpParams tr;
+                tr.rotate_deg = {20, -35, 50};
+                tr.scale = 0.7;
+                tr.translate = {0.2, -0.1, 0.3};
+                struct Ball {
+                    glm::dvec3 c;
+                    double r, w;
+                };
+                std::vector<Ball> balls;
+                for (int i = 0; i < 30; ++i) balls.push_back({{centre(rng), centre(rng), centre(rng)}, radius(rng), weight(rng)});
+                // Each operand as a model of its own, under the same warp.
+                std::vector<field::Model> alone;
+                auto own = [&](auto build) {
+                    TreeBuilder t;
+                    const auto n = build(t);
+                    if (warped) t.warp(field::NodeKind::transform, tr, n);
+                    alone.push_back(t.model());
+                };
+                TreeBuilder u;
+                std::vector<std::uint32_t> kids;
+                for (std::size_t i = 0; i < balls.size(); ++i) {
+                    const Ball& b = balls[i];
+                    if (mixed && i == 10) {  // operands of other kinds between the points
+                        kids.push_back(u.line({-0.8, 0.1, 0}, {0.7, -0.2, 0.4}, 0.6));
+                        kids.push_back(u.op(field::NodeKind::blend, {u.point({0.3, 0.3, 0.3}, 0.9), u.point({0.5, 0.2, 0.1}, 0.8)}));
+                        own([](TreeBuilder& t) { return t.line({-0.8, 0.1, 0}, {0.7, -0.2, 0.4}, 0.6); });
+                        own([](TreeBuilder& t) {
+                            return t.op(field::NodeKind::blend, {t.point({0.3, 0.3, 0.3}, 0.9), t.point({0.5, 0.2, 0.1}, 0.8)});
+                        });
+                    }
+                    kids.push_back(u.point(b.c, b.r, b.w));
+                    own([&](TreeBuilder& t) { return t.point(b.c, b.r, b.w); });
+                }
+                const auto un = u.op(field::NodeKind::union_, kids);
+                if (warped) u.warp(field::NodeKind::transform, tr, un);
+                const field::Field f(u.model());
+                // The 30 points are one block on the whole tree's tape.
+                int blocks = 0;
+                for (const field::Instruction& ins : f.tape().code)
+                    if (ins.op == field::Opcode::point_union) {
+                        ++blocks;
+                        CHECK(ins.count == 30);
+                    }
+                CHECK(blocks == 1);
+                std::vector<std::unique_ptr<field::Field>> fields;
+                for (const field::Model& m : alone) fields.push_back(std::make_unique<field::Field>(m));
+                field::Evaluator full(f, field::Restriction::full), region(f, field::Restriction::region),
+                    query(f, field::Restriction::point_query);
+                std::map<std::size_t, std::set<std::uint64_t>> parts;  // operand selected → parts seen
+                std::uniform_real_distribution<double> at(-1.6, 1.6);
+                int checked = 0;
+                for (int i = 0; i < 3000; ++i) {
+                    const glm::dvec3 p(at(rng), at(rng), at(rng));
+                    std::size_t best = 0;
+                    double v = -std::numeric_limits<double>::infinity(), second = v;
+                    std::vector<field::Curvature> c(fields.size());
+                    for (std::size_t k = 0; k < fields.size(); ++k) {
+                        field::Evaluator e(*fields[k], field::Restriction::full);
+                        c[k] = e.curvature(p);
+                        if (c[k].value > v) {
+                            second = v;
+                            v = c[k].value;
+                            best = k;
+                        } else {
+                            second = std::max(second, c[k].value);
+                        }
+                    }
+                    if (v <= 0.0 || v - second < 1e-9) continue;  // nothing there, or a tie
+                    CAPTURE(i, best, v);
+                    ++checked;
+                    const field::Curvature got = full.curvature(p);
+                    CHECK(got.value == v);
+                    CHECK(full.sample(p).value == v);
+                    CHECK(full.sample(p).gradient == c[best].gradient);
+                    CHECK(got.gradient == c[best].gradient);
+                    CHECK(got.hessian == c[best].hessian);
+                    const std::uint64_t part = full.sample(p).part;
+                    CHECK(region.sample(p).part == part);
+                    CHECK(query.sample(p).part == part);
+                    CHECK(region.sample(p).value == v);
+                    parts[best].insert(part);
+                }
+                CAPTURE(checked);
+                CHECK(checked > 500);
+                // One part per operand selected, a different one for each.
+                std::set<std::uint64_t> all;
+                for (const auto& [k, seen] : parts) {
+                    CAPTURE(k);
+                    CHECK(seen.size() == 1);
+                    all.insert(*seen.begin());
+                }
+                CHECK(all.size() == parts.size());
+                CHECK(parts.size() > 10);
+            }
+        }
+    }
 }
