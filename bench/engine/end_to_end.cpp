@@ -5,9 +5,12 @@
 // times (default 3) and the fastest run counts. The evaluations and seconds
 // of each stage and the points traced and kept are printed too.
 //
-//   bench_engine [--threads N] [--repeat K] [--csv out.csv] [--case NAME]...
+//   bench_engine [--threads N] [--repeat K] [--csv out.csv] [--cold] [--case NAME]...
 //
 // --case runs only the named configurations (cluster12 ... cluster2000, pear).
+// --cold gives every run a field of its own, as one `smarticles render` has:
+// the regions' pruned tapes are built during the run. Without it the runs
+// share one field, and all but the first find its regions built.
 
 #include "engine/manager.hpp"
 #include "field/loader.hpp"
@@ -21,6 +24,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <optional>
 #include <thread>
 
 using namespace smarticles;
@@ -47,13 +51,16 @@ int main(int argc, char** argv) {
     int repeat = 3;
     std::string csv;
     std::vector<std::string> only;
+    bool cold = false;
     for (int i = 1; i < argc; ++i) {
         if (!std::strcmp(argv[i], "--threads") && i + 1 < argc) max_threads = std::atoi(argv[++i]);
         else if (!std::strcmp(argv[i], "--repeat") && i + 1 < argc) repeat = std::atoi(argv[++i]);
         else if (!std::strcmp(argv[i], "--csv") && i + 1 < argc) csv = argv[++i];
         else if (!std::strcmp(argv[i], "--case") && i + 1 < argc) only.emplace_back(argv[++i]);
+        else if (!std::strcmp(argv[i], "--cold")) cold = true;
         else {
-            std::fprintf(stderr, "usage: bench_engine [--threads N] [--repeat K] [--csv out.csv] [--case NAME]...\n");
+            std::fprintf(stderr,
+                         "usage: bench_engine [--threads N] [--repeat K] [--csv out.csv] [--cold] [--case NAME]...\n");
             return 2;
         }
     }
@@ -87,7 +94,9 @@ int main(int argc, char** argv) {
             best.stats.wall_seconds = 1e300;
             for (int k = 0; k < repeat; ++k) {
                 engine::RunResult r;
-                arena.execute([&] { r = engine::run(c.model, f); });
+                std::optional<field::Field> own;
+                if (cold) own.emplace(c.model);
+                arena.execute([&] { r = engine::run(c.model, cold ? *own : f); });
                 if (r.stats.wall_seconds < best.stats.wall_seconds) best = std::move(r);
             }
             std::size_t traced = 0;
