@@ -181,7 +181,8 @@ Field::Field(const Model& model, FieldOptions options)
     tape_ = compile(all);
 
     const double typical = median(extents);  // 2R for a point primitive
-    region_size_ = options.region_size > 0.0 ? options.region_size : 0.25 * typical;
+    const double diagonal = bounds_.empty() ? 0.0 : bounds_.diagonal();
+    region_size_ = options.region_size > 0.0 ? options.region_size : std::max(0.25 * typical, diagonal / 32.0);
     hessian_step_ = 1e-5 * typical;
     bvh_ = std::make_unique<detail::PrimitiveBvh>(std::move(world_support), options.embree_config);
 

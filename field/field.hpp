@@ -40,7 +40,8 @@ struct FieldOptions {
     /// would limit the whole process's oneTBB to N threads.
     std::string embree_config;
     /// Edge of the cells of the evaluators' per-region candidate caches; 0
-    /// picks half the median primitive radius.
+    /// picks half the median primitive radius, or a thirty-second of the
+    /// bounds' diagonal where that is more (Field::region_size).
     double region_size = 0.0;
 };
 
@@ -144,6 +145,14 @@ public:
     [[nodiscard]] double slope_bound(std::span<const std::uint32_t> primitives,
                                      std::vector<std::pair<std::uint32_t, double>>& scratch) const;
 
+    /// Edge of the region grid's cells. By default half the median
+    /// primitive radius, so that a region's tape holds the few primitives
+    /// around it, but at least a thirty-second of the bounds' diagonal
+    /// (about a voxel of the default blackboard): a run's evaluations lie
+    /// along the surface, and on a model of many primitives much smaller
+    /// than itself finer regions are each built for a handful of
+    /// evaluations (the locomotive touched 160 000 regions of 0.046 for 1.4 M
+    /// evaluations, and building them took more time than evaluating).
     [[nodiscard]] double region_size() const { return region_size_; }
     /// Step of the central differences that give the Hessian from the analytic gradient.
     [[nodiscard]] double hessian_step() const { return hessian_step_; }

@@ -11,6 +11,7 @@
 #include "engine/crease_seeds.hpp"
 #include "engine/features_json.hpp"
 #include "engine/manager.hpp"
+#include "field/detail/region_cache.hpp"
 #include "field/loader.hpp"
 #include "tests/util/random_models.hpp"
 #include "tests/util/sanitized.hpp"
@@ -819,4 +820,27 @@ TEST_CASE("the bundled heart's coronary vessels get their curvature lines at the
     for (const auto& c : covered) tenths += static_cast<std::size_t>(std::count(c.begin(), c.end(), 1));
     CAPTURE(beside, tenths);
     CHECK(tenths >= 231);  // three quarters of 28 × 11
+}
+
+TEST_CASE("a run on a model of many small primitives builds a region for many evaluations, not a handful") {
+    // The region grid's cells are half the median primitive radius, but at
+    // least a thirty-second of the bounds' diagonal: the locomotive's 616
+    // primitives have a median support of 0.185 across a diagonal of 15.4,
+    // and cells of 0.046 made a run build 160 000 regions (more than the
+    // field's cache holds, so the evaluators built their own again) for
+    // 1.4 M evaluations: 0.62 s where it now takes 0.38, with the same
+    // output. The shell and the heart too (0.54 → 0.45 s, 0.091 → 0.078 s).
+    for (const char* name : {"locomotive", "shell"}) {
+        CAPTURE(name);
+        const field::LoadResult loaded =
+            field::load_model_file(std::string(SMARTICLES_SOURCE_DIR "/models/") + name + ".json");
+        const field::Field f(loaded.model);
+        CHECK(f.region_size() >= f.bounds().diagonal() / 32.0);
+        const engine::RunResult r = engine::run(loaded.model, f);
+        const std::size_t regions = f.regions().size();
+        const double per_region = static_cast<double>(r.stats.field_evals) / static_cast<double>(regions);
+        CAPTURE(regions, r.stats.field_evals, per_region);
+        CHECK(regions < 20000);
+        CHECK(per_region >= 100.0);
+    }
 }
