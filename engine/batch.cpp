@@ -88,7 +88,9 @@ std::vector<Task> choose_batch(TaskList& list, const agents::TracedIndex& traced
     // The batch's seeds by kind, side by side (the walk compares most of
     // the list with them).
     std::array<std::vector<glm::dvec3>, blackboard::kFeatureKinds> seeds;
+    std::array<std::vector<double>, blackboard::kFeatureKinds> scales;
     for (const double radius : {rules.exclusion, rules.fill_exclusion}) {
+        const bool filling = radius == rules.fill_exclusion && rules.fill_exclusion != rules.exclusion;
         if (batch.size() >= rules.few) break;
         for (std::size_t q = 0; q < order.size(); ++q) {
             if (batch.size() >= most) break;
@@ -100,11 +102,20 @@ std::vector<Task> choose_batch(TaskList& list, const agents::TracedIndex& traced
                 continue;
             }
             std::vector<glm::dvec3>& near = seeds[static_cast<std::size_t>(c.behaviour->kind)];
-            const bool crowded = std::any_of(near.begin(), near.end(),
-                                             [&](const glm::dvec3& seed) { return glm::length(seed - c.point) < radius; });
+            std::vector<double>& near_scales = scales[static_cast<std::size_t>(c.behaviour->kind)];
+            bool crowded = false;
+            for (std::size_t k = 0; k < near.size() && !crowded; ++k) {
+                // When filling, two small features' seeds crowd each other
+                // only within six of their own steps (2 × scale each).
+                const double r = filling && c.scale > 0.0 && near_scales[k] > 0.0
+                                     ? std::min(radius, 12.0 * std::max(c.scale, near_scales[k]))
+                                     : radius;
+                crowded = glm::length(near[k] - c.point) < r;
+            }
             if (crowded) continue;
             list.mark_done(i);
             near.push_back(c.point);
+            near_scales.push_back(c.scale);
             batch.push_back({c.behaviour, c.point, c.priority, c.first_priority, 0, c.scale, c.parts, nullptr, {}});
         }
     }

@@ -844,3 +844,29 @@ TEST_CASE("a run on a model of many small primitives builds a region for many ev
         CHECK(per_region >= 100.0);
     }
 }
+
+TEST_CASE("the seeds of small features crowded in one place are traced a batch at a time, not one an iteration") {
+    // The shell's spire and the locomotive's rivets and spokes: hundreds of
+    // small primitives' seeds within a voxel of each other. A batch is
+    // filled again with a smaller neighbourhood when it would hold few
+    // tasks; two small features' seeds crowd each other there only within
+    // six of their own steps. Measured: the shell 76 system iterations
+    // (620 when they crowded each other within a voxel, most of them of a
+    // single task that found nothing), the locomotive 35 (176), for the
+    // same coverage and about the same evaluations; the points traced
+    // stay within 1.1 of those kept.
+    struct Case {
+        const char* model;
+        std::size_t iterations;
+    };
+    for (const Case c : {Case{"shell", 150}, Case{"locomotive", 70}}) {
+        CAPTURE(c.model);
+        const field::LoadResult loaded =
+            field::load_model_file(std::string(SMARTICLES_SOURCE_DIR "/models/") + c.model + ".json");
+        const field::Field f(loaded.model);
+        const engine::RunResult r = engine::run(loaded.model, f);
+        CAPTURE(r.stats.iterations, r.stats.points_traced, r.stats.points_kept);
+        CHECK(r.stats.iterations <= c.iterations);
+        CHECK(static_cast<double>(r.stats.points_traced) <= 1.1 * static_cast<double>(r.stats.points_kept));
+    }
+}
