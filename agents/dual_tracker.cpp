@@ -26,7 +26,6 @@ DualTracker::Sides DualTracker::place(field::Evaluator& ev, const glm::dvec3& at
     Sides team;
     team.left = step_off(ev, at, g_left, g_right, kappa, s_.surface_steps, junction);
     team.right = step_off(ev, at, g_right, g_left, kappa, s_.surface_steps, junction);
-    team.feature = correct_to_surface(ev, at, s_.surface_steps);
     team.junction = junction;
     return team;
 }

@@ -64,6 +64,9 @@ public:
         SurfacePoint left, right, feature;
         Junction junction = Junction::groove;
     };
+    /// The two sides placed again around `at`, each κ out in its own part's
+    /// tangent plane (step_off), corrected to the surface; the feature point
+    /// is left to the crease search between them (every caller locates it).
     Sides place(field::Evaluator& ev, const glm::dvec3& at, const glm::dvec3& g_left, const glm::dvec3& g_right,
                double kappa, Junction junction) const;
     std::optional<Sides> first_straddle(field::Evaluator& ev, const glm::dvec3& seed, std::mt19937_64& rng) const;
