@@ -90,8 +90,13 @@ private:
             auto& out = found.local();
             const glm::dvec3 a = field_.primitive_anchor(static_cast<std::uint32_t>(p));
             const double reach = field_.primitive_support(static_cast<std::uint32_t>(p)).diagonal();
+            // A primitive whose support is less than a voxel across has all
+            // its crossings within the block of voxels around any one of them.
+            const bool small = reach < board_.voxel_size();
+            bool found = false;
             const bool a_in = inside(ev.value(a));
             for (const glm::dvec3& d0 : kDirs) {
+                if (small && found) break;
                 const glm::dvec3 d = glm::normalize(d0);
                 double t0 = 0.0;
                 bool in0 = a_in;
@@ -107,6 +112,7 @@ private:
                         for (int dk = -1; dk <= 1; ++dk)
                             for (int dj = -1; dj <= 1; ++dj)
                                 for (int di = -1; di <= 1; ++di) out.push_back(k + VoxelKey{di, dj, dk});
+                        found = true;
                         break;
                     }
                     t0 = t;

@@ -11,6 +11,7 @@
 
 #include <map>
 #include <numbers>
+#include <random>
 
 using namespace smarticles;
 using namespace smarticles::blackboard;
@@ -238,4 +239,31 @@ TEST_CASE("polygonise: the voxel limit is explicit") {
     PolygoniserOptions o;
     o.max_voxels = 100;
     CHECK_THROWS_AS(polygonise(f, board, o), std::length_error);
+}
+
+TEST_CASE("polygonise: a primitive smaller than a voxel is seeded from one crossing") {
+    // A ball and 40 small ones around it, each small one's support less
+    // than a voxel across: every crossing of a small ball lies within the
+    // block of voxels around any one of them, so its rays stop at the first
+    // crossing found. The big ball's surface is found as before.
+    test::TreeBuilder b;
+    std::vector<std::uint32_t> kids{b.point({0, 0, 0}, 3.0)};
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    for (int i = 0; i < 40; ++i) {
+        const glm::dvec3 d = glm::normalize(glm::dvec3(u(rng), u(rng), u(rng)));
+        kids.push_back(b.point((3.0 * kIsoRadius + 0.5) * d, 0.08));
+    }
+    b.op(field::NodeKind::blend, kids);
+    const field::Model model = b.model();
+    const field::Field f(model);
+    Blackboard board(f.bounds(), {64, 20});
+    REQUIRE(f.primitive_support(1).diagonal() < board.voxel_size());
+    const PolygonisationStats st = polygonise(f, board);
+    const Mesh m = collect_mesh(board);
+    const double r = 3.0 * kIsoRadius;
+    CHECK(m.area() == Approx(4.0 * kPi * r * r).epsilon(0.03));
+    CAPTURE(st.field_evaluations);
+    // Measured 5 303; 7 536 when every small ball casts all 14 rays.
+    CHECK(st.field_evaluations < 6000);
 }
