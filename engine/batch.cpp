@@ -89,8 +89,8 @@ std::vector<Task> choose_batch(TaskList& list, const agents::TracedIndex& traced
     // the list with them).
     std::array<std::vector<glm::dvec3>, blackboard::kFeatureKinds> seeds;
     std::array<std::vector<double>, blackboard::kFeatureKinds> scales;
-    for (const double radius : {rules.exclusion, rules.fill_exclusion}) {
-        const bool filling = radius == rules.fill_exclusion && rules.fill_exclusion != rules.exclusion;
+    for (const bool filling : {false, true}) {
+        const double radius = filling ? rules.fill_exclusion : rules.exclusion;
         if (batch.size() >= rules.few) break;
         for (std::size_t q = 0; q < order.size(); ++q) {
             if (batch.size() >= most) break;

@@ -145,48 +145,36 @@ Sample Evaluator::walk(const Tape& tape, const glm::dvec3& p, std::vector<Contri
             break;
         }
         case Opcode::point_union: {
-            // The largest of a block of point primitives, the first of tied
-            // ones, with its gradient and Hessian only: the same value and
-            // derivatives as its prim instruction, pushed as its node's.
+            // The largest of a block of point primitives (the first of tied
+            // ones), then its value, gradient and Hessian from its own
+            // kernel, as its prim instruction gives them, pushed as its node's.
             const PointBlock& b = tape.points;
             const glm::dvec3 q = ps[ptop].q;
             const std::uint32_t end = ins.arg + ins.count;
-            double v = -std::numeric_limits<double>::infinity();
+            double largest = -std::numeric_limits<double>::infinity();
             std::uint32_t best = ins.arg;
             for (std::uint32_t i = ins.arg; i < end; ++i) {
                 const double dx = q.x - b.x[i], dy = q.y - b.y[i], dz = q.z - b.z[i];
                 const double d2 = dx * dx + dy * dy + dz * dz;
                 const double t = 1.0 - d2 * b.inv_r2[i];
                 const double vi = d2 >= b.r2[i] ? 0.0 : b.weight[i] * t * t * t;
-                if (vi > v) {
-                    v = vi;
+                if (vi > largest) {
+                    largest = vi;
                     best = i;
                 }
+                if (contributions && vi != 0.0) contributions->push_back({b.primitive[i], vi});
             }
-            const glm::dvec3 d = q - glm::dvec3(b.x[best], b.y[best], b.z[best]);
-            const double d2 = glm::dot(d, d);
-            glm::dvec3 g(0.0);
-            [[maybe_unused]] glm::dmat3 h(0.0);
-            if (d2 < b.r2[best]) {
-                const double t = 1.0 - d2 * b.inv_r2[best];
-                const double s = -6.0 * b.weight[best] * t * t * b.inv_r2[best];
-                g = s * d;
-                if constexpr (kHessian)
-                    h = glm::dmat3(s) + (24.0 * b.weight[best] * t * b.inv_r2[best] * b.inv_r2[best]) * glm::outerProduct(d, d);
-            }
-            if constexpr (kHessian)
+            const detail::CompiledPrimitive& prim = prims[b.primitive[best]];
+            glm::dvec3 g;
+            double v;
+            if constexpr (kHessian) {
+                glm::dmat3 h;
+                v = detail::primitive_value(prim, q, g, h);
                 hs[top] = ptop == 0 || v == 0.0 ? h : hessian_to_world(h, g, ps[ptop].jac, ss[ptop].q2, ss[ptop].curved);
-            vs[top++] = {v, ptop == 0 ? g : g * ps[ptop].jac, 0, b.node[best]};
-            if (contributions) {
-                for (std::uint32_t i = ins.arg; i < end; ++i) {
-                    const double dx = q.x - b.x[i], dy = q.y - b.y[i], dz = q.z - b.z[i];
-                    const double di2 = dx * dx + dy * dy + dz * dz;
-                    if (di2 >= b.r2[i]) continue;
-                    const double t = 1.0 - di2 * b.inv_r2[i];
-                    const double vi = b.weight[i] * t * t * t;
-                    if (vi != 0.0) contributions->push_back({b.primitive[i], vi});
-                }
+            } else {
+                v = detail::primitive_value(prim, q, g);
             }
+            vs[top++] = {v, ptop == 0 ? g : g * ps[ptop].jac, 0, b.node[best]};
             break;
         }
         case Opcode::blend: {
