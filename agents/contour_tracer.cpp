@@ -199,8 +199,7 @@ public:
                 // met, against 58 by bisection alone, on a union of 150 balls).
                 bool crossed = met && resembles(q->gradient, met->right.gradient, met->left.gradient);
                 if (!crossed)
-                    if (auto c = find_discontinuity(ev, p_, *q, s_.confirm_angle, s_.precision, s_.surface_steps, 40,
-                                                    true)) {
+                    if (auto c = locate_crease(ev, p_, *q, s_)) {
                         if (tries == first_try_)
                             team[0].notice({c->point.position, FeatureKind::crease, crease_parts(c->left, c->right)});
                         met = c;

@@ -205,7 +205,7 @@ std::optional<Discontinuity> DualTracker::locate_or_bisect(field::Evaluator& ev,
         if (auto f = locate(ev, left, right, junction, &smooth)) return f;
         if (smooth) return std::nullopt;
     }
-    return find_discontinuity(ev, left, right, s_.confirm_angle, s_.precision, s_.surface_steps, 40, true);
+    return locate_crease(ev, left, right, s_);
 }
 
 void DualTracker::identify_silhouette(Smarticle& sm, const SurfacePoint& a, const SurfacePoint& b,
@@ -510,7 +510,7 @@ void DualTracker::identify_branches(Smarticle& sm, const SurfacePoint& end) cons
         const SurfacePoint &a = ring[k], &b = ring[(k + 1) % kProbes];
         if (std::abs(a.value - iso) > 1e-6 || std::abs(b.value - iso) > 1e-6) continue;
         if (!straddles(a.gradient, b.gradient, s_.crease_angle)) continue;
-        if (const auto d = find_discontinuity(ev, a, b, s_.confirm_angle, s_.precision, s_.surface_steps, 40, true))
+        if (const auto d = locate_crease(ev, a, b, s_))
             sm.notice({d->point.position, FeatureKind::crease, crease_parts(d->left, d->right)});
     }
 }

@@ -93,8 +93,7 @@ public:
         // tracer does).
         if (straddles(p_.gradient, q.gradient, s_.step_straddle_angle) &&
             !turns_smoothly(p_, hessian_, q, next_hessian_, 0.5 * s_.confirm_angle)) {
-            if (auto c = find_discontinuity(team.evaluator(), p_, q, s_.confirm_angle, s_.precision, s_.surface_steps,
-                                            40, true))
+            if (auto c = locate_crease(team.evaluator(), p_, q, s_))
                 sm.notice({c->point.position, FeatureKind::crease, crease_parts(c->left, c->right)});
         } else {
             const field::Camera& cam = e_.camera();

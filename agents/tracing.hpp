@@ -4,6 +4,7 @@
 #include "agents/smarticle.hpp"
 #include "field/model.hpp"
 
+#include <optional>
 #include <vector>
 
 namespace smarticles::agents {
@@ -40,6 +41,15 @@ struct TraceSettings {
     /// side closer than half a step.
     double silhouette_other_part_radius = 0.0;
 };
+
+/// The discontinuity between two surface points a tracer found either side
+/// of one, located as every tracer locates the creases it meets:
+/// find_discontinuity at the settings' confirmation angle and precision,
+/// closing in with the two ends' tangent planes once the bracket has halved.
+inline std::optional<Discontinuity> locate_crease(field::Evaluator& ev, const SurfacePoint& a, const SurfacePoint& b,
+                                                  const TraceSettings& s) {
+    return find_discontinuity(ev, a, b, s.confirm_angle, s.precision, s.surface_steps, 40, true);
+}
 
 /// A traced outline: points on the surface along the feature.
 struct TraceOutcome {

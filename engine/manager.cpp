@@ -637,8 +637,7 @@ private:
             const double off = 0.25 * reach;
             const agents::SurfacePoint a = agents::correct_to_surface(ev, x + off * side, ts_.surface_steps);
             const agents::SurfacePoint b = agents::correct_to_surface(ev, x - off * side, ts_.surface_steps);
-            if (const auto d =
-                    agents::find_discontinuity(ev, a, b, ts_.confirm_angle, ts_.precision, ts_.surface_steps, 40, true))
+            if (const auto d = agents::locate_crease(ev, a, b, ts_))
                 out = d->point.position;
         }
         if (out && !(glm::length(*out - x) <= reach)) out.reset();
