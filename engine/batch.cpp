@@ -39,6 +39,21 @@ std::uint64_t LineStamps::at(const glm::dvec3& p) const {
     return stamps_[(static_cast<std::size_t>(c.z) * dims_.y + c.y) * dims_.x + c.x];
 }
 
+namespace {
+
+/// |a − b| < r, as glm::length(a − b) < r decides it, without the square
+/// root where the squares are clear of rounding (the walk's crowding test
+/// runs some fourteen million times on 2 000 balls).
+bool closer_than(const glm::dvec3& a, const glm::dvec3& b, double r) {
+    const glm::dvec3 d = a - b;
+    const double d2 = glm::dot(d, d), r2 = r * r;
+    if (d2 < r2 * (1.0 - 1e-9)) return true;
+    if (d2 > r2 * (1.0 + 1e-9)) return false;
+    return glm::length(d) < r;
+}
+
+}  // namespace
+
 std::vector<Task> choose_batch(TaskList& list, const agents::TracedIndex& traced, const BatchRules& rules,
                                std::size_t limit) {
     std::vector<Task> batch;
@@ -50,40 +65,48 @@ std::vector<Task> choose_batch(TaskList& list, const agents::TracedIndex& traced
     // The blocks grow (1 024, 2 048, 4 096 candidates): a batch that
     // fills early checks few beyond what it walked, one that walks the
     // whole list (most of it crowded out) starts few parallel loops.
-    std::size_t block = 1024;
-    std::vector<signed char> covered(order.size(), -1);
-    auto is_covered = [&](std::size_t q) {
-        if (covered[q] < 0) {
-            const std::size_t end = std::min(order.size(), q + block);
-            block = std::min<std::size_t>(2 * block, 4096);
-            tbb::parallel_for(tbb::blocked_range<std::size_t>(q, end, 128), [&](const tbb::blocked_range<std::size_t>& r) {
-                for (std::size_t u = r.begin(); u != r.end(); ++u) {
-                    Candidate& c = list[order[u]];
-                    // Not covered before, and no line committed near since.
-                    if (!c.done && rules.stamps && c.clear_at > 0 && rules.stamps->at(c.point) < c.clear_at) {
-                        covered[u] = 0;
-                        continue;
+    // The checks also copy what the walk reads of each candidate into
+    // an array in the walk's order: the walk, on one thread, then reads
+    // memory in sequence instead of the candidates where they lie.
+    struct Walked {
+        glm::dvec3 point;
+        double scale;
+        std::size_t kind;
+        bool done, covered;
+    };
+    std::vector<Walked> walked(order.size());
+    std::size_t checked = 0, block = 1024;
+    auto check_through = [&](std::size_t q) {
+        if (q < checked) return;
+        const std::size_t end = std::min(order.size(), q + block);
+        block = std::min<std::size_t>(2 * block, 4096);
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(q, end, 128), [&](const tbb::blocked_range<std::size_t>& r) {
+            for (std::size_t u = r.begin(); u != r.end(); ++u) {
+                Candidate& c = list[order[u]];
+                const blackboard::FeatureKind kind = c.behaviour->kind;
+                Walked& w = walked[u];
+                w = {c.point, c.scale, static_cast<std::size_t>(kind), c.done, false};
+                if (c.done) continue;
+                // Not covered before, and no line committed near since.
+                if (rules.stamps && c.clear_at > 0 && rules.stamps->at(c.point) < c.clear_at) continue;
+                // A small feature's candidate: covered within three
+                // quarters of its step (2 × scale), so that one between
+                // two points of a line traced at that step counts.
+                double radius = c.scale > 0.0 ? std::min(1.5 * c.scale, rules.covered_radius(kind))
+                                              : rules.covered_radius(kind);
+                if (c.covered > 0.0) radius = std::min(radius, c.covered);
+                bool near = traced.near(kind, c.point, radius);
+                // A line passes; is it its own part's?
+                if (near && rules.parts_at && rules.other_part_radius)
+                    if (const std::optional<double> other = rules.other_part_radius(kind)) {
+                        if (!c.parts) c.parts = rules.parts_at(kind, c.point);
+                        near = traced.near(kind, c.point, radius, glm::dvec3(0.0), agents::OnPart::on(*c.parts, *other));
                     }
-                    const blackboard::FeatureKind kind = c.behaviour->kind;
-                    // A small feature's candidate: covered within three
-                    // quarters of its step (2 × scale), so that one between
-                    // two points of a line traced at that step counts.
-                    double radius = c.scale > 0.0 ? std::min(1.5 * c.scale, rules.covered_radius(kind))
-                                                  : rules.covered_radius(kind);
-                    if (c.covered > 0.0) radius = std::min(radius, c.covered);
-                    bool near = !c.done && traced.near(kind, c.point, radius);
-                    // A line passes; is it its own part's?
-                    if (near && rules.parts_at && rules.other_part_radius)
-                        if (const std::optional<double> other = rules.other_part_radius(kind)) {
-                            if (!c.parts) c.parts = rules.parts_at(kind, c.point);
-                            near = traced.near(kind, c.point, radius, glm::dvec3(0.0), agents::OnPart::on(*c.parts, *other));
-                        }
-                    covered[u] = static_cast<signed char>(near);
-                    if (!near && !c.done && rules.stamps) c.clear_at = rules.epoch;
-                }
-            });
-        }
-        return covered[q] == 1;
+                w.covered = near;
+                if (!near && rules.stamps) c.clear_at = rules.epoch;
+            }
+        });
+        checked = end;
     };
     // The batch's seeds by kind, side by side (the walk compares most of
     // the list with them).
@@ -94,28 +117,32 @@ std::vector<Task> choose_batch(TaskList& list, const agents::TracedIndex& traced
         if (batch.size() >= rules.few) break;
         for (std::size_t q = 0; q < order.size(); ++q) {
             if (batch.size() >= most) break;
-            const std::size_t i = order[q];
-            const Candidate& c = list[i];
-            if (c.done) continue;
-            if (is_covered(q)) {  // already traced: skip
-                list.mark_done(i);
+            check_through(q);
+            Walked& w = walked[q];
+            if (w.done) continue;
+            if (w.covered) {  // already traced: skip
+                list.mark_done(order[q]);
+                w.done = true;
                 continue;
             }
-            std::vector<glm::dvec3>& near = seeds[static_cast<std::size_t>(c.behaviour->kind)];
-            std::vector<double>& near_scales = scales[static_cast<std::size_t>(c.behaviour->kind)];
+            const std::vector<glm::dvec3>& near = seeds[w.kind];
+            const std::vector<double>& near_scales = scales[w.kind];
             bool crowded = false;
             for (std::size_t k = 0; k < near.size() && !crowded; ++k) {
                 // When filling, two small features' seeds crowd each other
                 // only within six of their own steps (2 × scale each).
-                const double r = filling && c.scale > 0.0 && near_scales[k] > 0.0
-                                     ? std::min(radius, 12.0 * std::max(c.scale, near_scales[k]))
+                const double r = filling && w.scale > 0.0 && near_scales[k] > 0.0
+                                     ? std::min(radius, 12.0 * std::max(w.scale, near_scales[k]))
                                      : radius;
-                crowded = glm::length(near[k] - c.point) < r;
+                crowded = closer_than(near[k], w.point, r);
             }
             if (crowded) continue;
+            const std::size_t i = order[q];
+            const Candidate& c = list[i];
             list.mark_done(i);
-            near.push_back(c.point);
-            near_scales.push_back(c.scale);
+            w.done = true;
+            seeds[w.kind].push_back(c.point);
+            scales[w.kind].push_back(c.scale);
             batch.push_back({c.behaviour, c.point, c.priority, c.first_priority, 0, c.scale, c.parts, nullptr, {}});
         }
     }
@@ -123,3 +150,4 @@ std::vector<Task> choose_batch(TaskList& list, const agents::TracedIndex& traced
 }
 
 }  // namespace smarticles::engine
+

@@ -18,6 +18,7 @@
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
+#include <tbb/task_group.h>
 
 #include <algorithm>
 #include <chrono>
@@ -98,8 +99,10 @@ public:
             std::vector<Task> batch = choose();
             if (batch.empty()) break;
             std::vector<TaskResult> results = run_batch(batch);
-            commit(batch, results);  // §3.6.3
-            update_priorities();     // §3.5: priorities follow the work
+            commit(batch, results);  // §3.6.3, with §3.5's priorities
+            progress(0.15 + 0.7 * static_cast<double>(tasks_.done()) /
+                                static_cast<double>(std::max<std::size_t>(1, tasks_.size())),
+                     "tracing");
             charge(exploring_ ? RunStage::exploration : RunStage::tracing);
         }
         // §2.4.1; two stretches of a line end at most 2.25 steps apart.
@@ -425,14 +428,21 @@ private:
         return out;
     }
 
-    // The voxels' inboxes in key order; then the lines, task by task; then
-    // the identified points no line covers become tasks.
+    // The voxels' inboxes in key order, then the priorities they change,
+    // beside the lines, task by task; then the identified points no line
+    // covers become tasks. The board's work and the lines' touch nothing of
+    // each other's: the lines' serial loop runs while the board's parallel
+    // work takes the other threads.
     void commit(const std::vector<Task>& batch, std::vector<TaskResult>& results) {
         const auto t0 = clock::now();
         std::vector<VoxelKey> touched;
         for (const TaskResult& r : results) touched.insert(touched.end(), r.touched.begin(), r.touched.end());
-        const Committed committed = commit_inboxes(board_, std::move(touched));
-        changed_ = committed.voxels;
+        Committed committed;
+        tbb::task_group board_work;
+        board_work.run([&] {
+            committed = commit_inboxes(board_, std::move(touched));
+            changed_ = committed.voxels;
+        });
         // Each line's points against the lines committed before the batch,
         // in parallel; in task order, only against the batch's own lines
         // committed before it, where they come near (new_parts asks both
@@ -448,6 +458,8 @@ private:
         BatchLines own(traced_.cell());
         for (std::size_t i = 0; i < batch.size(); ++i) commit_task(batch[i], results[i], along[i], own);
         add_continuations();
+        board_work.wait();
+        board_work.run([&] { update_priorities(); });  // §3.5: priorities follow the work
         if (opt_.automatic) {
             std::vector<char> fresh(committed.points.size());
             tbb::parallel_for(std::size_t{0}, committed.points.size(), [&](std::size_t q) {
@@ -465,6 +477,7 @@ private:
                         tasks_.add(*b, committed.points[q].position, 0.0, committed.points[q].parts,
                                    noticed_covered_radius(committed.points[q]));
         }
+        board_work.wait();
         stats().tasks += batch.size();
         ++stats().iterations;
         commit_s_ += since(t0);
@@ -570,14 +583,11 @@ private:
         if (!changed_.empty())
             blackboard::update_priorities_around(board_, changed_, opt_.neighbourhood, &priority_scratch_);
         priorities_s_ += since(t0);
-        progress(0.15 + 0.7 * static_cast<double>(tasks_.done()) /
-                            static_cast<double>(std::max<std::size_t>(1, tasks_.size())),
-                 "tracing");
     }
 
     void remove_hidden_lines() {
         spdlog::debug("manager: {} tasks in {} iterations, {:.3f} s ({:.3f} choosing, {:.3f} running, {:.3f} "
-                      "committing, {:.3f} priorities), {} field evaluations",
+                      "committing, with {:.3f} of priorities beside it), {} field evaluations",
                       stats().tasks, stats().iterations, stage_time(), choose_s_, run_s_, commit_s_, priorities_s_,
                       evaluations_.total());
         progress(0.85, "hidden lines");
