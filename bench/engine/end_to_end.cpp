@@ -1,9 +1,11 @@
 // End-to-end `render` work (everything but writing files) on sphere
 // clusters of 12, 40, 150, 500 and 2000 spheres and on the pear: wall time, field
 // evaluations, smarticle steps per second, and thread scaling 1..N with the
-// parallel efficiency T1 / (N · TN). Each configuration runs `--repeat`
-// times (default 3) and the fastest run counts. The evaluations and seconds
-// of each stage and the points traced and kept are printed too.
+// parallel efficiency T1 / (N · TN) with the Karp–Flatt serial fraction
+// it implies. Each configuration runs `--repeat` times (default 3), the
+// repeats going round the thread counts, and the fastest run counts. The
+// evaluations and seconds of each stage and the points traced and kept are
+// printed too.
 //
 //   bench_engine [--threads N] [--repeat K] [--csv out.csv] [--cold] [--case NAME]...
 //
@@ -24,7 +26,9 @@
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <memory>
 #include <optional>
+#include <string>
 #include <thread>
 
 using namespace smarticles;
@@ -81,46 +85,60 @@ int main(int argc, char** argv) {
     std::ofstream out;
     if (!csv.empty()) {
         out.open(csv);
-        out << "model,threads,wall_s,field_evals,steps,steps_per_s,lines,efficiency\n";
+        out << "model,threads,wall_s,field_evals,steps,steps_per_s,lines,efficiency,serial_fraction\n";
     }
-    std::printf("%-11s %7s %9s %12s %9s %12s %6s %10s\n", "model", "threads", "wall s", "field evals", "steps",
-                "steps/s", "lines", "efficiency");
+    std::printf("%-11s %7s %9s %12s %9s %12s %6s %10s %7s\n", "model", "threads", "wall s", "field evals", "steps",
+                "steps/s", "lines", "efficiency", "serial");
+    // 1, 2, 4, ... threads, ending on the most.
+    std::vector<int> counts;
+    for (int threads = 1; threads <= max_threads; threads *= 2) {
+        counts.push_back(threads);
+        if (threads * 2 > max_threads && threads != max_threads) threads = max_threads / 2;
+    }
+    std::vector<std::unique_ptr<tbb::task_arena>> arenas;
+    for (const int threads : counts) arenas.push_back(std::make_unique<tbb::task_arena>(threads));
     for (const Case& c : cases) {
         const field::Field f(c.model);
-        double t1 = 0.0;
-        for (int threads = 1; threads <= max_threads; threads *= 2) {
-            tbb::task_arena arena(threads);
-            engine::RunResult best;
-            best.stats.wall_seconds = 1e300;
-            for (int k = 0; k < repeat; ++k) {
+        // The repeats go round the thread counts (1, 2, ..., 1, 2, ...), so
+        // that a machine whose speed drifts over the minutes gives every
+        // count the same spread of states: the ratios are what is compared.
+        std::vector<engine::RunResult> best(counts.size());
+        for (engine::RunResult& b : best) b.stats.wall_seconds = 1e300;
+        for (int k = 0; k < repeat; ++k)
+            for (std::size_t n = 0; n < counts.size(); ++n) {
                 engine::RunResult r;
                 std::optional<field::Field> own;
                 if (cold) own.emplace(c.model);
-                arena.execute([&] { r = engine::run(c.model, cold ? *own : f); });
-                if (r.stats.wall_seconds < best.stats.wall_seconds) best = std::move(r);
+                arenas[n]->execute([&] { r = engine::run(c.model, cold ? *own : f); });
+                if (r.stats.wall_seconds < best[n].stats.wall_seconds) best[n] = std::move(r);
             }
+        const double t1 = best.front().stats.wall_seconds;
+        for (std::size_t n = 0; n < counts.size(); ++n) {
+            const engine::RunResult& r = best[n];
+            const int threads = counts[n];
             std::size_t traced = 0;
-            for (const auto& l : best.lines) traced += l.line.stage == blackboard::Stage::traced;
-            const double wall = best.stats.wall_seconds;
-            if (threads == 1) t1 = wall;
+            for (const auto& l : r.lines) traced += l.line.stage == blackboard::Stage::traced;
+            const double wall = r.stats.wall_seconds;
             const double eff = t1 / (threads * wall);
-            std::printf("%-11s %7d %9.3f %12llu %9llu %12.0f %6zu %10.2f\n", c.name.c_str(), threads, wall,
-                        static_cast<unsigned long long>(best.stats.field_evals),
-                        static_cast<unsigned long long>(best.stats.steps), best.stats.steps / wall, traced, eff);
-            if (out) out << c.name << ',' << threads << ',' << wall << ',' << best.stats.field_evals << ','
-                         << best.stats.steps << ',' << best.stats.steps / wall << ',' << traced << ',' << eff << '\n';
-            {
-                // Where the evaluations and the time went, and the tracing's waste.
-                std::printf("%-11s stages (evaluations, seconds):", "");
-                for (std::size_t s = 0; s < engine::kRunStages; ++s)
-                    std::printf(" %s %llu %.3f", std::string(engine::to_string(static_cast<engine::RunStage>(s))).c_str(),
-                                static_cast<unsigned long long>(best.stats.stages[s].field_evals),
-                                best.stats.stages[s].seconds);
-                std::printf("; points traced %llu, kept %llu\n",
-                            static_cast<unsigned long long>(best.stats.points_traced),
-                            static_cast<unsigned long long>(best.stats.points_kept));
-            }
-            if (threads * 2 > max_threads && threads != max_threads) threads = max_threads / 2;  // end on max
+            // Karp–Flatt: the serial fraction e that explains the speed-up
+            // S = T1 / TN on N threads, 1 / S = e + (1 − e) / N.
+            const double speedup = t1 / wall;
+            const double serial = threads > 1 ? (1.0 / speedup - 1.0 / threads) / (1.0 - 1.0 / threads) : 0.0;
+            char serial_text[16] = "-";
+            if (threads > 1) std::snprintf(serial_text, sizeof serial_text, "%.3f", serial);
+            std::printf("%-11s %7d %9.3f %12llu %9llu %12.0f %6zu %10.2f %7s\n", c.name.c_str(), threads, wall,
+                        static_cast<unsigned long long>(r.stats.field_evals),
+                        static_cast<unsigned long long>(r.stats.steps), r.stats.steps / wall, traced, eff, serial_text);
+            if (out) out << c.name << ',' << threads << ',' << wall << ',' << r.stats.field_evals << ','
+                         << r.stats.steps << ',' << r.stats.steps / wall << ',' << traced << ',' << eff << ','
+                         << (threads > 1 ? std::to_string(serial) : std::string()) << '\n';
+            // Where the evaluations and the time went, and the tracing's waste.
+            std::printf("%-11s stages (evaluations, seconds):", "");
+            for (std::size_t s = 0; s < engine::kRunStages; ++s)
+                std::printf(" %s %llu %.3f", std::string(engine::to_string(static_cast<engine::RunStage>(s))).c_str(),
+                            static_cast<unsigned long long>(r.stats.stages[s].field_evals), r.stats.stages[s].seconds);
+            std::printf("; points traced %llu, kept %llu\n", static_cast<unsigned long long>(r.stats.points_traced),
+                        static_cast<unsigned long long>(r.stats.points_kept));
         }
     }
     return 0;
