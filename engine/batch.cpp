@@ -5,15 +5,17 @@
 
 #include <algorithm>
 #include <array>
+#include <limits>
 
 namespace smarticles::engine {
 
-LineStamps::LineStamps(const field::Box& bounds, double cell, std::size_t max_cells) : lo_(bounds.lo), cell_(cell) {
+LineStamps::LineStamps(const field::Box& bounds, double cell, double reach, std::size_t max_cells)
+    : lo_(bounds.lo), cell_(cell), reach_(reach) {
     if (bounds.empty() || !(cell > 0.0)) return;
     const glm::dvec3 n = glm::ceil(bounds.extent() / cell) + 1.0;
-    if (!(n.x * n.y * n.z <= static_cast<double>(max_cells))) return;
+    if (!(n.x * n.y * n.z * blackboard::kFeatureKinds <= static_cast<double>(max_cells))) return;
     dims_ = glm::ivec3(n);
-    stamps_.assign(static_cast<std::size_t>(dims_.x) * dims_.y * dims_.z, 0);
+    stamps_.assign(blackboard::kFeatureKinds * static_cast<std::size_t>(dims_.x) * dims_.y * dims_.z, 0);
 }
 
 glm::ivec3 LineStamps::cell_of(const glm::dvec3& p) const {
@@ -21,22 +23,29 @@ glm::ivec3 LineStamps::cell_of(const glm::dvec3& p) const {
     return glm::clamp(glm::ivec3(glm::clamp(c, glm::dvec3(-1.0), glm::dvec3(dims_))), glm::ivec3(0), dims_ - 1);
 }
 
-void LineStamps::stamp(const field::Box& line_box, std::uint64_t epoch) {
+std::size_t LineStamps::index(blackboard::FeatureKind kind, const glm::ivec3& c) const {
+    return ((static_cast<std::size_t>(kind) * dims_.z + c.z) * dims_.y + c.y) * dims_.x + c.x;
+}
+
+void LineStamps::stamp(blackboard::FeatureKind kind, const field::Box& line_box, std::uint64_t epoch) {
     if (stamps_.empty() || line_box.empty()) return;
-    const field::Box wide = line_box.inflated(cell_);
+    if (epoch >= std::numeric_limits<std::uint32_t>::max()) {  // beyond what a cell holds: off
+        stamps_ = {};
+        return;
+    }
+    const field::Box wide = line_box.inflated(reach_);
     const glm::ivec3 a = cell_of(wide.lo), b = cell_of(wide.hi);
     for (int k = a.z; k <= b.z; ++k)
         for (int j = a.y; j <= b.y; ++j)
             for (int i = a.x; i <= b.x; ++i) {
-                std::uint64_t& s = stamps_[(static_cast<std::size_t>(k) * dims_.y + j) * dims_.x + i];
-                s = std::max(s, epoch);
+                std::uint32_t& s = stamps_[index(kind, {i, j, k})];
+                s = std::max(s, static_cast<std::uint32_t>(epoch));
             }
 }
 
-std::uint64_t LineStamps::at(const glm::dvec3& p) const {
+std::uint64_t LineStamps::at(blackboard::FeatureKind kind, const glm::dvec3& p) const {
     if (stamps_.empty()) return ~std::uint64_t{0};
-    const glm::ivec3 c = cell_of(p);
-    return stamps_[(static_cast<std::size_t>(c.z) * dims_.y + c.y) * dims_.x + c.x];
+    return stamps_[index(kind, cell_of(p))];
 }
 
 namespace {
@@ -88,7 +97,7 @@ std::vector<Task> choose_batch(TaskList& list, const agents::TracedIndex& traced
                 w = {c.point, c.scale, static_cast<std::size_t>(kind), c.done, false};
                 if (c.done) continue;
                 // Not covered before, and no line committed near since.
-                if (rules.stamps && c.clear_at > 0 && rules.stamps->at(c.point) < c.clear_at) continue;
+                if (rules.stamps && c.clear_at > 0 && rules.stamps->at(kind, c.point) < c.clear_at) continue;
                 // A small feature's candidate: covered within three
                 // quarters of its step (2 × scale), so that one between
                 // two points of a line traced at that step counts.

@@ -26,27 +26,33 @@ struct Task {
     std::vector<agents::Smarticle*> members; ///< from the free pool
 };
 
-/// When lines were last committed near each place: a dense grid over the
-/// model's bounds, each cell the latest epoch of a committed line whose
-/// box, widened by a cell, overlaps it (points beyond the bounds count in
-/// the border cells). A candidate checked at an epoch and found not covered
-/// is still not covered while its cell's stamp is older: covered radii are
-/// at most a cell.
+/// When lines of each kind were last committed near each place: a dense
+/// grid over the model's bounds for each kind, each cell the latest epoch
+/// of a committed line of the kind whose box, widened by the largest
+/// covered radius, overlaps it (points beyond the bounds count in the
+/// border cells). A candidate checked at an epoch and found not covered is
+/// still not covered while its kind's stamp at its cell is older: only
+/// lines of its own kind cover it, and only within that radius.
 class LineStamps {
 public:
     LineStamps() = default;
-    /// Off (every place always changed) where the grid would pass `max_cells`.
-    LineStamps(const field::Box& bounds, double cell, std::size_t max_cells = std::size_t{1} << 24);
-    void stamp(const field::Box& line_box, std::uint64_t epoch);
-    /// The latest epoch stamped near p (all ones when off).
-    [[nodiscard]] std::uint64_t at(const glm::dvec3& p) const;
+    /// Cells of `cell` across; a line's box is widened by `reach`, the
+    /// largest covered radius (a finer grid than the radius stamps fewer
+    /// candidates' places that no line came within reach of). Off (every
+    /// place always changed) where the grids would pass `max_cells` (of
+    /// all kinds).
+    LineStamps(const field::Box& bounds, double cell, double reach, std::size_t max_cells = std::size_t{1} << 24);
+    void stamp(blackboard::FeatureKind kind, const field::Box& line_box, std::uint64_t epoch);
+    /// The latest epoch stamped near p for the kind (all ones when off).
+    [[nodiscard]] std::uint64_t at(blackboard::FeatureKind kind, const glm::dvec3& p) const;
 
 private:
     [[nodiscard]] glm::ivec3 cell_of(const glm::dvec3& p) const;
+    [[nodiscard]] std::size_t index(blackboard::FeatureKind kind, const glm::ivec3& c) const;
     glm::dvec3 lo_{0.0};
-    double cell_ = 1.0;
+    double cell_ = 1.0, reach_ = 1.0;
     glm::ivec3 dims_{0};
-    std::vector<std::uint64_t> stamps_;
+    std::vector<std::uint32_t> stamps_;  ///< by kind, then cell (off from the epoch 2³² − 1 on)
 };
 
 struct BatchRules {

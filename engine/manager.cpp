@@ -87,7 +87,10 @@ public:
           behaviours_(opt.behaviours ? *opt.behaviours : agents::builtin_behaviours()),
           board_(field.bounds(), {64, opt.resolution}), voxel_(board_.voxel_size()),
           traced_(std::max(covered_radius(FeatureKind::silhouette), 2.5 * voxel_ / opt.lod), field.bounds()),
-          stamps_(field.bounds(), traced_.cell()), barren_(voxel_), tasks_(voxel_, field.bounds()), pool_(board_, traced_) {
+          // Stamps at half the covered radius: fewer places a line did not
+          // reach are checked again (on 2 000 balls 0.36 M checks instead of 0.47 M).
+          stamps_(field.bounds(), 0.5 * traced_.cell(), traced_.cell()), barren_(voxel_),
+          tasks_(voxel_, field.bounds()), pool_(board_, traced_) {
         for (const UserTask& t : opt.tasks) user_behaviours_.push_back(&behaviours_.at(t.behaviour));
     }
 
@@ -535,7 +538,7 @@ private:
             field::Box b;
             for (const glm::dvec3& p : part.line.points) b.extend(p);
             own.boxes.push_back({kind, b});
-            stamps_.stamp(b, stats().iterations + 1);
+            stamps_.stamp(kind, b, stats().iterations + 1);
             if (opt_.on_line && !opt_.on_line(part.line)) stop_for("stopped");
             lines_.push_back(std::move(part.line));
         }

@@ -201,26 +201,63 @@ TEST_CASE("TracedIndex tells silhouettes of two parts running side by side apart
     CHECK_FALSE(traced.near_line(FeatureKind::crease, beside, 0.1, along, agents::OnPart{5, 0.03}));
 }
 
-TEST_CASE("choose_batch with line stamps checks again only near new lines, and chooses as without them") {
-    // Two lists of the same random candidates; over a dozen iterations,
-    // random short lines are committed (and stamped) between choices, each
-    // a batch of at most 8 tasks. With the stamps a candidate found not
-    // covered is checked again only where a line came near since: the
-    // batches and the candidates done are the same, with fewer checks.
+TEST_CASE("line stamps hold every place within reach of a line of the kind, and not the other kinds' or far places") {
+    // A box stamped for silhouettes at epoch 5, with cells of 0.25 and a
+    // reach of 0.5: every point within the reach of the box reads 5 for
+    // silhouettes; creases read nothing; a point more than reach + a cell
+    // beyond the box along an axis reads nothing either (with cells as
+    // wide as the reach, the coarser grid, points up to 1.0 beyond would).
+    const field::Box bounds{glm::dvec3(0.0), glm::dvec3(10.0)};
+    const field::Box box{{4.0, 4.0, 4.0}, {5.0, 4.5, 6.0}};
+    for (const unsigned seed : {1u, 2u, 3u}) {
+        CAPTURE(seed);
+        std::mt19937 rng(seed);
+        std::uniform_real_distribution<double> u(0.0, 10.0);
+        engine::LineStamps stamps(bounds, 0.25, 0.5);
+        stamps.stamp(FeatureKind::silhouette, box, 5);
+        std::size_t within = 0, far = 0;
+        for (int i = 0; i < 20000; ++i) {
+            const glm::dvec3 p{u(rng), u(rng), u(rng)};
+            const glm::dvec3 out = glm::max(glm::max(box.lo - p, p - box.hi), glm::dvec3(0.0));
+            CHECK(stamps.at(FeatureKind::crease, p) == 0);
+            if (glm::length(out) <= 0.5) {
+                ++within;
+                CHECK(stamps.at(FeatureKind::silhouette, p) == 5);
+            } else if (std::max({out.x, out.y, out.z}) > 0.5 + 0.25) {
+                ++far;
+                CHECK(stamps.at(FeatureKind::silhouette, p) == 0);
+            }
+        }
+        CHECK(within > 100);
+        CHECK(far > 10000);
+    }
+    // Off: every place always changed.
+    engine::LineStamps off(bounds, 0.001, 0.5, 1000);
+    CHECK(off.at(FeatureKind::silhouette, glm::dvec3(1.0)) == ~std::uint64_t{0});
+}
+
+TEST_CASE("choose_batch with line stamps checks again only near new lines of each kind, and chooses as without them") {
+    // Two lists of the same random candidates, silhouettes and creases;
+    // over a dozen iterations, random short lines of both kinds are
+    // committed (and stamped) between choices, each a batch of at most 8
+    // tasks. With the stamps a candidate found not covered is checked
+    // again only where a line of its kind came near since: the batches and
+    // the candidates done are the same, with fewer checks.
     for (const unsigned seed : {1u, 2u, 3u}) {
         CAPTURE(seed);
         std::mt19937 rng(seed);
         std::uniform_real_distribution<double> u(0.0, 10.0);
         const agents::BehaviourInfo& sil = agents::builtin_behaviours().at("silhouette");
+        const agents::BehaviourInfo& crease = agents::builtin_behaviours().at("crease");
         engine::TaskList plain(1.0), stamped(1.0);
         for (int i = 0; i < 400; ++i) {
             const glm::dvec3 p{u(rng), u(rng), u(rng)};
-            plain.add(sil, p);
-            stamped.add(sil, p);
+            plain.add(i % 2 ? crease : sil, p);
+            stamped.add(i % 2 ? crease : sil, p);
         }
         blackboard::Blackboard board(field::Box{{0, 0, 0}, {10, 10, 10}}, {64, 10});
         const field::Box bounds{glm::dvec3(0.0), glm::dvec3(10.0)};
-        engine::LineStamps stamps(bounds, 1.0);
+        engine::LineStamps stamps(bounds, 0.5, 1.0);
         agents::TracedIndex traced(1.0);
         // Counted from choose_batch's parallel checks.
         std::atomic<std::size_t> checks_plain{0}, checks_stamped{0};
@@ -241,11 +278,13 @@ TEST_CASE("choose_batch with line stamps checks again only near new lines, and c
             REQUIRE(a.size() == b.size());
             for (std::size_t i = 0; i < a.size(); ++i) CHECK(a[i].seed == b[i].seed);
             for (std::size_t i = 0; i < plain.size(); ++i) CHECK(plain[i].done == stamped[i].done);
-            // This iteration's lines: one beside each task's seed, and a few anywhere.
-            std::vector<glm::dvec3> starts;
-            for (const engine::Task& t : a) starts.push_back(t.seed);
-            for (int k = 0; k < 3; ++k) starts.push_back({u(rng), u(rng), u(rng)});
-            for (const glm::dvec3& p0 : starts) {
+            // This iteration's lines: one beside each task's seed, of its
+            // kind, and a few anywhere, of either.
+            std::vector<std::pair<glm::dvec3, FeatureKind>> starts;
+            for (const engine::Task& t : a) starts.push_back({t.seed, t.behaviour->kind});
+            for (int k = 0; k < 4; ++k)
+                starts.push_back({{u(rng), u(rng), u(rng)}, k % 2 ? FeatureKind::crease : FeatureKind::silhouette});
+            for (const auto& [p0, kind] : starts) {
                 std::vector<glm::dvec3> line;
                 field::Box box;
                 const glm::dvec3 d = glm::normalize(glm::dvec3(u(rng) - 5.0, u(rng) - 5.0, u(rng) - 5.0));
@@ -253,8 +292,8 @@ TEST_CASE("choose_batch with line stamps checks again only near new lines, and c
                     line.push_back(p0 + 0.2 * k * d);
                     box.extend(line.back());
                 }
-                traced.add(FeatureKind::silhouette, line);
-                stamps.stamp(box, it);
+                traced.add(kind, line);
+                stamps.stamp(kind, box, it);
             }
         }
         CAPTURE(checks_plain.load(), checks_stamped.load());
