@@ -78,14 +78,14 @@ void TaskList::mark_done(std::size_t i) {
 }
 
 void TaskList::refresh(const blackboard::Blackboard& board) {
-    std::erase_if(order_, [&](std::size_t i) { return all_[i].done; });
     // Only the candidates whose Φ changed (after a commit, those near where
     // the work was) and the new ones move: the others keep their order,
     // and the moved ones, sorted, are merged in. The same list as sorting
     // all of them, in one pass instead of a sort.
     // Each open candidate's place in the order as a value (rank, Φ, age):
     // the sort and the merge compare these side by side, not through the
-    // candidates.
+    // candidates. The candidates themselves (scattered in memory) are read
+    // only in the parallel pass, which also drops the done ones.
     entries_.resize(order_.size());
     moved_.assign(order_.size(), 0);
     // A read is a few nanoseconds: a list of fewer than 16 384 is read by
@@ -93,11 +93,15 @@ void TaskList::refresh(const blackboard::Blackboard& board) {
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, order_.size(), 16384), [&](const tbb::blocked_range<std::size_t>& r) {
         for (std::size_t q = r.begin(); q != r.end(); ++q) {
             Candidate& c = all_[order_[q]];
+            if (c.done) {
+                moved_[q] = kDropped;
+                continue;
+            }
             const double before = c.priority;
             if (!c.voxel) c.voxel = board.find(board.key_of(c.point));
             if (c.voxel) c.priority = c.voxel->priority.phi;
             if (!c.refreshed) c.first_priority = c.priority;
-            moved_[q] = !c.refreshed || c.priority != before;
+            moved_[q] = !c.refreshed || c.priority != before ? kMoved : kStays;
             c.refreshed = true;
             entries_[q] = {c.behaviour->rank, c.priority, c.order, order_[q]};
         }
@@ -110,9 +114,12 @@ void TaskList::refresh(const blackboard::Blackboard& board) {
     };
     stay_.clear();
     move_.clear();
-    for (std::size_t q = 0; q < order_.size(); ++q) (moved_[q] ? move_ : stay_).push_back(entries_[q]);
+    for (std::size_t q = 0; q < order_.size(); ++q)
+        if (moved_[q] != kDropped) (moved_[q] == kMoved ? move_ : stay_).push_back(entries_[q]);
     tbb::parallel_sort(move_.begin(), move_.end(), before);
+    entries_.resize(stay_.size() + move_.size());
     std::merge(stay_.begin(), stay_.end(), move_.begin(), move_.end(), entries_.begin(), before);
+    order_.resize(entries_.size());
     for (std::size_t q = 0; q < order_.size(); ++q) order_[q] = entries_[q].index;
 }
 

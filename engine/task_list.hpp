@@ -164,7 +164,8 @@ private:
         std::size_t index;
     };
     std::vector<Entry> entries_, stay_, move_;
-    std::vector<char> moved_;
+    static constexpr char kStays = 0, kMoved = 1, kDropped = 2;
+    std::vector<char> moved_;  ///< each listed candidate: kStays, kMoved or kDropped (done)
     std::size_t done_ = 0;
     CellBins<std::size_t> grid_;
     struct Refinement {
