@@ -364,15 +364,17 @@ private:
         // their line between them (Criteria::rivals).
         // Where parts tell lines apart (silhouettes, creases), each seed's
         // parts (one evaluation for a silhouette, three for a crease, where
-        // the candidate did not know them already).
+        // the candidate did not know them already), found in parallel.
         for (auto& seeds : rivals_) seeds.clear();
-        if (opt_.share_lines)
-            for (Task& t : batch)
-                if (t.behaviour->keeps_line) {
-                    const FeatureKind k = t.behaviour->kind;
-                    if (!t.parts && candidate_other_part_radius(k)) t.parts = parts_at(k, t.seed);
-                    rivals_[static_cast<std::size_t>(k)].push_back({t.seed, t.parts});
-                }
+        if (opt_.share_lines) {
+            tbb::parallel_for(std::size_t{0}, batch.size(), [&](std::size_t i) {
+                Task& t = batch[i];
+                const FeatureKind k = t.behaviour->kind;
+                if (t.behaviour->keeps_line && !t.parts && candidate_other_part_radius(k)) t.parts = parts_at(k, t.seed);
+            });
+            for (const Task& t : batch)
+                if (t.behaviour->keeps_line) rivals_[static_cast<std::size_t>(t.behaviour->kind)].push_back({t.seed, t.parts});
+        }
         if (opt_.record_decisions) {
             std::size_t q = decisions_.size();
             for (const Task& t : batch) decisions_.resize(decisions_.size() + t.members.size());
