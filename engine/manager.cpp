@@ -21,6 +21,7 @@
 #include <tbb/task_group.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <map>
@@ -98,6 +99,7 @@ public:
         initialise_blackboard();  // §3.6.4: rough polygonisation, polygon processing, priorities
         list_tasks();             // §3.5.3: the prioritised task list
         charge(RunStage::polygon_processing);
+        look_ahead();
         while (stats().tasks < opt_.max_tasks && !should_stop()) {  // §3.4: system iterations
             std::vector<Task> batch = choose();
             if (batch.empty()) break;
@@ -381,6 +383,8 @@ private:
             for (Task& t : batch)
                 for (agents::Smarticle* m : t.members) m->log().trace = &decisions_[q++];
         }
+        // The tasks have the threads; between batches, the visibility ahead.
+        ahead_->pause();
         tbb::parallel_for(
             tbb::blocked_range<std::size_t>(0, batch.size(), 1),
             [&](const tbb::blocked_range<std::size_t>& r) {
@@ -388,6 +392,7 @@ private:
                 for (std::size_t i = r.begin(); i != r.end(); ++i) results[i] = run_task(batch[i], ev);
             },
             tbb::simple_partitioner());
+        ahead_->resume();
         run_s_ += since(t0);
         return results;
     }
@@ -536,6 +541,7 @@ private:
         for (NewPart& part : new_parts(r.outcome, kind, std::move(along))) {
             kept += part.line.points.size();
             traced_.add(kind, part.line.points, part.surface_parts);
+            ahead_->add(part.line.points);
             own.index.add(kind, part.line.points, part.surface_parts);
             field::Box b;
             for (const glm::dvec3& p : part.line.points) b.extend(p);
@@ -600,13 +606,24 @@ private:
         for (FeatureLine& l : lines_) result_.lines.push_back({std::move(l), {}});
         std::vector<const FeatureLine*> lines;
         for (const OutputLine& l : result_.lines) lines.push_back(&l.line);
-        const Visibility visibility(field_, model_.camera, 0.2 * voxel_, &occluders());
+        // What was marched ahead is this stage's: its evaluations, and its
+        // points are not marched again.
+        ahead_->finish();
+        std::atomic<std::uint64_t> ahead_evaluations{0};
+        const Visibility& visibility = *ahead_visibility_;
         std::vector<std::vector<bool>> visible = visible_points(
             visibility, lines, [this]() -> field::Evaluator& { return evaluator(); },
             // Budgets leave the lines traced so far their visibility; only
             // the host's flag (an interrupt) cuts this stage short, and the
             // points not reached are then hidden.
-            [this] { return opt_.stop && opt_.stop->load(std::memory_order_relaxed); });
+            [this] { return opt_.stop && opt_.stop->load(std::memory_order_relaxed); },
+            [&](const glm::dvec3& p) -> std::optional<bool> {
+                const std::optional<VisibilityAhead::Known> k = ahead_->known(p);
+                if (!k) return std::nullopt;
+                ahead_evaluations.fetch_add(k->evaluations, std::memory_order_relaxed);
+                return k->visible;
+            });
+        evaluations_.add(ahead_evaluations.load());
         should_stop();
         for (std::size_t i = 0; i < result_.lines.size(); ++i) result_.lines[i].visible = std::move(visible[i]);
         // Where a traced line goes behind the surface, its visible run ends
@@ -628,9 +645,10 @@ private:
             5, [this] { return opt_.stop && opt_.stop->load(std::memory_order_relaxed); }, &how);
         should_stop();
         for (const FeatureLine* l : traced) stats().points_kept += l->points.size();
-        spdlog::debug("manager: visibility of {} lines in {:.3f} s ({} points where it changes: {} where an outline "
-                      "crosses, {} by bisection)",
-                      lines.size(), stage_time(), changes, how.from_outlines, how.by_bisection);
+        spdlog::debug("manager: visibility of {} lines in {:.3f} s ({} points marched ahead, {} of them while tracing, "
+                      "{} evaluations of them in the lines; {} points where it changes: {} where an outline crosses, {} by bisection)",
+                      lines.size(), stage_time(), ahead_->marched(), ahead_->marched_before_finish(),
+                      ahead_evaluations.load(), changes, how.from_outlines, how.by_bisection);
     }
 
     /// A point of a line's chord put onto its feature: a silhouette's or a
@@ -657,6 +675,20 @@ private:
         }
         if (out && !(glm::length(*out - x) <= reach)) out.reset();
         return out;
+    }
+
+    // Hidden lines found while the tracing leaves threads idle: the rough
+    // lines now, each traced line as it is committed (VisibilityAhead).
+    void look_ahead() {
+        const int threads = std::min<int>(tbb::this_task_arena::max_concurrency(),
+                                          static_cast<int>(tbb::global_control::active_value(
+                                              tbb::global_control::max_allowed_parallelism)));
+        ahead_visibility_ = std::make_unique<Visibility>(field_, model_.camera, 0.2 * voxel_, &occluders());
+        ahead_ = std::make_unique<VisibilityAhead>(*ahead_visibility_, field_, threads, [this] {
+            return opt_.stop && opt_.stop->load(std::memory_order_relaxed);
+        });
+        for (const FeatureLine& l : rough_.lines) ahead_->add(l.points);
+        ahead_->resume();
     }
 
     // The rough mesh's triangles in a BVH, for the visibility test's ray
@@ -754,6 +786,9 @@ private:
     blackboard::PriorityScratch priority_scratch_;
     std::unique_ptr<field::TriangleBvh> occluders_;
     tbb::enumerable_thread_specific<std::unique_ptr<field::Evaluator>> evaluators_;
+    // Last: its marches read the members above until it is gone.
+    std::unique_ptr<Visibility> ahead_visibility_;
+    std::unique_ptr<VisibilityAhead> ahead_;
     double choose_s_ = 0.0, run_s_ = 0.0, commit_s_ = 0.0, priorities_s_ = 0.0;  // where the tracing stage's time goes (-v)
 };
 

@@ -5,8 +5,10 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <iterator>
 #include <limits>
 #include <optional>
@@ -162,21 +164,145 @@ std::unique_ptr<field::TriangleBvh> mesh_occluders(const blackboard::Blackboard&
 std::vector<std::vector<bool>> visible_points(const Visibility& visibility,
                                               std::span<const blackboard::FeatureLine* const> lines,
                                               const std::function<field::Evaluator&()>& evaluator,
-                                              const std::function<bool()>& stop) {
+                                              const std::function<bool()>& stop,
+                                              const KnownVisibility& known) {
     std::vector<std::pair<std::size_t, std::size_t>> refs;
     for (std::size_t i = 0; i < lines.size(); ++i)
         for (std::size_t j = 0; j < lines[i]->points.size(); ++j) refs.push_back({i, j});
     std::vector<char> vis(refs.size());
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, refs.size(), 64), [&](const tbb::blocked_range<std::size_t>& r) {
-        if (stop && stop()) return;
+        if (stop && stop()) {
+            for (std::size_t k = r.begin(); k != r.end(); ++k)
+                if (known)
+                    if (const std::optional<bool> v = known(lines[refs[k].first]->points[refs[k].second])) vis[k] = *v;
+            return;
+        }
         field::Evaluator& ev = evaluator();
-        for (std::size_t k = r.begin(); k != r.end(); ++k)
-            vis[k] = visibility.visible(ev, lines[refs[k].first]->points[refs[k].second]);
+        for (std::size_t k = r.begin(); k != r.end(); ++k) {
+            const glm::dvec3& p = lines[refs[k].first]->points[refs[k].second];
+            const std::optional<bool> v = known ? known(p) : std::nullopt;
+            vis[k] = v ? *v : visibility.visible(ev, p);
+        }
     });
     std::vector<std::vector<bool>> out(lines.size());
     for (std::size_t i = 0; i < lines.size(); ++i) out[i].assign(lines[i]->points.size(), false);
     for (std::size_t k = 0; k < refs.size(); ++k) out[refs[k].first][refs[k].second] = vis[k] != 0;
     return out;
+}
+
+VisibilityAhead::VisibilityAhead(const Visibility& visibility, const field::Field& field, int threads,
+                                 std::function<bool()> stop)
+    : visibility_(visibility), field_(field), stop_(std::move(stop)), on_(threads >= 2) {}
+
+VisibilityAhead::~VisibilityAhead() {
+    paused_.store(true);
+    tasks_.cancel();
+    tasks_.wait();
+}
+
+std::uint64_t VisibilityAhead::hash(const glm::dvec3& p) {
+    std::uint64_t h = std::bit_cast<std::uint64_t>(p.x) * 0x9e3779b97f4a7c15ull;
+    h = (h ^ (h >> 29) ^ std::bit_cast<std::uint64_t>(p.y)) * 0xbf58476d1ce4e5b9ull;
+    h = (h ^ (h >> 32) ^ std::bit_cast<std::uint64_t>(p.z)) * 0x94d049bb133111ebull;
+    return h ^ (h >> 31);
+}
+
+void VisibilityAhead::march(Block& b) {
+    if (stop_ && stop_()) return;
+    std::unique_ptr<field::Evaluator>& ev = evaluators_.local();
+    if (!ev) ev = std::make_unique<field::Evaluator>(field_, &evaluations_);
+    for (std::size_t k = 0; k < b.points.size(); ++k) {
+        const std::uint64_t before = ev->evaluations();
+        b.visible[k] = visibility_.visible(*ev, b.points[k]);
+        b.evaluations[k] = static_cast<std::uint32_t>(ev->evaluations() - before);
+    }
+    marching_.fetch_add(b.points.size(), std::memory_order_relaxed);
+}
+
+void VisibilityAhead::add(std::span<const glm::dvec3> points) {
+    if (!on_) return;
+    constexpr std::size_t kBlock = 16;  // about 40 µs: a thread that takes one is soon free again
+    for (std::size_t a = 0; a < points.size(); a += kBlock) {
+        const std::size_t n = std::min(kBlock, points.size() - a);
+        Block b;
+        b.points.assign(points.begin() + static_cast<std::ptrdiff_t>(a), points.begin() + static_cast<std::ptrdiff_t>(a + n));
+        b.visible.assign(n, 2);
+        b.evaluations.assign(n, 0);
+        const std::lock_guard hold(lock_);
+        blocks_.push_back(std::move(b));
+    }
+}
+
+VisibilityAhead::Block* VisibilityAhead::next() {
+    const std::lock_guard hold(lock_);
+    return next_ < blocks_.size() ? &blocks_[next_++] : nullptr;
+}
+
+void VisibilityAhead::drain() {
+    for (;;) {
+        while (!paused_.load(std::memory_order_relaxed))
+            if (Block* b = next()) march(*b);
+            else break;
+        draining_.store(false);
+        // Blocks queued, or a resume, after the loop looked: go on if no
+        // other task has begun.
+        bool more = false;
+        {
+            const std::lock_guard hold(lock_);
+            more = next_ < blocks_.size();
+        }
+        if (!more || paused_.load() || draining_.exchange(true)) return;
+    }
+}
+
+void VisibilityAhead::resume() {
+    if (!on_) return;
+    paused_.store(false);
+    if (!draining_.exchange(true)) tasks_.run([this] { drain(); });
+}
+
+void VisibilityAhead::pause() { paused_.store(true); }
+
+void VisibilityAhead::finish() {
+    before_finish_ = marching_.load(std::memory_order_relaxed);
+    // What is left, on this thread and on any other the run has idle.
+    resume();
+    drain();
+    tasks_.wait();
+    evaluators_.clear();
+    marched_ = marching_.load(std::memory_order_relaxed);
+    if (blocks_.empty()) return;
+    std::size_t capacity = 1;
+    while (capacity < 2 * 16 * blocks_.size()) capacity *= 2;
+    slots_ = std::vector<std::atomic<std::uint64_t>>(capacity);
+    const std::uint64_t mask = capacity - 1;
+    // Filed in parallel: a slot is claimed by compare-and-swap; a point
+    // filed twice (a line's repeated point) keeps either, which are alike.
+    tbb::parallel_for(std::size_t{0}, blocks_.size(), [&](std::size_t i) {
+        const Block& b = blocks_[i];
+        for (std::size_t k = 0; k < b.points.size(); ++k) {
+            if (b.visible[k] == 2) continue;
+            const std::uint64_t entry = 1 + i * 16 + k;
+            for (std::uint64_t h = hash(b.points[k]) & mask;; h = (h + 1) & mask) {
+                std::uint64_t seen = 0;
+                if (slots_[h].compare_exchange_strong(seen, entry, std::memory_order_relaxed)) break;
+                const Block& o = blocks_[(seen - 1) / 16];
+                if (std::memcmp(&o.points[(seen - 1) % 16], &b.points[k], sizeof(glm::dvec3)) == 0) break;
+            }
+        }
+    });
+}
+
+std::optional<VisibilityAhead::Known> VisibilityAhead::known(const glm::dvec3& p) const {
+    if (slots_.empty()) return std::nullopt;
+    const std::uint64_t mask = slots_.size() - 1;
+    for (std::uint64_t h = hash(p) & mask;; h = (h + 1) & mask) {
+        const std::uint64_t e = slots_[h].load(std::memory_order_relaxed);
+        if (e == 0) return std::nullopt;
+        const Block& b = blocks_[(e - 1) / 16];
+        const std::size_t k = (e - 1) % 16;
+        if (std::memcmp(&b.points[k], &p, sizeof(glm::dvec3)) == 0) return Known{b.visible[k] == 1, b.evaluations[k]};
+    }
 }
 
 namespace {

@@ -1142,3 +1142,64 @@ TEST_CASE("TaskList::add_small_features lists what refining around each point an
         CHECK(in_turn[in_turn.size() - 1].scale > 0.0);
     }
 }
+
+TEST_CASE("visibility marched ahead answers as the march does, with each point's evaluations, and only for the points given") {
+    // Points on a random union of 40 balls (random points put onto the
+    // surface, many of them behind other balls), queued in three parts with the
+    // marching paused and resumed between: after finish() every point is
+    // known, with the visibility and the evaluations a march of its own
+    // gives; a point one ulp off is not known. With one thread nothing is
+    // marched ahead.
+    for (const unsigned seed : {1u, 2u, 3u}) {
+        CAPTURE(seed);
+        field::Model m = test::sphere_cluster(40, seed, 2.0 * 0.5 * std::cbrt(40.0), 1.0);
+        const field::Field f(m);
+        m.camera = field::default_camera(f.bounds());
+        const engine::Visibility vis(f, m.camera, 0.05);
+        field::Evaluator ev(f);
+        std::mt19937 rng(seed);
+        std::uniform_real_distribution<double> u(0.0, 1.0);
+        std::vector<glm::dvec3> points;
+        const field::Box box = f.bounds();
+        for (int i = 0; i < 600 && points.size() < 300; ++i) {
+            const glm::dvec3 x = box.lo + glm::dvec3(u(rng), u(rng), u(rng)) * box.extent();
+            const glm::dvec3 p = agents::correct_to_surface(ev, x, 12).position;
+            if (std::abs(ev.value(p) - f.iso()) < 1e-9) points.push_back(p);
+        }
+        REQUIRE(points.size() > 200);
+        tbb::task_arena arena(2);
+        arena.execute([&] {
+            engine::VisibilityAhead ahead(vis, f, 2);
+            const std::size_t third = points.size() / 3;
+            ahead.add(std::span(points).subspan(0, third));
+            ahead.resume();
+            ahead.add(std::span(points).subspan(third, third));
+            ahead.pause();
+            ahead.add(std::span(points).subspan(2 * third));
+            ahead.resume();
+            ahead.finish();
+            CHECK(ahead.marched() == points.size());
+            std::size_t seen = 0;
+            for (const glm::dvec3& p : points) {
+                const std::optional<engine::VisibilityAhead::Known> k = ahead.known(p);
+                REQUIRE(k);
+                const std::uint64_t before = ev.evaluations();
+                const bool v = vis.visible(ev, p);
+                CHECK(k->visible == v);
+                CHECK(k->evaluations == ev.evaluations() - before);
+                seen += v;
+                const glm::dvec3 off(std::nextafter(p.x, 1e300), p.y, p.z);
+                CHECK_FALSE(ahead.known(off));
+            }
+            CAPTURE(seen);
+            CHECK(seen > 0);
+            CHECK(seen < points.size());
+        });
+        engine::VisibilityAhead alone(vis, f, 1);
+        alone.add(points);
+        alone.resume();
+        alone.finish();
+        CHECK(alone.marched() == 0);
+        CHECK_FALSE(alone.known(points.front()));
+    }
+}
