@@ -677,14 +677,18 @@ private:
         return out;
     }
 
+    /// The threads this run has: its arena's, within the process's limit.
+    static int run_threads() {
+        return std::min<int>(tbb::this_task_arena::max_concurrency(),
+                             static_cast<int>(tbb::global_control::active_value(
+                                 tbb::global_control::max_allowed_parallelism)));
+    }
+
     // Hidden lines found while the tracing leaves threads idle: the rough
     // lines now, each traced line as it is committed (VisibilityAhead).
     void look_ahead() {
-        const int threads = std::min<int>(tbb::this_task_arena::max_concurrency(),
-                                          static_cast<int>(tbb::global_control::active_value(
-                                              tbb::global_control::max_allowed_parallelism)));
         ahead_visibility_ = std::make_unique<Visibility>(field_, model_.camera, 0.2 * voxel_, &occluders());
-        ahead_ = std::make_unique<VisibilityAhead>(*ahead_visibility_, field_, threads, [this] {
+        ahead_ = std::make_unique<VisibilityAhead>(*ahead_visibility_, field_, run_threads(), [this] {
             return opt_.stop && opt_.stop->load(std::memory_order_relaxed);
         });
         for (const FeatureLine& l : rough_.lines) ahead_->add(l.points);
@@ -728,9 +732,7 @@ private:
         RunStats& s = stats();
         s.field_evals = evaluations_.total();
         s.wall_seconds = since(t0_);
-        s.threads = std::min<int>(tbb::this_task_arena::max_concurrency(),
-                                  static_cast<int>(tbb::global_control::active_value(
-                                      tbb::global_control::max_allowed_parallelism)));
+        s.threads = run_threads();
         s.seed = opt_.seed;
         s.smarticles = pool_.created() + rough_roles();
         s.voxels = board_.size();

@@ -210,7 +210,7 @@ std::uint64_t VisibilityAhead::hash(const glm::dvec3& p) {
 void VisibilityAhead::march(Block& b) {
     if (stop_ && stop_()) return;
     std::unique_ptr<field::Evaluator>& ev = evaluators_.local();
-    if (!ev) ev = std::make_unique<field::Evaluator>(field_, &evaluations_);
+    if (!ev) ev = std::make_unique<field::Evaluator>(field_);
     for (std::size_t k = 0; k < b.points.size(); ++k) {
         const std::uint64_t before = ev->evaluations();
         b.visible[k] = visibility_.visible(*ev, b.points[k]);

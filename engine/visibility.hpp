@@ -78,14 +78,12 @@ std::vector<std::vector<bool>> visible_points(const Visibility& visibility,
 /// pause(): the manager's choice and commit, where one thread works alone
 /// most of the time), a task of the run's arena marches them to the eye,
 /// block by block, on whichever thread is idle; the stage then looks up
-/// what was found (KnownVisibility) and marches only the rest. A point's visibility
-/// is what Visibility::visible gives whichever thread marches it, and
-/// when: the output is the same. So are the run's counts: each point's
+/// what was found (KnownVisibility) and marches only the rest. A point's
+/// visibility is what Visibility::visible gives whichever thread marches
+/// it, and when: the output is the same. So are the run's counts: each point's
 /// march keeps its evaluations, and the stage counts those of the points
 /// it looks up (the points the lines lose before the stage, to linking and
-/// stubs, were marched for nothing and are not counted). The marches count
-/// into a counter of their own, so that nothing the run decides by its
-/// evaluations (budgets, exploration) depends on when threads were idle.
+/// stubs, were marched for nothing and are not counted).
 class VisibilityAhead {
 public:
     /// A point's visibility and the evaluations its march took.
@@ -142,8 +140,10 @@ private:
     std::mutex lock_;
     std::size_t next_ = 0;
     std::atomic<bool> paused_{true}, draining_{false};
+    /// The marches' evaluators, counting into no run's counter: nothing the
+    /// run decides by its evaluations (budgets, exploration) depends on
+    /// when threads were idle.
     tbb::enumerable_thread_specific<std::unique_ptr<field::Evaluator>> evaluators_;
-    field::EvaluationCounter evaluations_;  ///< the marches' own count (nothing reads it)
     tbb::task_group tasks_;
     /// finish()'s table: open addressing, each slot 1 + block × 16 + offset
     /// (0: empty), a power of two at least twice the points.
