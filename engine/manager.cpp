@@ -208,9 +208,11 @@ private:
         shown_ = std::max(shown_, f);
         if (opt_.progress && !opt_.progress(shown_, stage)) stop_for("stopped");
     }
+    /// Whether the host's flag asks the run to stop (an interrupt); from any thread.
+    bool interrupted() const { return opt_.stop && opt_.stop->load(std::memory_order_relaxed); }
     /// Why the run should stop now (nullptr: it should not); from any thread.
     const char* stop_requested() const {
-        if (opt_.stop && opt_.stop->load(std::memory_order_relaxed)) return "stopped";
+        if (interrupted()) return "stopped";
         if (opt_.max_evals > 0 && evaluations_.total() >= opt_.max_evals) return "max_evals";
         if (opt_.time_limit > 0.0 && since(t0_) >= opt_.time_limit) return "time_limit";
         return nullptr;
@@ -610,13 +612,13 @@ private:
         // points are not marched again.
         ahead_->finish();
         std::atomic<std::uint64_t> ahead_evaluations{0};
-        const Visibility& visibility = *ahead_visibility_;
+        const Visibility& visibility = *visibility_;
         std::vector<std::vector<bool>> visible = visible_points(
             visibility, lines, [this]() -> field::Evaluator& { return evaluator(); },
             // Budgets leave the lines traced so far their visibility; only
             // the host's flag (an interrupt) cuts this stage short, and the
             // points not reached are then hidden.
-            [this] { return opt_.stop && opt_.stop->load(std::memory_order_relaxed); },
+            [this] { return interrupted(); },
             [&](const glm::dvec3& p) -> std::optional<bool> {
                 const std::optional<VisibilityAhead::Known> k = ahead_->known(p);
                 if (!k) return std::nullopt;
@@ -642,7 +644,7 @@ private:
             [this](field::Evaluator& ev, FeatureKind k, const glm::dvec3& x, const glm::dvec3& along, double reach) {
                 return snap_to_feature(ev, k, x, along, reach);
             },
-            5, [this] { return opt_.stop && opt_.stop->load(std::memory_order_relaxed); }, &how);
+            5, [this] { return interrupted(); }, &how);
         should_stop();
         for (const FeatureLine* l : traced) stats().points_kept += l->points.size();
         spdlog::debug("manager: visibility of {} lines in {:.3f} s ({} points marched ahead, {} of them while tracing, "
@@ -687,10 +689,8 @@ private:
     // Hidden lines found while the tracing leaves threads idle: the rough
     // lines now, each traced line as it is committed (VisibilityAhead).
     void look_ahead() {
-        ahead_visibility_ = std::make_unique<Visibility>(field_, model_.camera, 0.2 * voxel_, &occluders());
-        ahead_ = std::make_unique<VisibilityAhead>(*ahead_visibility_, field_, run_threads(), [this] {
-            return opt_.stop && opt_.stop->load(std::memory_order_relaxed);
-        });
+        visibility_ = std::make_unique<Visibility>(field_, model_.camera, 0.2 * voxel_, &occluders());
+        ahead_ = std::make_unique<VisibilityAhead>(*visibility_, field_, run_threads(), [this] { return interrupted(); });
         for (const FeatureLine& l : rough_.lines) ahead_->add(l.points);
         ahead_->resume();
     }
@@ -711,8 +711,7 @@ private:
         std::vector<FeatureLine> traced;
         for (const OutputLine& l : result_.lines)
             if (l.line.stage == blackboard::Stage::traced) traced.push_back(l.line);
-        const Visibility visibility(field_, model_.camera, 0.2 * voxel_, &occluders());
-        const IllustrationContext context{model_, field_, board_, traced_, behaviours_, pool_, visibility, ts_.step,
+        const IllustrationContext context{model_, field_, board_, traced_, behaviours_, pool_, *visibility_, ts_.step,
                                           voxel_, opt_.seed, stats().tasks, opt_.resolution, &evaluations_, traced,
                                           [this]() -> field::Evaluator& { return evaluator(); },
                                           [this] { return should_stop(); }};
@@ -788,8 +787,10 @@ private:
     blackboard::PriorityScratch priority_scratch_;
     std::unique_ptr<field::TriangleBvh> occluders_;
     tbb::enumerable_thread_specific<std::unique_ptr<field::Evaluator>> evaluators_;
-    // Last: its marches read the members above until it is gone.
-    std::unique_ptr<Visibility> ahead_visibility_;
+    // The run's hidden-line test (the visibility stage's, the marches
+    // ahead's and the illustration's), and the marches ahead: last, for
+    // they read the members above until they are gone.
+    std::unique_ptr<Visibility> visibility_;
     std::unique_ptr<VisibilityAhead> ahead_;
     double choose_s_ = 0.0, run_s_ = 0.0, commit_s_ = 0.0, priorities_s_ = 0.0;  // where the tracing stage's time goes (-v)
 };

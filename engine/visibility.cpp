@@ -171,17 +171,11 @@ std::vector<std::vector<bool>> visible_points(const Visibility& visibility,
         for (std::size_t j = 0; j < lines[i]->points.size(); ++j) refs.push_back({i, j});
     std::vector<char> vis(refs.size());
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, refs.size(), 64), [&](const tbb::blocked_range<std::size_t>& r) {
-        if (stop && stop()) {
-            for (std::size_t k = r.begin(); k != r.end(); ++k)
-                if (known)
-                    if (const std::optional<bool> v = known(lines[refs[k].first]->points[refs[k].second])) vis[k] = *v;
-            return;
-        }
-        field::Evaluator& ev = evaluator();
+        field::Evaluator* ev = stop && stop() ? nullptr : &evaluator();  // none: stopped, nothing marched
         for (std::size_t k = r.begin(); k != r.end(); ++k) {
             const glm::dvec3& p = lines[refs[k].first]->points[refs[k].second];
             const std::optional<bool> v = known ? known(p) : std::nullopt;
-            vis[k] = v ? *v : visibility.visible(ev, p);
+            vis[k] = v ? *v : ev && visibility.visible(*ev, p);
         }
     });
     std::vector<std::vector<bool>> out(lines.size());
