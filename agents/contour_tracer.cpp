@@ -127,6 +127,7 @@ public:
             return std::nullopt;  // H = 0 on a flat part, not a sign change
         team[0].start(*s0);
         first_ = true;
+        at_arc_end_ = has_prev_ = false;
         first_try_ = 0;
         start_ = p_ = *s0;
         start_tangent_ = tangent_ = tangent;
@@ -136,6 +137,7 @@ public:
     }
     void turn(Team& team) override {
         first_ = true;
+        at_arc_end_ = has_prev_ = false;
         first_try_ = 0;
         team[0].jump(start_);
         p_ = start_;
@@ -148,6 +150,12 @@ public:
         const glm::dvec3 d = direction(ev, dir_);
         d_ = d;
         Proposal prop;
+        if (at_arc_end_) {  // the arc's farthest point, found last step
+            at_arc_end_ = false;
+            prop.point = prop.line_point = p_;
+            prop.converged = prop.crease = true;
+            return prop;
+        }
         // The discontinuity a longer try met, located once: a shorter step
         // whose end resembles its far side crosses it too.
         std::optional<Discontinuity> met;
@@ -215,18 +223,22 @@ public:
                 break;
             }
         }
-        // The first step from the start found no point of the silhouette at
-        // even the shortest try: its arc ends nearer than that (a ball that
-        // shows between two neighbours, its arc between their creases
-        // shorter than a step). Bisecting between the start and that try
-        // finds the arc's farthest point on the start's part; the path moves
+        // No try took a step along the silhouette: even the shortest met a
+        // crease, came back behind the last point, or found no silhouette
+        // (where a crease cuts it at a shallow angle, the snaps from beyond
+        // it fail on the other part). The arc ends within the shortest try;
+        // on a first step it may be shorter than any (a ball that shows
+        // between two neighbours, its arc between their creases shorter
+        // than a step). Bisecting between the last point and that try finds
+        // the arc's farthest point on the last point's part: the path moves
         // there, and its next step ends it at the crease.
-        if (first_ && t_.set() == ZeroSet::silhouette && (!prop.converged || prop.crease) && glm::dot(d, d) > 0.0)
-            if (auto far = arc_end(ev, d, 0.125 * s_.step)) {
+        if (t_.set() == ZeroSet::silhouette && (!prop.converged || prop.crease) && glm::dot(d, d) > 0.0)
+            if (bool ends = false; auto far = arc_end(ev, d, std::ldexp(s_.step, -3), ends)) {
                 prop.point = *far;
                 prop.converged = true;
                 prop.crease = false;
                 came_back = false;
+                at_arc_end_ = ends;
             }
         // Even the shortest step came back: the silhouette ends at the crease
         // just ahead.
@@ -243,6 +255,9 @@ public:
         first_ = false;
         first_try_ = next_first_try_;
         const SurfacePoint& q = props[0].point;
+        has_prev_ = glm::dot(tangent_, tangent_) > 0.0;
+        prev_position_ = p_.position;
+        prev_tangent_ = tangent_;
         dir_ = t_.set() == ZeroSet::silhouette ? d_ : unit_or_zero(q.position - p_.position);
         p_ = q;
         tangent_ = next_tangent_;
@@ -253,14 +268,24 @@ private:
     // The farthest point of the silhouette along d, within `reach` of p_,
     // that is on p_'s part and smoothly reached: eight bisections of the
     // step's length (to 1/256 of `reach`); none where even the least fails.
-    std::optional<SurfacePoint> arc_end(field::Evaluator& ev, const glm::dvec3& d, double reach) {
+    // `ends`: whether a try within the reach failed (the arc ends there).
+    std::optional<SurfacePoint> arc_end(field::Evaluator& ev, const glm::dvec3& d, double reach, bool& ends) {
         double lo = 0.0, hi = reach;
         std::optional<SurfacePoint> best;
+        // The path's bend (its curvature vector) from the last two points'
+        // tangents: along a silhouette that a crease cuts at a shallow
+        // angle, a prediction along the tangent alone passes so near the
+        // crease that its snap lands on the other part short of the end.
+        glm::dvec3 bend(0.0);
+        if (const double l = glm::length(p_.position - prev_position_); has_prev_ && l > 0.0) {
+            const glm::dvec3 from = glm::dot(prev_tangent_, d) < 0.0 ? -prev_tangent_ : prev_tangent_;
+            bend = (d - from) / l;
+        }
         glm::dvec3 tangent(0.0);
         glm::dmat3 hessian(0.0);
         for (int k = 0; k < 8; ++k) {
             const double mid = 0.5 * (lo + hi);
-            const glm::dvec3 predicted = p_.position + mid * d;
+            const glm::dvec3 predicted = p_.position + mid * d + (0.5 * mid * mid) * bend;
             const auto q = t_.snap(ev, predicted, d, &tangent, 3.0 * mid, &hessian);
             const bool on_arc = q && q->part == p_.part && glm::length(q->position - predicted) <= mid &&
                                 glm::dot(q->position - p_.position, d) >= 0.1 * mid &&
@@ -274,6 +299,7 @@ private:
                 hi = mid;
             }
         }
+        ends = hi < reach;
         return best;
     }
 
@@ -288,6 +314,9 @@ private:
     const TraceSettings& s_;
     SurfacePoint start_, p_;
     bool first_ = true;  // no step taken yet in this direction
+    bool at_arc_end_ = false;  // the last step went to its arc's farthest point
+    bool has_prev_ = false;    // a step was taken with a tangent at its start: prev_*
+    glm::dvec3 prev_position_{0.0}, prev_tangent_{0.0};
     /// The angle a step's normal may turn by before the step halves (rad).
     static constexpr double kMaxTurn = 0.25;
     int first_try_ = 0;       // the next step's first try is s_.step / 2^first_try_

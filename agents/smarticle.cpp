@@ -59,19 +59,54 @@ void TracedIndex::add(FeatureKind kind, const glm::dvec3& p, const glm::dvec3& t
     at(key(kind, p)).push_back({p, tangent, p, LineParts{}, false});
 }
 
-void TracedIndex::add(FeatureKind kind, const std::vector<glm::dvec3>& points, std::span<const LineParts> parts) {
+void TracedIndex::add(FeatureKind kind, const std::vector<glm::dvec3>& points, std::span<const LineParts> parts,
+                      double end_reach) {
     const bool with_parts = parts.size() == points.size();
+    // Each end's way out: from the line a quarter of the reach back (the
+    // last segment alone may be a bisection's sliver), and how far along
+    // the line each point lies from either end.
+    std::vector<double> from_first(points.size(), 0.0), from_last(points.size(), 0.0);
+    std::uint32_t ends[2] = {kNoEnd, kNoEnd};
+    if (end_reach > 0.0 && points.size() >= 2) {
+        for (std::size_t i = 1; i < points.size(); ++i)
+            from_first[i] = from_first[i - 1] + glm::length(points[i] - points[i - 1]);
+        for (std::size_t i = points.size() - 1; i-- > 0;)
+            from_last[i] = from_last[i + 1] + glm::length(points[i + 1] - points[i]);
+        auto end_at = [&](std::size_t end, std::size_t back) {
+            if (const glm::dvec3 out = unit_or_zero(points[end] - points[back]); glm::dot(out, out) > 0.0) {
+                ends_.push_back({points[end], out});
+                return static_cast<std::uint32_t>(ends_.size() - 1);
+            }
+            return kNoEnd;
+        };
+        const std::size_t last = points.size() - 1;
+        std::size_t i = 0, j = last;
+        while (i < last && from_first[i] < 0.25 * end_reach) ++i;
+        while (j > 0 && from_last[j] < 0.25 * end_reach) --j;
+        ends[0] = end_at(0, i);
+        ends[1] = end_at(last, j);
+    }
     for (std::size_t i = 0; i < points.size(); ++i) {
         const glm::dvec3& a = points[i > 0 ? i - 1 : i];
         const glm::dvec3& b = points[i + 1 < points.size() ? i + 1 : i];
-        at(key(kind, points[i])).push_back({points[i], unit_or_zero(b - a), b, with_parts ? parts[i] : LineParts{}, with_parts});
+        Entry e{points[i], unit_or_zero(b - a), b, with_parts ? parts[i] : LineParts{}, with_parts};
+        if (from_first[i] <= end_reach) e.ends[0] = ends[0];
+        if (from_last[i] <= end_reach) e.ends[1] = ends[1];
+        at(key(kind, points[i])).push_back(e);
         longest_ = std::max(longest_, glm::length(b - points[i]));
     }
 }
 
+bool TracedIndex::past(const Entry& e, const glm::dvec3& p, double past_end) const {
+    for (const std::uint32_t k : e.ends)
+        if (k != kNoEnd && glm::dot(p - ends_[k].position, ends_[k].out) > past_end) return true;
+    return false;
+}
+
 template <class Distance>
 bool TracedIndex::any_within(FeatureKind kind, const glm::dvec3& p, double radius, double reach,
-                             const glm::dvec3& direction, const std::optional<OnPart>& on, Distance distance) const {
+                             const glm::dvec3& direction, const std::optional<OnPart>& on, double past_end,
+                             Distance distance) const {
     const glm::dvec3 d = unit_or_zero(direction);
     const bool directed = glm::dot(d, d) > 0.0;
     constexpr double kCos30 = 0.8660254037844387;
@@ -86,6 +121,7 @@ bool TracedIndex::any_within(FeatureKind kind, const glm::dvec3& p, double radiu
                     const double r = distance(e);
                     if (r > radius) continue;
                     if (on && e.has_parts && !on->matches(e.parts) && r > on->other_radius) continue;
+                    if (past_end < std::numeric_limits<double>::infinity() && past(e, p, past_end)) continue;
                     if (!directed || glm::dot(e.tangent, e.tangent) == 0.0 || std::abs(glm::dot(e.tangent, d)) >= kCos30)
                         return true;
                 }
@@ -94,15 +130,17 @@ bool TracedIndex::any_within(FeatureKind kind, const glm::dvec3& p, double radiu
 }
 
 bool TracedIndex::near(FeatureKind kind, const glm::dvec3& p, double radius, const glm::dvec3& direction,
-                       const std::optional<OnPart>& on) const {
-    return any_within(kind, p, radius, radius, direction, on, [&](const Entry& e) { return glm::length(e.position - p); });
+                       const std::optional<OnPart>& on, double past_end) const {
+    return any_within(kind, p, radius, radius, direction, on, past_end,
+                      [&](const Entry& e) { return glm::length(e.position - p); });
 }
 
 bool TracedIndex::near_line(FeatureKind kind, const glm::dvec3& p, double radius, const glm::dvec3& direction,
                             const std::optional<OnPart>& on) const {
     // A segment that passes within radius of p starts within radius plus
     // the longest segment of it.
-    return any_within(kind, p, radius, radius + longest_, direction, on, [&](const Entry& e) {
+    return any_within(kind, p, radius, radius + longest_, direction, on, std::numeric_limits<double>::infinity(),
+                      [&](const Entry& e) {
         const glm::dvec3 ab = e.next - e.position;
         const double l2 = glm::dot(ab, ab);
         const double t = l2 > 0.0 ? std::clamp(glm::dot(p - e.position, ab) / l2, 0.0, 1.0) : 0.0;

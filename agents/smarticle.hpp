@@ -25,6 +25,7 @@
 
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <span>
 #include <string_view>
@@ -83,14 +84,22 @@ public:
     void add(FeatureKind kind, const glm::dvec3& p, const glm::dvec3& tangent = glm::dvec3(0.0));
     /// Adds a polyline's points with their tangents and, when given (one
     /// per point), the parts they lie on. Points without a part count for
-    /// every query.
-    void add(FeatureKind kind, const std::vector<glm::dvec3>& points, std::span<const LineParts> parts = {});
+    /// every query. With `end_reach` (an open line), the points within
+    /// that length of line of either end remember the end (near()'s
+    /// `past_end`).
+    void add(FeatureKind kind, const std::vector<glm::dvec3>& points, std::span<const LineParts> parts = {},
+             double end_reach = 0.0);
     /// Whether a point of the kind lies within `radius` of p (radius ≤ cell).
     /// With a direction, only points of lines running along it count (within
     /// 30°), so that a line meeting another at a junction is not taken for it.
+    /// With `past_end`, a point by an open line's end (add()'s `end_reach`)
+    /// counts only when p lies at most that far beyond the end, along the
+    /// line's way out there: a line that ended on a crease does not stand
+    /// for the arc that comes out again beyond it.
     [[nodiscard]] bool near(FeatureKind kind, const glm::dvec3& p, double radius,
                             const glm::dvec3& direction = glm::dvec3(0.0),
-                            const std::optional<OnPart>& on = std::nullopt) const;
+                            const std::optional<OnPart>& on = std::nullopt,
+                            double past_end = std::numeric_limits<double>::infinity()) const;
     /// The same with the distance to the segments between a polyline's
     /// points (add(kind, points)), not to its points: a point between two
     /// of a line's points, a step apart, is as near it as it looks. With a
@@ -119,18 +128,26 @@ private:
     std::vector<Entry>& at(const Key& k);
     /// The array index of a cell, or npos beyond the array.
     [[nodiscard]] std::size_t dense_index(const Key& k) const;
+    static constexpr std::uint32_t kNoEnd = 0xffffffffu;
     struct Entry {
         glm::dvec3 position, tangent;
         glm::dvec3 next;  ///< the polyline's next point (position itself at its end or for a single point)
         LineParts parts;
         bool has_parts = false;
+        /// The open line's ends it lies by (ends_; kNoEnd: none), first and last.
+        std::uint32_t ends[2] = {kNoEnd, kNoEnd};
     };
+    /// An open line's end and its unit way out (away from the line).
+    struct End {
+        glm::dvec3 position, out;
+    };
+    [[nodiscard]] bool past(const Entry& e, const glm::dvec3& p, double past_end) const;
     /// Whether an entry of the kind in the cells within `reach` of p is
     /// within `radius` by `distance(entry)`, runs along `direction` and
     /// counts by `on`.
     template <class Distance>
     bool any_within(FeatureKind kind, const glm::dvec3& p, double radius, double reach, const glm::dvec3& direction,
-                    const std::optional<OnPart>& on, Distance distance) const;
+                    const std::optional<OnPart>& on, double past_end, Distance distance) const;
     double cell_;
     double longest_ = 0.0;  ///< the longest segment added
     std::unordered_map<Key, std::vector<Entry>, KeyHash> cells_;  ///< beyond the array
@@ -138,6 +155,7 @@ private:
     std::int64_t dims_[3] = {0, 0, 0};  ///< ... and its cells along each axis (per kind)
     std::vector<std::uint32_t> dense_;  ///< 1 + the cell's slot, 0 for none
     std::vector<std::vector<Entry>> slots_;
+    std::vector<End> ends_;
 };
 
 enum class Action : std::uint8_t { move, stop, report, communicate, identify_feature };

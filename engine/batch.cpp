@@ -103,13 +103,23 @@ std::vector<Task> choose_batch(TaskList& list, const agents::TracedIndex& traced
                 // two points of a line traced at that step counts.
                 double radius = c.scale > 0.0 ? std::min(1.5 * c.scale, rules.covered_radius(kind))
                                               : rules.covered_radius(kind);
-                if (c.covered > 0.0) radius = std::min(radius, c.covered);
-                bool near = traced.near(kind, c.point, radius);
+                double past_end = std::numeric_limits<double>::infinity();
+                bool own_part = false;
+                if (c.covered > 0.0) {
+                    radius = std::min(radius, c.covered);
+                    if (rules.noticed_past_end)
+                        if (const std::optional<double> e = rules.noticed_past_end(kind)) {
+                            past_end = *e;
+                            own_part = true;
+                        }
+                }
+                bool near = traced.near(kind, c.point, radius, glm::dvec3(0.0), std::nullopt, past_end);
                 // A line passes; is it its own part's?
                 if (near && rules.parts_at && rules.other_part_radius)
                     if (const std::optional<double> other = rules.other_part_radius(kind)) {
                         if (!c.parts) c.parts = rules.parts_at(kind, c.point);
-                        near = traced.near(kind, c.point, radius, glm::dvec3(0.0), agents::OnPart::on(*c.parts, *other));
+                        const agents::OnPart on = agents::OnPart::on(*c.parts, own_part ? 0.0 : *other);
+                        near = traced.near(kind, c.point, radius, glm::dvec3(0.0), on, past_end);
                     }
                 w.covered = near;
                 if (!near && rules.stamps) c.clear_at = rules.epoch;

@@ -77,6 +77,11 @@ struct BatchRules {
     /// choice's checks are of `epoch` (later than every stamp so far).
     const LineStamps* stamps = nullptr;
     std::uint64_t epoch = 0;
+    /// Where set for a kind, a point identified on its line
+    /// (Candidate::covered) is covered only by lines of its own part, and
+    /// by a line's points by its open end only when it lies at most this
+    /// far beyond the end (TracedIndex::near's `past_end`).
+    std::function<std::optional<double>(blackboard::FeatureKind)> noticed_past_end;
 };
 
 /// Takes at most `limit` tasks from the list (marking them done) into a batch.

@@ -21,6 +21,7 @@
 #include <tbb/task_group.h>
 
 #include <algorithm>
+#include <limits>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -167,6 +168,17 @@ private:
     double noticed_covered_radius(const blackboard::FeaturePoint& fp) const {
         if (fp.kind == FeatureKind::silhouette && fp.parts) return std::min(0.75 * ts_.step, covered_radius(fp.kind));
         return covered_radius(fp.kind);
+    }
+    /// ... and only a line of its own part covers it, and not where it lies
+    /// more than a quarter of a step beyond the line's open end. (A ball's
+    /// silhouette that dips into a neighbour by less than a step comes out
+    /// again beyond the crease that ended its line, beside the neighbour's
+    /// silhouette, which ends there too: the arc that comes out, between
+    /// that crease and the next, is a line of its own, and neither covers
+    /// it.)
+    std::optional<double> noticed_past_end(FeatureKind k) const {
+        if (k != FeatureKind::silhouette) return std::nullopt;
+        return 0.25 * ts_.step;
     }
     /// The parts at a candidate's point: a silhouette's, one evaluation; at
     /// a crease point (rough crease points are bisected onto it), the part
@@ -338,7 +350,8 @@ private:
                                [this](FeatureKind k) { return covered_radius(k); },
                                [this](FeatureKind k) { return candidate_other_part_radius(k); },
                                [this](FeatureKind k, const glm::dvec3& p) { return parts_at(k, p); },
-                               &stamps_, stats().iterations + 1};
+                               &stamps_, stats().iterations + 1,
+                               [this](FeatureKind k) { return noticed_past_end(k); }};
         const std::size_t left = opt_.max_tasks - stats().tasks;
         std::vector<Task> batch = choose_batch(tasks_, traced_, rules, left);
         const std::size_t affordable = batch.empty() && explorer_ ? explorers_affordable() : 0;
@@ -478,9 +491,11 @@ private:
                 const blackboard::FeaturePoint& fp = committed.points[q];
                 // A point beside a line of other parts than its own is fresh.
                 std::optional<agents::OnPart> on;
+                const std::optional<double> past_end = noticed_past_end(fp.kind);
                 if (const std::optional<double> other = candidate_other_part_radius(fp.kind); other && fp.parts)
-                    on = agents::OnPart::on(*fp.parts, *other);
-                fresh[q] = !traced_.near(fp.kind, fp.position, noticed_covered_radius(fp), glm::dvec3(0.0), on) &&
+                    on = agents::OnPart::on(*fp.parts, past_end ? 0.0 : *other);
+                fresh[q] = !traced_.near(fp.kind, fp.position, noticed_covered_radius(fp), glm::dvec3(0.0), on,
+                                         past_end.value_or(std::numeric_limits<double>::infinity())) &&
                            !barren_.near(fp.kind, fp.position, 0.1 * voxel_);
             });
             for (std::size_t q = 0; q < committed.points.size(); ++q)
@@ -542,7 +557,7 @@ private:
             mark_running_along(r.outcome, kind, own.index, radius, other_part_radius(*t.settings, kind), along);
         for (NewPart& part : new_parts(r.outcome, kind, std::move(along))) {
             kept += part.line.points.size();
-            traced_.add(kind, part.line.points, part.surface_parts);
+            traced_.add(kind, part.line.points, part.surface_parts, part.line.closed ? 0.0 : ts_.step);
             ahead_->add(part.line.points);
             own.index.add(kind, part.line.points, part.surface_parts);
             field::Box b;

@@ -263,3 +263,53 @@ TEST_CASE("a silhouette arc shorter than the shortest step is traced from end to
             CHECK(glm::length(o.points.front().position - o.points.back().position) >= arc - 2.0 * tolerance);
         }
 }
+
+TEST_CASE("a silhouette that a crease cuts at a shallow angle is traced up to the crease") {
+    // Ball a's silhouette dips into ball b for 0.064 and comes out again,
+    // then enters ball c 0.16 further on: the arc between the creases a–b
+    // and a–c, shorter than a step. Near either crease every try of a step
+    // past it fails to snap (on c's side, c's surface has no silhouette
+    // near) or lands on the other ball: the path bisects to the arc's
+    // farthest point within the shortest try, predicting along the path's
+    // bend, and its next step ends it there. From a seed in the middle of
+    // the arc, both ends lie within 1e-3 of a unit of the closed-form
+    // junctions, at steps from 0.1 to 0.3 (measured: at most 1.3e-4;
+    // without the bisection up to 0.042 short, and with a prediction along
+    // the tangent alone up to 0.012: its snaps near the crease land on b).
+    const double r = kIsoRadius;
+    const glm::dvec3 a(0.956538, 0.941195, 2.050014), b(1.584533, 0.289784, 2.099525), c(1.457635, 1.178972, 1.892759);
+    test::TreeBuilder tb;
+    tb.op(field::NodeKind::union_, {tb.point(a, 1.0), tb.point(b, 1.0), tb.point(c, 1.0)});
+    field::Model m = tb.model();
+    m.camera.eye = {0.4, 0.7, 4.0 * 0.5 * std::cbrt(150.0) + 4.0};
+    m.camera.target = a;
+    const field::Field f(m);
+    // The arc's ends: a's silhouette crossing the creases a–b and a–c
+    // outside the third ball.
+    std::vector<glm::dvec3> junctions;
+    const std::vector<test::Sphere> balls{{a, r}, {b, r}, {c, r}};
+    const glm::dvec3 near_arc(1.335, 0.705, 2.079);
+    for (const glm::dvec3& j : test::union_silhouette_crease_junctions(balls, m.camera.eye))
+        if (glm::length(j - near_arc) < 0.1 && std::abs(glm::dot(j - a, m.camera.eye - j)) < 1e-9) junctions.push_back(j);
+    REQUIRE(junctions.size() == 2);
+    CAPTURE(junctions[0], junctions[1], glm::length(junctions[0] - junctions[1]));
+    for (const double step : {0.1, 0.134, 0.18, 0.2, 0.25, 0.3}) {
+        CAPTURE(step);
+        SilhouetteRun run(f, m, step);
+        const agents::TraceOutcome o = run.trace(near_arc);
+        CAPTURE(agents::to_string(o.forward), agents::to_string(o.backward), o.points.size());
+        REQUIRE(o.points.size() >= 2);
+        auto to_junction = [&](const glm::dvec3& p) {
+            return std::min(glm::length(p - junctions[0]), glm::length(p - junctions[1]));
+        };
+        const double d0 = to_junction(o.points.front().position), d1 = to_junction(o.points.back().position);
+        CAPTURE(d0, d1);
+        CHECK(d0 <= 1e-3);
+        CHECK(d1 <= 1e-3);
+        for (const SurfacePoint& p : o.points) {
+            CHECK(std::abs(glm::length(p.position - a) - r) < 1e-6);
+            CHECK(glm::length(p.position - b) > r - 1e-9);
+            CHECK(glm::length(p.position - c) > r - 1e-9);
+        }
+    }
+}

@@ -152,6 +152,7 @@ struct Targets {
 /// traced silhouette reaches (within ε).
 struct Junctions {
     std::size_t total = 0, joined = 0;
+    std::vector<double> gaps;  ///< each junction's distance to the traced silhouettes, over the diagonal
 };
 
 /// With `junctions`, also counts the junctions.
@@ -176,7 +177,9 @@ std::pair<double, double> check_model(const SphereModel& s, Targets targets = {}
         for (const glm::dvec3& j : test::union_silhouette_crease_junctions(s.union_spheres, s.model.camera.eye)) {
             if (!brute_visible(ev, s.model.camera, j, 0.002 * s.diagonal)) continue;
             ++junctions->total;
-            junctions->joined += distance_to_lines(j, silhouettes) <= 0.005 * s.diagonal;
+            const double gap = distance_to_lines(j, silhouettes);
+            junctions->joined += gap <= 0.005 * s.diagonal;
+            junctions->gaps.push_back(gap / s.diagonal);
         }
     }
 
@@ -233,17 +236,11 @@ TEST_CASE("engine::run traces random clusters of spheres") {
     // creases of neighbouring pairs, run side by side (told apart by their
     // parts). Four to six seeds of each size, both at 0.99 on each. Where a
     // visible silhouette ends on a crease, a traced silhouette point lies
-    // within ε at all the junctions of the seeds but one (measured: 412 of
-    // 413; 407 when a silhouette's first step does not bisect down to an
-    // arc shorter than its shortest try, so that a ball showing between two
-    // neighbours over less than a step is never drawn; 402 when a
-    // silhouette also stops at a neighbouring ball's task's stretch, which
-    // never traces its arc: Criteria::rivals by part). The one missed is
-    // the arc of a silhouette that dips into a neighbour by 0.002 and comes
-    // out again, 0.14 long, between that crease and the next: the crease
-    // team steps over both crossings, and the arc runs within 0.05 of the
-    // neighbour's traced silhouette, which covers a candidate of another
-    // part within that. The sanitizer builds
+    // within ε at every junction of the seeds (measured: 413 of 413; 409
+    // when a silhouette point that a crease team notices is covered by a
+    // line of another part, or by its own part's line beyond that line's
+    // open end, and 409 when a silhouette step whose tries all fail to snap
+    // past a crease ends the path where it is). The sanitizer builds
     // (another compiler, another rounding, other paths through these cases)
     // check one of each at 0.97.
     struct Case {
@@ -259,12 +256,57 @@ TEST_CASE("engine::run traces random clusters of spheres") {
             Junctions junctions;
             check_model(random_cluster(c.n, seed), kSanitized ? Targets{} : Targets{0.99, 0.99}, &junctions);
             CAPTURE(junctions.total, junctions.joined);
-            if (!kSanitized) CHECK(junctions.joined + 1 >= junctions.total);
+            if (!kSanitized) CHECK(junctions.joined >= junctions.total);
             all.total += junctions.total;
             all.joined += junctions.joined;
+            all.gaps.insert(all.gaps.end(), junctions.gaps.begin(), junctions.gaps.end());
         }
     CAPTURE(all.total, all.joined);
-    if (!kSanitized) CHECK(all.joined + 1 >= all.total);
+    if (!kSanitized) CHECK(all.joined >= all.total);
+    // Within 1e-3 of the diagonal, the join the tracers aim for: all but
+    // a few (measured: 408 of 413, the others up to 0.003 of it, where a
+    // silhouette dips into a neighbour for less than a step and its tracer
+    // steps over the dip; 400 and 212 without the two mechanisms above).
+    const auto wide = std::count_if(all.gaps.begin(), all.gaps.end(), [](double g) { return g > 1e-3; });
+    CAPTURE(wide);
+    if (!kSanitized) CHECK(wide <= 6);
+}
+
+TEST_CASE("engine::run traces a silhouette arc between two creases that a dip into a neighbour cuts off") {
+    // Three balls of a random cluster of 150 (seed 2), seen as there: ball
+    // a's silhouette dips into b for 0.064 and comes out again, runs 0.16,
+    // and enters c. The arc between the creases a–b and a–c is shorter
+    // than a step at every resolution here, and its only candidates are
+    // the silhouette points the crease team a–b notices beside it, beyond
+    // the end of a's longer arc (which ends on the same crease 0.064
+    // before) and 0.03 from b's silhouette. Every visible junction of a
+    // silhouette and a crease has a traced silhouette point within 1e-3
+    // of the diagonal, at resolutions 4 to 20 (measured: at most 6e-4; up
+    // to 0.028 when a line's points cover such a point beyond its end or
+    // from another part, and up to 0.028 when a silhouette step whose
+    // tries all fail to snap past the crease ends the path where it is).
+    const std::vector<glm::dvec3> c = {{0.956538, 0.941195, 2.050014}, {1.584533, 0.289784, 2.099525},
+                                       {1.457635, 1.178972, 1.892759}};
+    const SphereModel s = spheres_union(c, 1.0, glm::dvec3(0.4, 0.7, 4.0 * 0.5 * std::cbrt(150.0) + 4.0));
+    const field::Field f(s.model);
+    field::Evaluator ev(f, field::Restriction::full);
+    for (const int res : {4, 5, 6, 7, 8, 10, 20}) {
+        CAPTURE(res);
+        engine::EngineOptions o;
+        o.resolution = res;
+        const engine::RunResult r = engine::run(s.model, f, o);
+        std::vector<const blackboard::FeatureLine*> silhouettes;
+        for (const auto& l : r.lines)
+            if (l.line.stage == Stage::traced && l.line.kind == FeatureKind::silhouette) silhouettes.push_back(&l.line);
+        std::size_t visible = 0;
+        for (const glm::dvec3& j : test::union_silhouette_crease_junctions(s.union_spheres, s.model.camera.eye)) {
+            if (!brute_visible(ev, s.model.camera, j, 0.002 * s.diagonal)) continue;
+            ++visible;
+            CAPTURE(j);
+            CHECK(distance_to_lines(j, silhouettes) <= 1e-3 * s.diagonal);
+        }
+        CHECK(visible == 4);
+    }
 }
 
 TEST_CASE("engine::run ends a visible run where its silhouette goes behind the surface") {
@@ -391,4 +433,3 @@ TEST_CASE("engine::run ends the three creases of three spheres on their two trip
         CHECK(worst_end < 1e-6);
     }
 }
-

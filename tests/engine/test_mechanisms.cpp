@@ -201,6 +201,39 @@ TEST_CASE("TracedIndex tells silhouettes of two parts running side by side apart
     CHECK_FALSE(traced.near_line(FeatureKind::crease, beside, 0.1, along, agents::OnPart{5, 0.03}));
 }
 
+TEST_CASE("TracedIndex::near with past_end does not count a line's points for a point beyond its open end") {
+    // An open line along x from 0 to 2 (points 0.2 apart), added with an
+    // end reach of 0.5: with past_end 0.05, a point within 0.25 of its
+    // points is near unless it lies more than 0.05 beyond either end
+    // (x < −0.05 or x > 2.05); without past_end, or on a line added
+    // without an end reach (a closed one), every point within 0.25 is.
+    // Random points around the line, 3 seeds.
+    std::vector<glm::dvec3> line;
+    for (int i = 0; i <= 10; ++i) line.push_back({0.2 * i, 0.0, 0.0});
+    agents::TracedIndex open(1.0), closed(1.0);
+    open.add(FeatureKind::silhouette, line, {}, 0.5);
+    closed.add(FeatureKind::silhouette, line);
+    for (const unsigned seed : {1u, 2u, 3u}) {
+        CAPTURE(seed);
+        std::mt19937 rng(seed);
+        std::uniform_real_distribution<double> ux(-0.5, 2.5), uy(-0.25, 0.25);
+        std::size_t failures = 0, beyond = 0;
+        for (int k = 0; k < 20000; ++k) {
+            const glm::dvec3 q(ux(rng), uy(rng), uy(rng));
+            double d = 1e9;
+            for (const glm::dvec3& p : line) d = std::min(d, glm::length(q - p));
+            const bool within = d <= 0.25, past = q.x < -0.05 || q.x > 2.05;
+            beyond += within && past;
+            failures += open.near(FeatureKind::silhouette, q, 0.25, {}, std::nullopt, 0.05) != (within && !past);
+            failures += open.near(FeatureKind::silhouette, q, 0.25) != within;
+            failures += closed.near(FeatureKind::silhouette, q, 0.25, {}, std::nullopt, 0.05) != within;
+            failures += open.near(FeatureKind::crease, q, 0.25, {}, std::nullopt, 0.05);
+        }
+        CHECK(beyond > 1000);
+        CHECK(failures == 0);
+    }
+}
+
 TEST_CASE("line stamps hold every place within reach of a line of the kind, and not the other kinds' or far places") {
     // A box stamped for silhouettes at epoch 5, with cells of 0.25 and a
     // reach of 0.5: every point within the reach of the box reads 5 for
