@@ -65,9 +65,11 @@ void TracedIndex::add(FeatureKind kind, const std::vector<glm::dvec3>& points, s
     // Each end's way out: from the line a quarter of the reach back (the
     // last segment alone may be a bisection's sliver), and how far along
     // the line each point lies from either end.
-    std::vector<double> from_first(points.size(), 0.0), from_last(points.size(), 0.0);
+    std::vector<double> from_first, from_last;
     std::uint32_t ends[2] = {kNoEnd, kNoEnd};
     if (end_reach > 0.0 && points.size() >= 2) {
+        from_first.assign(points.size(), 0.0);
+        from_last.assign(points.size(), 0.0);
         for (std::size_t i = 1; i < points.size(); ++i)
             from_first[i] = from_first[i - 1] + glm::length(points[i] - points[i - 1]);
         for (std::size_t i = points.size() - 1; i-- > 0;)
@@ -90,8 +92,10 @@ void TracedIndex::add(FeatureKind kind, const std::vector<glm::dvec3>& points, s
         const glm::dvec3& a = points[i > 0 ? i - 1 : i];
         const glm::dvec3& b = points[i + 1 < points.size() ? i + 1 : i];
         Entry e{points[i], unit_or_zero(b - a), b, with_parts ? parts[i] : LineParts{}, with_parts};
-        if (from_first[i] <= end_reach) e.ends[0] = ends[0];
-        if (from_last[i] <= end_reach) e.ends[1] = ends[1];
+        if (!from_first.empty()) {
+            if (from_first[i] <= end_reach) e.ends[0] = ends[0];
+            if (from_last[i] <= end_reach) e.ends[1] = ends[1];
+        }
         at(key(kind, points[i])).push_back(e);
         longest_ = std::max(longest_, glm::length(b - points[i]));
     }
