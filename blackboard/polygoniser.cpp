@@ -93,10 +93,10 @@ private:
             // A primitive whose support is less than a voxel across has all
             // its crossings within the block of voxels around any one of them.
             const bool small = reach < board_.voxel_size();
-            bool found = false;
+            bool crossed = false;
             const bool a_in = inside(ev.value(a));
             for (const glm::dvec3& d0 : kDirs) {
-                if (small && found) break;
+                if (small && crossed) break;
                 const glm::dvec3 d = glm::normalize(d0);
                 double t0 = 0.0;
                 bool in0 = a_in;
@@ -112,7 +112,7 @@ private:
                         for (int dk = -1; dk <= 1; ++dk)
                             for (int dj = -1; dj <= 1; ++dj)
                                 for (int di = -1; di <= 1; ++di) out.push_back(k + VoxelKey{di, dj, dk});
-                        found = true;
+                        crossed = true;
                         break;
                     }
                     t0 = t;

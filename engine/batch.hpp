@@ -81,7 +81,7 @@ struct BatchRules {
     /// (Candidate::covered) is covered only by lines of its own part, and
     /// by a line's points by its open end only when it lies at most this
     /// far beyond the end (TracedIndex::near's `past_end`).
-    std::function<std::optional<double>(blackboard::FeatureKind)> noticed_past_end;
+    std::function<std::optional<double>(blackboard::FeatureKind)> noticed_past_end = nullptr;
 };
 
 /// Takes at most `limit` tasks from the list (marking them done) into a batch.
