@@ -37,7 +37,16 @@ Blackboard::Blackboard(const field::Box& bounds, BlackboardOptions options) : re
 
 VoxelKey Blackboard::key_of(const glm::dvec3& p) const {
     const glm::dvec3 c = glm::floor((p - origin_) / size_);
-    return {static_cast<std::int32_t>(c.x), static_cast<std::int32_t>(c.y), static_cast<std::int32_t>(c.z)};
+    // A coordinate beyond ±2^30 voxels, or not a number (a proposal where
+    // the field overflowed), goes to ±2^30: a voxel no board holds, whose
+    // neighbours' keys do not overflow either.
+    auto index = [](double x) {
+        constexpr double kFar = 1 << 30;
+        if (!(x > -kFar)) return -static_cast<std::int32_t>(kFar);  // NaN too
+        if (!(x < kFar)) return static_cast<std::int32_t>(kFar);
+        return static_cast<std::int32_t>(x);
+    };
+    return {index(c.x), index(c.y), index(c.z)};
 }
 
 glm::dvec3 Blackboard::voxel_origin(const VoxelKey& k) const {

@@ -37,7 +37,8 @@ public:
     [[nodiscard]] int resolution() const { return resolution_; }
     [[nodiscard]] std::uint32_t shard_count() const { return static_cast<std::uint32_t>(shards_.size()); }
 
-    /// The voxel containing p.
+    /// The voxel containing p (for a point more than 2^30 voxels off, or
+    /// not a number, a voxel 2^30 off along that axis: none the board holds).
     [[nodiscard]] VoxelKey key_of(const glm::dvec3& p) const;
     [[nodiscard]] glm::dvec3 voxel_origin(const VoxelKey& k) const;
     [[nodiscard]] field::Box voxel_box(const VoxelKey& k) const;

@@ -9,6 +9,7 @@
 #include <tbb/task_arena.h>
 
 #include <atomic>
+#include <limits>
 #include <map>
 
 using namespace smarticles;
@@ -26,6 +27,12 @@ TEST_CASE("Blackboard::key_of and voxel_box agree") {
         CHECK(b.voxel_box(k).contains(p));
     }
     CHECK(b.key_of(glm::dvec3(0.0)) != b.key_of(glm::dvec3(0.11, 0.0, 0.0)));
+    // Points far off, or not numbers (a field that overflowed), have keys
+    // 2^30 voxels off: none the board holds, and no overflow (UBSan).
+    const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
+    CHECK(b.key_of({nan, 0.0, 0.0}) == VoxelKey{-(1 << 30), b.key_of(glm::dvec3(0.0)).j, b.key_of(glm::dvec3(0.0)).k});
+    CHECK(b.key_of({1e300, -inf, inf}) == VoxelKey{1 << 30, -(1 << 30), 1 << 30});
+    CHECK_FALSE(b.read(b.key_of({nan, nan, nan}), [](const Voxel&) {}));
     CHECK_THROWS_AS(Blackboard(unit_box(), {63, 20}), std::invalid_argument);
     CHECK_THROWS_AS(Blackboard(unit_box(), {64, 0}), std::invalid_argument);
     CHECK_THROWS_AS(Blackboard(field::Box{}, {64, 20}), std::invalid_argument);

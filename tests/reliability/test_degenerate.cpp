@@ -336,6 +336,22 @@ TEST_CASE("very thin primitives") {
     }
 }
 
+TEST_CASE("a field that overflows: a Ricci blend of exponent 1e308") {
+    // (A fuzzer's find.) The field is not a number where the point's
+    // kernel is below 1, so the explorers' steps propose points that are
+    // not numbers; the voxel such a point lies in is one no board holds
+    // (Blackboard::key_of), not an integer conversion out of range (UBSan).
+    // The run ends and writes no point that is not finite.
+    const field::Model m = from_json(R"({"root": {"op": "ricci", "n": 1e308, "children": [
+        {"prim": "point", "center": [0, 0, 0], "radius": 1}]}})");
+    const field::Field f(m);
+    engine::EngineOptions opt;
+    opt.resolution = 6;
+    const engine::RunResult r = engine::run(m, f, opt);
+    for (const auto& l : r.lines)
+        for (const glm::dvec3& p : l.line.points) CHECK(finite(p));
+}
+
 TEST_CASE("a camera inside the model") {
     field::Model m = from_json(R"({"root": {"op": "union", "children": [
         {"prim": "point", "center": [0, 0, 0], "radius": 2},
