@@ -287,7 +287,10 @@ Sample Evaluator::walk(const Tape& tape, const glm::dvec3& p, std::vector<Contri
                         const glm::dvec3 y = std::pow(x, 0.5 * (n - 2.0)) * a[i].g;
                         outer += glm::outerProduct(y, y);
                     }
-                    hs[base] = h + ((n - 1.0) / f) * (outer - glm::outerProduct(g, g));
+                    // (n − 1) last: for a huge exponent (a union) (n − 1)/F
+                    // alone overflows, and times a bracket that is exactly 0
+                    // (one operand) gave NaN.
+                    hs[base] = h + (n - 1.0) * ((outer - glm::outerProduct(g, g)) / f);
                 }
                 a[0] = {f, g, part, ins.node};
             } else {

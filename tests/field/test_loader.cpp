@@ -853,6 +853,27 @@ TEST_CASE("a ricci blend with a huge exponent is a union, not zero") {
     }
 }
 
+TEST_CASE("a ricci blend with a huge exponent has its operand's Hessian") {
+    // One point under a Ricci blend of exponent 1e308: the blend is the
+    // point's field, so its Hessian is the kernel's, −6 (1 − r²)² I +
+    // 24 (1 − r²) x xᵀ, wherever the field is positive. The blend's term
+    // (n − 1)/F · (Σ (f_i/F)^(n−2) ∇f_i ∇f_iᵀ − ∇F ∇Fᵀ) has a bracket of
+    // exactly 0 here, and (n − 1)/F overflowed where F < 1: NaN.
+    const auto loaded = field::parse_model(with_root(R"({"op": "ricci", "n": 1e308, "children": [
+        {"prim": "point", "center": [0, 0, 0], "radius": 1}]})"));
+    const field::Field f(loaded.model);
+    field::Evaluator ev(f);
+    for (const glm::dvec3 x : {glm::dvec3(0.0, 0.1, 0.0), glm::dvec3(0.45, 0.1, 0.0), glm::dvec3(0.6, -0.2, 0.3),
+                               glm::dvec3(0.1, 0.2, 0.9)}) {
+        CAPTURE(x.x, x.y, x.z);
+        const double u = 1.0 - glm::dot(x, x);
+        const glm::dmat3 want = -6.0 * u * u * glm::dmat3(1.0) + 24.0 * u * glm::outerProduct(x, x);
+        const field::Curvature c = ev.curvature(x);
+        for (int i = 0; i < 3; ++i)
+            for (int j = 0; j < 3; ++j) CHECK(c.hessian[i][j] == Approx(want[i][j]).margin(1e-12));
+    }
+}
+
 TEST_CASE("Field refuses a tree built in code whose bounds are not finite") {
     field::Model m;
     m.tree.nodes.resize(2);

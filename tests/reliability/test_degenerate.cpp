@@ -337,11 +337,13 @@ TEST_CASE("very thin primitives") {
 }
 
 TEST_CASE("a field that overflows: a Ricci blend of exponent 1e308") {
-    // (A fuzzer's find.) The field is not a number where the point's
-    // kernel is below 1, so the explorers' steps propose points that are
-    // not numbers; the voxel such a point lies in is one no board holds
-    // (Blackboard::key_of), not an integer conversion out of range (UBSan).
-    // The run ends and writes no point that is not finite.
+    // (A fuzzer's find.) The blend's Hessian was not a number where the
+    // field is below 1, and the explorers' steps, predicted with it,
+    // proposed points that were not numbers, whose voxel keys were integer
+    // conversions out of range (UBSan). Now the Hessian is the operand's,
+    // and a point that is not a number has a voxel no board holds
+    // (Blackboard::key_of). The run ends and writes no point that is not
+    // finite.
     const field::Model m = from_json(R"({"root": {"op": "ricci", "n": 1e308, "children": [
         {"prim": "point", "center": [0, 0, 0], "radius": 1}]}})");
     const field::Field f(m);
