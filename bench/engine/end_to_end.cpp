@@ -7,6 +7,14 @@
 // evaluations and seconds of each stage and the points traced and kept are
 // printed too.
 //
+// After each configuration a `field only` row runs the same number of
+// field evaluations as the engine's run, at points along its lines, in a
+// parallel loop with nothing shared but the field: the speed-up this machine
+// gives the engine's evaluations without any serial part, the floor the
+// engine's serial fraction is read against. On a machine whose cores share
+// caches (or whose second core is busy elsewhere), a model whose evaluations
+// read much memory shows a floor well above 0 (2 000 balls here: 0.37).
+//
 //   bench_engine [--threads N] [--repeat K] [--csv out.csv] [--cold] [--case NAME]...
 //
 // --case runs only the named configurations (cluster12 ... cluster2000, pear).
@@ -15,21 +23,28 @@
 // share one field, and all but the first find its regions built.
 
 #include "engine/manager.hpp"
+#include "field/evaluator.hpp"
 #include "field/loader.hpp"
 #include "tests/util/random_models.hpp"
 
+#include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <memory>
 #include <optional>
+#include <random>
 #include <string>
 #include <thread>
+#include <vector>
 
 using namespace smarticles;
 
@@ -46,6 +61,43 @@ field::Model cluster(int n) {
     const field::Field f(m);
     m.camera = field::default_camera(f.bounds());
     return m;
+}
+
+// `count` points along the run's traced lines, line after line and round
+// again, each moved off its line by up to `jitter` in every coordinate (a
+// fixed sequence): where the engine evaluates, and in an order in which a
+// chunk lies in a few of the field's regions, as a path's points do.
+std::vector<glm::dvec3> points_along(const engine::RunResult& r, std::size_t count, double jitter) {
+    std::vector<glm::dvec3> on;
+    for (const engine::OutputLine& l : r.lines)
+        if (l.line.stage == blackboard::Stage::traced) on.insert(on.end(), l.line.points.begin(), l.line.points.end());
+    std::vector<glm::dvec3> points(on.empty() ? 0 : count);
+    std::mt19937_64 rng(12345);
+    std::uniform_real_distribution<double> u(-jitter, jitter);
+    for (std::size_t i = 0; i < points.size(); ++i) points[i] = on[i % on.size()] + glm::dvec3(u(rng), u(rng), u(rng));
+    return points;
+}
+
+// Value and gradient at every point, chunk by chunk in parallel, with one
+// evaluator per thread as the engine's stages have: no serial part, nothing
+// shared but the field.
+double evaluate_all(const field::Field& f, const std::vector<glm::dvec3>& points) {
+    const auto t0 = std::chrono::steady_clock::now();
+    std::vector<field::Sample> out(points.size());
+    tbb::enumerable_thread_specific<std::unique_ptr<field::Evaluator>> evaluators;
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, points.size(), 512),
+                      [&](const tbb::blocked_range<std::size_t>& r) {
+                          std::unique_ptr<field::Evaluator>& ev = evaluators.local();
+                          if (!ev) ev = std::make_unique<field::Evaluator>(f);
+                          ev->evaluate(std::span(points).subspan(r.begin(), r.size()),
+                                       std::span(out).subspan(r.begin(), r.size()));
+                      });
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+double karp_flatt(double t1, double tn, int threads) {
+    const double speedup = t1 / tn;
+    return (1.0 / speedup - 1.0 / threads) / (1.0 - 1.0 / threads);
 }
 
 }  // namespace
@@ -122,8 +174,7 @@ int main(int argc, char** argv) {
             const double eff = t1 / (threads * wall);
             // Karp–Flatt: the serial fraction e that explains the speed-up
             // S = T1 / TN on N threads, 1 / S = e + (1 − e) / N.
-            const double speedup = t1 / wall;
-            const double serial = threads > 1 ? (1.0 / speedup - 1.0 / threads) / (1.0 - 1.0 / threads) : 0.0;
+            const double serial = threads > 1 ? karp_flatt(t1, wall, threads) : 0.0;
             char serial_text[16] = "-";
             if (threads > 1) std::snprintf(serial_text, sizeof serial_text, "%.3f", serial);
             std::printf("%-11s %7d %9.3f %12llu %9llu %12.0f %6zu %10.2f %7s\n", c.name.c_str(), threads, wall,
@@ -139,6 +190,24 @@ int main(int argc, char** argv) {
                             static_cast<unsigned long long>(r.stats.stages[s].field_evals), r.stats.stages[s].seconds);
             std::printf("; points traced %llu, kept %llu\n", static_cast<unsigned long long>(r.stats.points_traced),
                         static_cast<unsigned long long>(r.stats.points_kept));
+        }
+        // The machine's floor: as many evaluations as the engine made, with
+        // no serial part, the repeats going round the thread counts too.
+        const std::vector<glm::dvec3> points =
+            points_along(best.front(), best.front().stats.field_evals, 1e-3 * f.bounds().diagonal());
+        std::vector<double> floor(counts.size(), 1e300);
+        for (int k = 0; k < repeat; ++k)
+            for (std::size_t n = 0; n < counts.size(); ++n)
+                arenas[n]->execute([&] { floor[n] = std::min(floor[n], evaluate_all(f, points)); });
+        for (std::size_t n = 0; n < counts.size(); ++n) {
+            char serial_text[16] = "-";
+            if (counts[n] > 1) std::snprintf(serial_text, sizeof serial_text, "%.3f", karp_flatt(floor[0], floor[n], counts[n]));
+            std::printf("%-11s %7d %9.3f %12zu %9s %12s %6s %10.2f %7s  (field only)\n", "", counts[n], floor[n],
+                        points.size(), "-", "-", "-", floor[0] / (counts[n] * floor[n]), serial_text);
+            if (out) out << c.name << "_field_only," << counts[n] << ',' << floor[n] << ',' << points.size() << ",,,,"
+                         << floor[0] / (counts[n] * floor[n]) << ','
+                         << (counts[n] > 1 ? std::to_string(karp_flatt(floor[0], floor[n], counts[n])) : std::string())
+                         << '\n';
         }
     }
     return 0;
