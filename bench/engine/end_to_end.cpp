@@ -11,9 +11,8 @@
 // field evaluations as the engine's run, at points along its lines, in a
 // parallel loop with nothing shared but the field: the speed-up this machine
 // gives the engine's evaluations without any serial part, the floor the
-// engine's serial fraction is read against. On a machine whose cores share
-// caches (or whose second core is busy elsewhere), a model whose evaluations
-// read much memory shows a floor well above 0 (2 000 balls here: 0.37).
+// engine's serial fraction is read against (a machine whose second core is
+// busy elsewhere shows it here too).
 //
 //   bench_engine [--threads N] [--repeat K] [--csv out.csv] [--cold] [--case NAME]...
 //
@@ -34,11 +33,14 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <random>
@@ -63,36 +65,48 @@ field::Model cluster(int n) {
     return m;
 }
 
-// `count` points along the run's traced lines, line after line and round
-// again, each moved off its line by up to `jitter` in every coordinate (a
-// fixed sequence): where the engine evaluates, and in an order in which a
-// chunk lies in a few of the field's regions, as a path's points do.
-std::vector<glm::dvec3> points_along(const engine::RunResult& r, std::size_t count, double jitter) {
+// The run's traced points, to evaluate around.
+std::vector<glm::dvec3> traced_points(const engine::RunResult& r) {
     std::vector<glm::dvec3> on;
     for (const engine::OutputLine& l : r.lines)
         if (l.line.stage == blackboard::Stage::traced) on.insert(on.end(), l.line.points.begin(), l.line.points.end());
-    std::vector<glm::dvec3> points(on.empty() ? 0 : count);
-    std::mt19937_64 rng(12345);
-    std::uniform_real_distribution<double> u(-jitter, jitter);
-    for (std::size_t i = 0; i < points.size(); ++i) points[i] = on[i % on.size()] + glm::dvec3(u(rng), u(rng), u(rng));
-    return points;
+    return on;
 }
 
-// Value and gradient at every point, chunk by chunk in parallel, with one
+// Value and gradient at `count` points along the run's lines (line after
+// line and round again, each moved off its point by up to `jitter` in
+// every coordinate, a fixed sequence), chunk by chunk in parallel, with one
 // evaluator per thread as the engine's stages have: no serial part, nothing
-// shared but the field.
-double evaluate_all(const field::Field& f, const std::vector<glm::dvec3>& points) {
+// shared but the field. A chunk lies in a few of the field's regions, as a
+// path's points do. The points are made and the samples summed a chunk at
+// a time: a loop that streamed arrays of millions of points and samples
+// would measure the memory rather than the cores.
+double evaluate_along(const field::Field& f, const std::vector<glm::dvec3>& on, std::size_t count, double jitter) {
+    if (on.empty()) return 0.0;
+    constexpr std::size_t kChunk = 512;
     const auto t0 = std::chrono::steady_clock::now();
-    std::vector<field::Sample> out(points.size());
     tbb::enumerable_thread_specific<std::unique_ptr<field::Evaluator>> evaluators;
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, points.size(), 512),
+    tbb::enumerable_thread_specific<double> sums(0.0);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, (count + kChunk - 1) / kChunk),
                       [&](const tbb::blocked_range<std::size_t>& r) {
                           std::unique_ptr<field::Evaluator>& ev = evaluators.local();
                           if (!ev) ev = std::make_unique<field::Evaluator>(f);
-                          ev->evaluate(std::span(points).subspan(r.begin(), r.size()),
-                                       std::span(out).subspan(r.begin(), r.size()));
+                          std::array<glm::dvec3, kChunk> points;
+                          std::array<field::Sample, kChunk> out;
+                          double& sum = sums.local();
+                          for (std::size_t c = r.begin(); c != r.end(); ++c) {
+                              const std::size_t first = c * kChunk, n = std::min(kChunk, count - first);
+                              std::mt19937_64 rng(first);
+                              std::uniform_real_distribution<double> u(-jitter, jitter);
+                              for (std::size_t i = 0; i < n; ++i)
+                                  points[i] = on[(first + i) % on.size()] + glm::dvec3(u(rng), u(rng), u(rng));
+                              ev->evaluate(std::span(points).first(n), std::span(out).first(n));
+                              for (std::size_t i = 0; i < n; ++i) sum += out[i].value;
+                          }
                       });
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (!std::isfinite(sums.combine(std::plus<>()))) std::fprintf(stderr, "bench_engine: a sample not a number\n");
+    return seconds;
 }
 
 double karp_flatt(double t1, double tn, int threads) {
@@ -193,18 +207,19 @@ int main(int argc, char** argv) {
         }
         // The machine's floor: as many evaluations as the engine made, with
         // no serial part, the repeats going round the thread counts too.
-        const std::vector<glm::dvec3> points =
-            points_along(best.front(), best.front().stats.field_evals, 1e-3 * f.bounds().diagonal());
+        const std::vector<glm::dvec3> on = traced_points(best.front());
+        const std::size_t count = best.front().stats.field_evals;
+        const double jitter = 1e-3 * f.bounds().diagonal();
         std::vector<double> floor(counts.size(), 1e300);
         for (int k = 0; k < repeat; ++k)
             for (std::size_t n = 0; n < counts.size(); ++n)
-                arenas[n]->execute([&] { floor[n] = std::min(floor[n], evaluate_all(f, points)); });
+                arenas[n]->execute([&] { floor[n] = std::min(floor[n], evaluate_along(f, on, count, jitter)); });
         for (std::size_t n = 0; n < counts.size(); ++n) {
             char serial_text[16] = "-";
             if (counts[n] > 1) std::snprintf(serial_text, sizeof serial_text, "%.3f", karp_flatt(floor[0], floor[n], counts[n]));
             std::printf("%-11s %7d %9.3f %12zu %9s %12s %6s %10.2f %7s  (field only)\n", "", counts[n], floor[n],
-                        points.size(), "-", "-", "-", floor[0] / (counts[n] * floor[n]), serial_text);
-            if (out) out << c.name << "_field_only," << counts[n] << ',' << floor[n] << ',' << points.size() << ",,,,"
+                        count, "-", "-", "-", floor[0] / (counts[n] * floor[n]), serial_text);
+            if (out) out << c.name << "_field_only," << counts[n] << ',' << floor[n] << ',' << count << ",,,,"
                          << floor[0] / (counts[n] * floor[n]) << ','
                          << (counts[n] > 1 ? std::to_string(karp_flatt(floor[0], floor[n], counts[n])) : std::string())
                          << '\n';
