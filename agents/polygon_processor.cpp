@@ -10,9 +10,9 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cassert>
 #include <cmath>
 #include <cstring>
-#include <map>
 #include <memory>
 #include <numbers>
 #include <optional>
@@ -136,10 +136,14 @@ struct Segment {
     MeshEdge a, b;
 };
 
-// What one role found in one pass over the voxels.
+// What one role found in one pass over the voxels, and the thread's
+// scratch for a voxel (kept between voxels, so that the scan allocates
+// only as a voxel outgrows the ones before it).
 struct Found {
     std::vector<Crossing> crossings;
     std::vector<Segment> segments;
+    Voxel copy;
+    std::vector<std::pair<MeshEdge, std::optional<glm::dvec3>>> seen;
 };
 
 // One role of the first team scanning the mesh: the registered role decides
@@ -174,11 +178,14 @@ public:
                 for (std::size_t i = r.begin(); i != r.end(); ++i) {
                     // Copy the triangles out: the shard lock is held only for
                     // the copy, not for the evaluations the crossings need.
-                    Voxel copy;
+                    Voxel& copy = out.copy;
+                    copy.vertices.clear();
+                    copy.vertex_edges.clear();
+                    copy.triangles.clear();
                     board_.read(keys[i], [&](const Voxel& v) {
-                        copy.vertices = v.vertices;
-                        copy.vertex_edges = v.vertex_edges;
-                        copy.triangles = v.triangles;
+                        copy.vertices.assign(v.vertices.begin(), v.vertices.end());
+                        copy.vertex_edges.assign(v.vertex_edges.begin(), v.vertex_edges.end());
+                        copy.triangles.assign(v.triangles.begin(), v.triangles.end());
                     });
                     scan_voxel(copy, out);
                 }
@@ -210,8 +217,10 @@ private:
 
     void scan_voxel(const Voxel& v, Found& out) {
         field::Evaluator& ev = evaluator();
-        // Each edge inside the voxel belongs to two of its triangles: computed once.
-        std::map<MeshEdge, std::optional<glm::dvec3>> seen;
+        // Each edge inside the voxel belongs to two of its triangles: computed
+        // once (a voxel has a few dozen edges: a list searched in order).
+        auto& seen = out.seen;
+        seen.clear();
         for (const blackboard::Triangle& t : v.triangles) {
             MeshEdge hit[3];
             int n = 0;
@@ -219,8 +228,11 @@ private:
                 std::uint32_t i = t.v[e], j = t.v[(e + 1) % 3];
                 if (v.vertex_edges[j] < v.vertex_edges[i]) std::swap(i, j);
                 const MeshEdge me{v.vertex_edges[i], v.vertex_edges[j]};
-                auto [it, fresh] = seen.try_emplace(me);
-                if (fresh) it->second = role_->cross(ev, v.vertices[i], v.vertices[j]);
+                auto it = std::find_if(seen.begin(), seen.end(), [&](const auto& s) { return s.first == me; });
+                if (it == seen.end()) {
+                    seen.emplace_back(me, role_->cross(ev, v.vertices[i], v.vertices[j]));
+                    it = seen.end() - 1;
+                }
                 if (const auto& x = it->second) {
                     out.crossings.push_back({me, *x});
                     hit[n++] = me;
@@ -236,14 +248,20 @@ private:
     }
 
     std::vector<FeatureLine> chain(Found& all) const {
-        std::map<MeshEdge, std::size_t> index;  // crossing index by edge
-        for (std::size_t i = 0; i < all.crossings.size(); ++i) index.emplace(all.crossings[i].edge, i);
+        // The crossings are sorted by edge, one per edge: an edge's index is
+        // found by bisection.
+        auto index = [&](const MeshEdge& e) {
+            const auto it = std::lower_bound(all.crossings.begin(), all.crossings.end(), e,
+                                             [](const Crossing& c, const MeshEdge& x) { return c.edge < x; });
+            assert(it != all.crossings.end() && it->edge == e);
+            return static_cast<std::size_t>(it - all.crossings.begin());
+        };
         std::vector<std::vector<std::size_t>> adj(all.crossings.size());
         std::sort(all.segments.begin(), all.segments.end(), [](const Segment& x, const Segment& y) {
             return std::tie(x.a, x.b) < std::tie(y.a, y.b);
         });
         for (const Segment& s : all.segments) {
-            const std::size_t a = index.at(s.a), b = index.at(s.b);
+            const std::size_t a = index(s.a), b = index(s.b);
             if (a == b) continue;
             if (std::find(adj[a].begin(), adj[a].end(), b) == adj[a].end()) {
                 adj[a].push_back(b);
