@@ -10,6 +10,21 @@ using agents::SurfacePoint;
 using blackboard::FeatureKind;
 using blackboard::FeatureLine;
 
+namespace {
+
+/// How many of a line's last segments an end of another line is compared
+/// with, to tell two stretches of one line that overlap.
+constexpr std::size_t kOverlapSegments = 8;
+
+double distance_to_segment(const glm::dvec3& x, const glm::dvec3& a, const glm::dvec3& b) {
+    const glm::dvec3 ab = b - a;
+    const double l2 = glm::dot(ab, ab);
+    const double t = l2 > 0.0 ? std::clamp(glm::dot(x - a, ab) / l2, 0.0, 1.0) : 0.0;
+    return glm::length(x - (a + t * ab));
+}
+
+}  // namespace
+
 std::uint64_t cell_key(const glm::dvec3& p, double cell, int di, int dj, int dk) {
     const glm::dvec3 c = glm::floor(p / cell);
     return blackboard::grid_point(static_cast<std::int32_t>(c.x) + di, static_cast<std::int32_t>(c.y) + dj,
@@ -119,6 +134,16 @@ void link_end_points(std::vector<FeatureLine>& lines, double radius) {
         const auto& p = lines[e.line].points;
         return e.back ? agents::unit_or_zero(p[p.size() - 1] - p[p.size() - 2]) : agents::unit_or_zero(p[0] - p[1]);
     };
+    // Whether p lies within `reach` of the last kOverlapSegments segments of
+    // the line of end e, counted from that end.
+    auto near_line = [&](const glm::dvec3& p, const End& e, double reach) {
+        const auto& q = lines[e.line].points;
+        const std::size_t m = std::min(q.size() - 1, kOverlapSegments);
+        auto at = [&](std::size_t k) -> const glm::dvec3& { return e.back ? q[q.size() - 1 - k] : q[k]; };
+        for (std::size_t k = 0; k < m; ++k)
+            if (distance_to_segment(p, at(k), at(k + 1)) <= reach) return true;
+        return false;
+    };
     // Candidate pairs through a grid of cells `radius` wide.
     std::vector<End> ends;
     for (std::size_t i = 0; i < n; ++i)
@@ -157,12 +182,21 @@ void link_end_points(std::vector<FeatureLine>& lines, double radius) {
                         // two of the three lines that end at a junction);
                         // heading for each other; or overlapping by up to a
                         // third of the radius while running on opposite ways
-                        // (two stretches of one line that met a little late).
+                        // (two stretches of one line that met a little late:
+                        // an end lies on the other line, within a quarter of
+                        // a step of its last segments). Two lines that end
+                        // near each other on opposite ways but off each
+                        // other are not one line: where two balls'
+                        // silhouettes end on the crease between them, they
+                        // end on it a little apart (in depth), each at its
+                        // junction, and the crease joins them.
                         const bool heads = d <= 1e-3 * reach
                                                ? glm::dot(outward(x), outward(y)) <= -kCos25
                                                : (glm::dot(outward(x), v) >= cos_heading * d &&
                                                   glm::dot(outward(y), -v) >= cos_heading * d) ||
-                                                     (d <= reach / 3.0 && glm::dot(outward(x), outward(y)) <= -kCos60);
+                                                     (d <= reach / 3.0 && glm::dot(outward(x), outward(y)) <= -kCos60 &&
+                                                      (near_line(point(x), y, 0.25 * step) ||
+                                                       near_line(point(y), x, 0.25 * step)));
                         if (heads) pairs.push_back({d, static_cast<std::uint32_t>(e), f});
                     }
                 }

@@ -263,13 +263,15 @@ TEST_CASE("engine::run traces random clusters of spheres") {
         }
     CAPTURE(all.total, all.joined);
     if (!kSanitized) CHECK(all.joined >= all.total);
-    // Within 1e-3 of the diagonal, the join the tracers aim for: all but
-    // a few (measured: 408 of 413, the others up to 0.003 of it, where a
-    // silhouette dips into a neighbour for less than a step and its tracer
-    // steps over the dip; 400 and 212 without the two mechanisms above).
+    // Within 1e-3 of the diagonal, the join the tracers aim for: every one
+    // (measured: 413 of 413; 408 when linking two lines leaves out the next
+    // line's end behind the joined end though it is off the joined line:
+    // where two balls' silhouettes meet at a crease, one ends on it behind
+    // the other's end in depth; 400 and 212 without the two mechanisms
+    // above).
     const auto wide = std::count_if(all.gaps.begin(), all.gaps.end(), [](double g) { return g > 1e-3; });
     CAPTURE(wide);
-    if (!kSanitized) CHECK(wide <= 6);
+    if (!kSanitized) CHECK(wide == 0);
 }
 
 TEST_CASE("engine::run traces a silhouette arc between two creases that a dip into a neighbour cuts off") {

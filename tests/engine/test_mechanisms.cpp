@@ -99,6 +99,30 @@ TEST_CASE("link_end_points joins lines whose ends meet and head for each other")
         CHECK(run(0.01, 0.012, 30.0) == 1); // within 1.5 steps an end may head 60° off the gap
         CHECK(run(0.01, 0.025, 30.0) == 2); // beyond, within 25°
     }
+    SECTION("ends that pass each other on opposite ways are joined only where one lies on the other line") {
+        // Two stretches of one line that overlap: the second's end lies on
+        // the first, its points behind the first's end are left out.
+        std::vector<FeatureLine> overlap{line({{0, 0, 0}, {0.1, 0, 0}, {0.2, 0, 0}}),
+                                         line({{0.4, 0, 0}, {0.3, 0, 0}, {0.18, 0.001, 0}, {0.15, 0.001, 0}})};
+        engine::link_end_points(overlap, 0.3);
+        REQUIRE(overlap.size() == 1);
+        CHECK(overlap[0].points.size() == 5);
+        for (std::size_t k = 1; k < overlap[0].points.size(); ++k)
+            CHECK(overlap[0].points[k].x > overlap[0].points[k - 1].x);  // no turning back
+        // Two balls' silhouettes ending on the crease between them, as on a
+        // union of 150 balls (seed 7): the second ends 0.03 beside the
+        // first's end, 0.075 from it in depth and a little behind it, and
+        // runs back the other way. Joined, the line would lose that end
+        // (behind the join) and hook back.
+        const glm::dvec3 end(0.0), junction(0.0268, 0.0135, 0.0751);
+        const glm::dvec3 u = glm::normalize(glm::dvec3(-0.0119, -0.00905, 0.0031));
+        std::vector<FeatureLine> corner{line({{0, 0.2, 0}, {0, 0.1, 0}, end}),
+                                        line({junction, junction + 0.08 * u, junction + 0.16 * u})};
+        engine::link_end_points(corner, 0.3);
+        REQUIRE(corner.size() == 2);
+        CHECK(corner[0].points.back() == end);
+        CHECK(corner[1].points.front() == junction);
+    }
     SECTION("of the three lines ending on one junction point, only two that continue each other are joined") {
         // Three creases meeting at a triple junction end on the same point:
         // joined there, a line would turn by 120° and the join would leave
