@@ -26,6 +26,19 @@ Visibility::Visibility(const field::Field& field, const field::Camera& camera, d
                        const field::TriangleBvh* occluders)
     : field_(field), camera_(camera), step_(step), offset_(1e-3 * step), occluders_(occluders) {}
 
+namespace {
+
+/// A march's buffers: the supports the ray meets, merged, and the slope
+/// bound's.
+struct MarchScratch {
+    std::vector<field::RaySpan> met;
+    std::vector<std::pair<double, double>> spans;
+    std::vector<std::uint32_t> active;
+    std::vector<std::pair<std::uint32_t, double>> slopes;
+};
+
+}  // namespace
+
 bool Visibility::visible(field::Evaluator& ev, const glm::dvec3& p) const {
     const glm::dvec3 to_eye = camera_.orthographic ? -camera_.view_vector(p) : camera_.eye - p;
     const glm::dvec3 d = glm::normalize(to_eye);
@@ -56,10 +69,15 @@ bool Visibility::visible(field::Evaluator& ev, const glm::dvec3& p) const {
     // Only where the ray is inside some primitive's support can it meet the
     // surface: elsewhere the field is zero. The stretches come from one
     // Embree query; merged, samples outside them are not taken.
-    std::vector<field::RaySpan> met;
+    // The buffers are the thread's own, kept from ray to ray: a march
+    // allocates only as a ray outgrows the ones before it.
+    thread_local MarchScratch buffers;
+    std::vector<field::RaySpan>& met = buffers.met;
+    met.clear();
     field_.ray_supports(p, d, t_exit, met);
     std::sort(met.begin(), met.end(), [](const field::RaySpan& x, const field::RaySpan& y) { return x.t0 < y.t0; });
-    std::vector<std::pair<double, double>> spans;
+    std::vector<std::pair<double, double>>& spans = buffers.spans;
+    spans.clear();
     for (const field::RaySpan& s : met) {
         if (!spans.empty() && s.t0 <= spans.back().second) spans.back().second = std::max(spans.back().second, s.t1);
         else spans.push_back({s.t0, s.t1});
@@ -83,8 +101,8 @@ bool Visibility::visible(field::Evaluator& ev, const glm::dvec3& p) const {
     // over the primitives whose supports the ray is in there (the steepest
     // of a union's, the sum of a blend's); from a sample of value v it
     // cannot reach iso within (iso − v)/slope.
-    std::vector<std::uint32_t> active;
-    std::vector<std::pair<std::uint32_t, double>> scratch;
+    std::vector<std::uint32_t>& active = buffers.active;
+    std::vector<std::pair<std::uint32_t, double>>& scratch = buffers.slopes;
     auto slope_over = [&](double a, double b) {
         active.clear();
         for (const field::RaySpan& s : met) {
