@@ -282,12 +282,33 @@ Tape Field::compile(std::span<const std::uint32_t> active) const {
     // the first of tied ones in preorder, pushed as its own node's value),
     // which the union then takes as one operand among its others.
     Tape tape;
+    // The tape's size is known before it is written: one instruction per
+    // active node at most (and a second for a warp), one point for each
+    // point directly under a blend or a union. Reserved, the tape is
+    // written without its arrays growing (a region's tape was some 35
+    // allocations, 2 600 regions of a 150-ball render).
+    std::size_t point_count = 0, warps = 0;
+    for (const std::uint32_t idx : active) {
+        const FlatNode& n = flat_[idx];
+        warps += is_warp(n.kind);
+        if (n.kind == NodeKind::point && idx != 0) {
+            const NodeKind parent = flat_[n.parent].kind;
+            point_count += parent == NodeKind::blend || parent == NodeKind::union_;
+        }
+    }
+    tape.code.reserve(active.size() + warps);
+    tape.points.reserve(point_count);
+    // The open operators, innermost last; the point primitives pending for
+    // a blend or a union are on one stack, each open node's from its
+    // `points_begin` on (an inner node's are taken off when it closes).
     struct Open {
         std::uint32_t node, active_children = 0;
         bool base_active = false;
-        std::vector<std::uint32_t> points;  // pending point primitives of a blend
+        std::size_t points_begin = 0;
     };
     std::vector<Open> open;
+    std::vector<std::uint32_t> pending;
+    pending.reserve(point_count);
     std::uint32_t values = 0, points = 1;
     auto push_value = [&] { tape.max_values = std::max(tape.max_values, ++values); };
     auto close = [&](Open& o) {
@@ -298,9 +319,11 @@ Tape Field::compile(std::span<const std::uint32_t> active) const {
             return;
         }
         std::uint32_t operands = o.active_children;
-        if (!o.points.empty()) {
+        const std::span<const std::uint32_t> own_points =
+            std::span<const std::uint32_t>(pending).subspan(o.points_begin);
+        if (!own_points.empty()) {
             const auto begin = static_cast<std::uint32_t>(tape.points.size());
-            for (const std::uint32_t p : o.points) {
+            for (const std::uint32_t p : own_points) {
                 const detail::CompiledPrimitive& c = prims_[p];
                 tape.points.x.push_back(c.p0.x);
                 tape.points.y.push_back(c.p0.y);
@@ -311,7 +334,8 @@ Tape Field::compile(std::span<const std::uint32_t> active) const {
                 tape.points.primitive.push_back(p);
                 tape.points.node.push_back(prim_flat_[p]);
             }
-            const auto count = static_cast<std::uint32_t>(o.points.size());
+            const auto count = static_cast<std::uint32_t>(own_points.size());
+            pending.resize(o.points_begin);
             const bool blend = n.kind == NodeKind::blend;
             tape.code.push_back({blend ? Opcode::point_blend : Opcode::point_union, 0, begin, count, o.node});
             push_value();
@@ -350,7 +374,7 @@ Tape Field::compile(std::span<const std::uint32_t> active) const {
         const FlatNode& n = flat_[idx];
         if (n.kind == NodeKind::point && !open.empty() &&
             (flat_[open.back().node].kind == NodeKind::blend || flat_[open.back().node].kind == NodeKind::union_)) {
-            open.back().points.push_back(n.arg);
+            pending.push_back(n.arg);
             ++tape.primitives;
         } else if (is_primitive(n.kind)) {
             tape.code.push_back({Opcode::prim, 0, n.arg, 0, idx});
@@ -363,7 +387,8 @@ Tape Field::compile(std::span<const std::uint32_t> active) const {
             }
             Open o;
             o.node = idx;
-            open.push_back(std::move(o));
+            o.points_begin = pending.size();
+            open.push_back(o);
         }
     }
     while (!open.empty()) {

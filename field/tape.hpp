@@ -47,6 +47,11 @@ struct PointBlock {
     std::vector<std::uint32_t> node;  ///< each point's tree node (preorder index)
 
     [[nodiscard]] std::size_t size() const { return x.size(); }
+    void reserve(std::size_t n) {
+        for (std::vector<double>* v : {&x, &y, &z, &r2, &inv_r2, &weight}) v->reserve(n);
+        primitive.reserve(n);
+        node.reserve(n);
+    }
 };
 
 /// @brief An immutable instruction array with its stack needs.
