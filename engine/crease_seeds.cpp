@@ -7,6 +7,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <tuple>
+#include <utility>
 #include <unordered_map>
 
 namespace smarticles::engine {
@@ -55,23 +57,25 @@ std::vector<OperandPair> operand_pairs(const field::Field& field, const CreaseSe
         const NodeKind k = flat[n].kind;
         if (k != NodeKind::union_ && k != NodeKind::intersection && k != NodeKind::difference) continue;
         const std::vector<std::uint32_t> kids = children_of(flat, n);
-        for (std::size_t i = 0; i < kids.size(); ++i)
-            for (std::size_t j = i + 1; j < kids.size() && out.size() < rules.max_pairs; ++j) {
-                const field::Box& p = bounds[flat[kids[i]].tree_node];
-                const field::Box& q = bounds[flat[kids[j]].tree_node];
-                const field::Box o{glm::max(p.lo, q.lo), glm::min(p.hi, q.hi)};
-                // Where both operands are wide, the crease is as wide as the
-                // voxels resolve (two balls of a union): the rough lines have it.
-                if (o.empty() || std::min(min_extent(p), min_extent(q)) >= rules.small * rules.voxel) continue;
-                // Operands whose surfaces are apart (their supports overlap,
-                // the regions where they reach iso do not) meet in no crease:
-                // of 300 balls' union, 779 pairs of 5 759 are left.
-                if (rules.skip_apart && !blended[n] &&
-                    !surface[flat[kids[i]].tree_node].overlaps(surface[flat[kids[j]].tree_node]))
-                    continue;
-                const bool base_and_cut = k == NodeKind::difference && i == 0;
-                out.push_back({kids[i], kids[j], base_and_cut ? -1.0 : 1.0, base_and_cut ? 2.0 * iso : 0.0, o});
-            }
+        std::vector<field::Box> boxes;
+        for (const std::uint32_t c : kids) boxes.push_back(bounds[flat[c].tree_node]);
+        for (const auto& [i, j] : overlapping_pairs(boxes)) {
+            if (out.size() >= rules.max_pairs) break;
+            const field::Box& p = bounds[flat[kids[i]].tree_node];
+            const field::Box& q = bounds[flat[kids[j]].tree_node];
+            const field::Box o{glm::max(p.lo, q.lo), glm::min(p.hi, q.hi)};
+            // Where both operands are wide, the crease is as wide as the
+            // voxels resolve (two balls of a union): the rough lines have it.
+            if (o.empty() || std::min(min_extent(p), min_extent(q)) >= rules.small * rules.voxel) continue;
+            // Operands whose surfaces are apart (their supports overlap,
+            // the regions where they reach iso do not) meet in no crease:
+            // of 300 balls' union, 779 pairs of 5 759 are left.
+            if (rules.skip_apart && !blended[n] &&
+                !surface[flat[kids[i]].tree_node].overlaps(surface[flat[kids[j]].tree_node]))
+                continue;
+            const bool base_and_cut = k == NodeKind::difference && i == 0;
+            out.push_back({kids[i], kids[j], base_and_cut ? -1.0 : 1.0, base_and_cut ? 2.0 * iso : 0.0, o});
+        }
     }
     return out;
 }
@@ -196,6 +200,29 @@ Found search_pair(const field::Field& field, field::Evaluator& ev, const Operand
 }
 
 }  // namespace
+
+std::vector<std::pair<std::uint32_t, std::uint32_t>> overlapping_pairs(std::span<const field::Box> boxes) {
+    // A sweep along x over the boxes sorted by their low x: a pair whose
+    // common box is not empty overlaps in x, so the second's low x is
+    // within the first's extent.
+    std::vector<std::uint32_t> by_x(boxes.size());
+    for (std::uint32_t i = 0; i < by_x.size(); ++i) by_x[i] = i;
+    std::sort(by_x.begin(), by_x.end(), [&](std::uint32_t a, std::uint32_t b) {
+        return std::tie(boxes[a].lo.x, a) < std::tie(boxes[b].lo.x, b);
+    });
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> out;
+    for (std::size_t s = 0; s < by_x.size(); ++s) {
+        const field::Box& p = boxes[by_x[s]];
+        if (p.empty()) continue;  // meets nothing
+        for (std::size_t t = s + 1; t < by_x.size() && boxes[by_x[t]].lo.x <= p.hi.x; ++t) {
+            const field::Box& q = boxes[by_x[t]];
+            if (field::Box{glm::max(p.lo, q.lo), glm::min(p.hi, q.hi)}.empty()) continue;
+            out.push_back(std::minmax(by_x[s], by_x[t]));
+        }
+    }
+    std::sort(out.begin(), out.end());
+    return out;
+}
 
 CreaseSeeds crease_seeds(const field::Field& field, const std::function<field::Evaluator&()>& evaluator,
                          const CreaseSeedRules& rules) {

@@ -9,6 +9,7 @@
 #include "blackboard/priority.hpp"
 #include "engine/batch.hpp"
 #include "engine/commit.hpp"
+#include "engine/crease_seeds.hpp"
 #include "engine/line_linking.hpp"
 #include "engine/manager.hpp"
 #include "engine/task_list.hpp"
@@ -143,6 +144,35 @@ TEST_CASE("link_end_points joins lines whose ends meet and head for each other")
         std::vector<FeatureLine> t{arm(0.0), arm(180.0), arm(90.0)};
         engine::link_end_points(t, 0.1);
         CHECK(t.size() == 2);
+    }
+}
+
+TEST_CASE("overlapping_pairs finds every pair of boxes that meet, in order, as a test of every pair does") {
+    // Random boxes, some thin, some empty, some touching exactly (a common
+    // box of no volume is not empty), for three seeds; and the sweep must
+    // not stop at a box that ends before a later one starts.
+    for (const unsigned seed : {1u, 2u, 3u}) {
+        CAPTURE(seed);
+        std::mt19937 rng(seed);
+        std::uniform_real_distribution<double> u(0.0, 10.0), w(0.0, 1.5);
+        std::vector<field::Box> boxes;
+        for (int i = 0; i < 400; ++i) {
+            const glm::dvec3 lo(u(rng), u(rng), u(rng));
+            glm::dvec3 hi = lo + glm::dvec3(w(rng), w(rng), w(rng));
+            if (i % 37 == 0) hi.y = lo.y - 0.1;  // empty
+            boxes.push_back({lo, hi});
+        }
+        boxes.push_back({boxes[5].hi, boxes[5].hi + 1.0});  // touches box 5 at a corner
+        boxes.push_back({{0.0, 0.0, 0.0}, {10.0, 0.1, 0.1}});  // long in x, starts first
+        std::vector<std::pair<std::uint32_t, std::uint32_t>> every;
+        for (std::uint32_t i = 0; i < boxes.size(); ++i)
+            for (std::uint32_t j = i + 1; j < boxes.size(); ++j)
+                if (!field::Box{glm::max(boxes[i].lo, boxes[j].lo), glm::min(boxes[i].hi, boxes[j].hi)}.empty())
+                    every.push_back({i, j});
+        const auto swept = engine::overlapping_pairs(boxes);
+        CAPTURE(every.size(), swept.size());
+        CHECK(every.size() > 150);
+        CHECK(swept == every);
     }
 }
 
