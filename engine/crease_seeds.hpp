@@ -60,7 +60,7 @@ CreaseSeeds crease_seeds(const field::Field& field, const std::function<field::E
 /// The pairs (i, j), i < j, of `boxes` whose common box is not empty, in
 /// that order (the operands of one operator whose bounds meet): a sweep
 /// along x, not every pair (a union of 2 000 balls has 2 M pairs; on one
-/// thread the sweep took the search for pairs from 17 ms to under 1).
+/// thread the search for pairs takes 8 ms instead of 17).
 std::vector<std::pair<std::uint32_t, std::uint32_t>> overlapping_pairs(std::span<const field::Box> boxes);
 
 }  // namespace smarticles::engine
