@@ -43,8 +43,7 @@ double median(std::vector<double> v) {
 }  // namespace
 
 Field::Field(const Model& model, FieldOptions options)
-    : iso_(model.iso), embree_config_(options.embree_config),
-      regions_(std::make_unique<detail::RegionCache>(detail::kSharedRegions)) {
+    : iso_(model.iso), embree_config_(options.embree_config) {
     if (!(iso_ > 0.0)) throw std::invalid_argument("iso must be positive");
     const BlobTree& tree = model.tree;
     validate(tree);
@@ -183,6 +182,14 @@ Field::Field(const Model& model, FieldOptions options)
     const double typical = median(extents);  // 2R for a point primitive
     const double diagonal = bounds_.empty() ? 0.0 : bounds_.diagonal();
     region_size_ = options.region_size > 0.0 ? options.region_size : std::max(0.25 * typical, diagonal / 32.0);
+    // The region grid's cells over the support: as many keys as the shared
+    // cache can ever be asked for (its lookup table is sized by them).
+    double cells = static_cast<double>(detail::kSharedRegions);
+    if (!support_.empty() && region_size_ > 0.0) {
+        const glm::dvec3 n = glm::floor(support_.extent() / region_size_) + 1.0;
+        cells = std::min(cells, n.x * n.y * n.z);
+    }
+    regions_ = std::make_unique<detail::RegionCache>(detail::kSharedRegions, static_cast<std::size_t>(cells));
     hessian_step_ = 1e-5 * typical;
     bvh_ = std::make_unique<detail::PrimitiveBvh>(std::move(world_support), options.embree_config);
 

@@ -5,6 +5,7 @@
 //   bench_field --benchmark_filter='Eval'      steady-state costs (blends;
 //                                              EvalRegionUnion: a union)
 //   bench_field --benchmark_filter='Build'     cost of building regions
+//   bench_field --benchmark_filter='Fresh'     a new evaluator per chunk, 1 and 2 threads
 //   (curvature samples: bench/field/curvature.cpp)
 //
 // Query points follow short random walks (as smarticles sample along their
@@ -21,6 +22,7 @@
 #include <cmath>
 #include <memory>
 #include <random>
+#include <span>
 
 using namespace smarticles;
 
@@ -111,6 +113,34 @@ void BM_BuildRegion(benchmark::State& state) {
     state.counters["candidates"] = static_cast<double>(candidates) / static_cast<double>(state.iterations());
 }
 
+// A new evaluator for every 512 points, at shuffled points of 1 000 balls
+// whose regions are all built, on one thread and on two at once: every
+// region a chunk meets is found in the field's shared cache (which takes no
+// lock to find a region built). The throughput per thread should hold at
+// two threads.
+void BM_EvalFreshEvaluators(benchmark::State& state) {
+    static Scene& s = scene(1000);  // a thread-safe static: built once
+    static const bool built = [] {
+        field::Evaluator ev(*s.field);
+        std::vector<field::Sample> out(s.random.size());
+        ev.evaluate(s.random, out);
+        return true;
+    }();
+    benchmark::DoNotOptimize(built);
+    constexpr std::size_t kChunk = 512;
+    const std::vector<glm::dvec3>& pts = s.random;
+    std::vector<field::Sample> out(pts.size());
+    for (auto _ : state) {
+        for (std::size_t b = 0; b < pts.size(); b += kChunk) {
+            const std::size_t n = std::min(kChunk, pts.size() - b);
+            field::Evaluator ev(*s.field);
+            ev.evaluate(std::span(pts).subspan(b, n), std::span(out).subspan(b, n));
+        }
+        benchmark::DoNotOptimize(out.data());
+    }
+    state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations() * pts.size()));
+}
+
 void sizes(benchmark::internal::Benchmark* b) {
     for (int n : {10, 100, 1000, 10000}) b->Arg(n);
     b->Unit(benchmark::kMicrosecond);
@@ -124,5 +154,6 @@ BENCHMARK(BM_EvalRegion)->Apply(sizes);
 BENCHMARK(BM_EvalRegionRandom)->Apply(sizes);
 BENCHMARK(BM_EvalRegionUnion)->Apply(sizes);
 BENCHMARK(BM_BuildRegion)->Apply(sizes);
+BENCHMARK(BM_EvalFreshEvaluators)->Threads(1)->Threads(2)->UseRealTime()->Unit(benchmark::kMicrosecond);
 
 BENCHMARK_MAIN();
