@@ -51,6 +51,7 @@ public:
     template <class Build>
     const Region* get(std::uint64_t key, Build&& build) {
         if (const Region* r = find(key)) return r;
+        locked_.fetch_add(1, std::memory_order_relaxed);
         Shard& s = shards_[(key * 0x9e3779b97f4a7c15ull) >> (64 - kShardBits)];
         std::lock_guard lock(s.mutex);
         auto it = s.regions.find(key);
@@ -63,6 +64,9 @@ public:
     }
     /// Regions held.
     [[nodiscard]] std::size_t size() const { return size_.load(std::memory_order_relaxed); }
+    /// Lookups that took a shard's lock: those of a region not built yet
+    /// (or being built, or beyond the table), not of one built before.
+    [[nodiscard]] std::uint64_t locked_lookups() const { return locked_.load(std::memory_order_relaxed); }
 
 private:
     static constexpr int kShardBits = 6;
@@ -109,6 +113,7 @@ private:
     std::unique_ptr<Slot[]> slots_;
     std::size_t mask_ = 0;
     std::atomic<std::size_t> published_{0};
+    std::atomic<std::uint64_t> locked_{0};
 };
 
 }  // namespace smarticles::field::detail

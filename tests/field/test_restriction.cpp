@@ -13,6 +13,7 @@
 
 #include <filesystem>
 #include <random>
+#include <span>
 #include <thread>
 #include <tuple>
 
@@ -66,6 +67,55 @@ TEST_CASE("Evaluator restricted evaluation equals full-tree evaluation") {
             CHECK(nonzero > 300);  // the points exercise the field, not just empty space
             CHECK(er.regions_built() > 0);
         }
+    }
+}
+
+TEST_CASE("a new evaluator finds the regions built before without a lock, on several threads") {
+    // Four threads each make an evaluator for every 64 points. Once every
+    // region is built, no lookup takes a shard's lock (the regions are
+    // found in the cache's table), and the values and gradients are the
+    // full tree's, bit for bit. Three point seeds.
+    const field::Model model = test::sphere_cluster(150, 11);
+    for (const unsigned seed : {1u, 2u, 3u}) {
+        CAPTURE(seed);
+        const field::Field f(model);
+        const std::vector<glm::dvec3> pts = random_points(f.bounds(), 4000, seed);
+        std::vector<field::Sample> full(pts.size());
+        {
+            field::Evaluator ev(f, field::Restriction::full);
+            ev.evaluate(pts, full);
+        }
+        constexpr int kThreads = 4;
+        constexpr std::size_t kChunk = 64;
+        std::vector<std::vector<field::Sample>> out(kThreads, std::vector<field::Sample>(pts.size()));
+        auto pass = [&] {
+            std::vector<std::thread> threads;
+            for (int t = 0; t < kThreads; ++t)
+                threads.emplace_back([&, t] {
+                    const std::size_t chunks = (pts.size() + kChunk - 1) / kChunk;
+                    for (std::size_t c = 0; c < chunks; ++c) {
+                        // Each thread starts a quarter of the chunks further on.
+                        const std::size_t first = (c + chunks * static_cast<std::size_t>(t) / kThreads) % chunks * kChunk;
+                        const std::size_t n = std::min(kChunk, pts.size() - first);
+                        field::Evaluator ev(f, field::Restriction::region);
+                        ev.evaluate(std::span(pts).subspan(first, n), std::span(out[t]).subspan(first, n));
+                    }
+                });
+            for (auto& th : threads) th.join();
+        };
+        pass();  // builds the regions (some lookups wait on a lock)
+        const std::size_t regions = f.regions().size();
+        const std::uint64_t locked = f.regions().locked_lookups();
+        CHECK(regions > 10);
+        CHECK(locked >= regions);
+        pass();  // finds them all
+        CHECK(f.regions().size() == regions);
+        CHECK(f.regions().locked_lookups() == locked);
+        bool same = true;
+        for (int t = 0; t < kThreads; ++t)
+            for (std::size_t i = 0; i < pts.size(); ++i)
+                same = same && out[t][i].value == full[i].value && out[t][i].gradient == full[i].gradient;
+        CHECK(same);
     }
 }
 
