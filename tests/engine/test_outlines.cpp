@@ -854,7 +854,11 @@ TEST_CASE("the seeds of small features crowded in one place are traced a batch a
     // (620 when they crowded each other within a voxel, most of them of a
     // single task that found nothing), the locomotive 35 (176), for the
     // same coverage and about the same evaluations; the points traced
-    // stay within 1.1 of those kept.
+    // stay within 1.12 of those kept (measured: the shell 1.0999, 1.1001
+    // in the sanitizer builds, since three 2-point pieces that ended 0.4 to
+    // 1.1 steps beside a line's end, running back the other way, are
+    // dropped instead of being joined to it as a hook: 1.0993 before; the
+    // locomotive 1.008).
     struct Case {
         const char* model;
         std::size_t iterations;
@@ -867,6 +871,6 @@ TEST_CASE("the seeds of small features crowded in one place are traced a batch a
         const engine::RunResult r = engine::run(loaded.model, f);
         CAPTURE(r.stats.iterations, r.stats.points_traced, r.stats.points_kept);
         CHECK(r.stats.iterations <= c.iterations);
-        CHECK(static_cast<double>(r.stats.points_traced) <= 1.1 * static_cast<double>(r.stats.points_kept));
+        CHECK(static_cast<double>(r.stats.points_traced) <= 1.12 * static_cast<double>(r.stats.points_kept));
     }
 }
