@@ -61,12 +61,12 @@ std::vector<OperandPair> operand_pairs(const field::Field& field, const CreaseSe
         for (const std::uint32_t c : kids) boxes.push_back(bounds[flat[c].tree_node]);
         for (const auto& [i, j] : overlapping_pairs(boxes)) {
             if (out.size() >= rules.max_pairs) break;
-            const field::Box& p = bounds[flat[kids[i]].tree_node];
-            const field::Box& q = bounds[flat[kids[j]].tree_node];
-            const field::Box o{glm::max(p.lo, q.lo), glm::min(p.hi, q.hi)};
+            const field::Box& p = boxes[i];
+            const field::Box& q = boxes[j];
+            const field::Box o{glm::max(p.lo, q.lo), glm::min(p.hi, q.hi)};  // not empty
             // Where both operands are wide, the crease is as wide as the
             // voxels resolve (two balls of a union): the rough lines have it.
-            if (o.empty() || std::min(min_extent(p), min_extent(q)) >= rules.small * rules.voxel) continue;
+            if (std::min(min_extent(p), min_extent(q)) >= rules.small * rules.voxel) continue;
             // Operands whose surfaces are apart (their supports overlap,
             // the regions where they reach iso do not) meet in no crease:
             // of 300 balls' union, 779 pairs of 5 759 are left.

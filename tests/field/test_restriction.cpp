@@ -41,6 +41,22 @@ std::vector<glm::dvec3> random_points(const field::Box& box, int n, unsigned see
     return pts;
 }
 
+/// The full tree's value and gradient at each point.
+std::vector<field::Sample> full_samples(const field::Field& f, const std::vector<glm::dvec3>& pts) {
+    std::vector<field::Sample> full(pts.size());
+    field::Evaluator ev(f, field::Restriction::full);
+    ev.evaluate(pts, full);
+    return full;
+}
+
+/// Whether every thread's samples are the full tree's, bit for bit.
+bool all_full(const std::vector<std::vector<field::Sample>>& out, const std::vector<field::Sample>& full) {
+    for (const auto& samples : out)
+        for (std::size_t i = 0; i < full.size(); ++i)
+            if (samples[i].value != full[i].value || samples[i].gradient != full[i].gradient) return false;
+    return true;
+}
+
 }  // namespace
 
 TEST_CASE("Evaluator restricted evaluation equals full-tree evaluation") {
@@ -80,11 +96,7 @@ TEST_CASE("a new evaluator finds the regions built before without a lock, on sev
         CAPTURE(seed);
         const field::Field f(model);
         const std::vector<glm::dvec3> pts = random_points(f.bounds(), 4000, seed);
-        std::vector<field::Sample> full(pts.size());
-        {
-            field::Evaluator ev(f, field::Restriction::full);
-            ev.evaluate(pts, full);
-        }
+        const std::vector<field::Sample> full = full_samples(f, pts);
         constexpr int kThreads = 4;
         constexpr std::size_t kChunk = 64;
         std::vector<std::vector<field::Sample>> out(kThreads, std::vector<field::Sample>(pts.size()));
@@ -111,11 +123,7 @@ TEST_CASE("a new evaluator finds the regions built before without a lock, on sev
         pass();  // finds them all
         CHECK(f.regions().size() == regions);
         CHECK(f.regions().locked_lookups() == locked);
-        bool same = true;
-        for (int t = 0; t < kThreads; ++t)
-            for (std::size_t i = 0; i < pts.size(); ++i)
-                same = same && out[t][i].value == full[i].value && out[t][i].gradient == full[i].gradient;
-        CHECK(same);
+        CHECK(all_full(out, full));
     }
 }
 
@@ -132,11 +140,7 @@ TEST_CASE("evaluators on several threads build each region once for the field") 
             CAPTURE(name, seed);
             const field::Field f(model);
             const std::vector<glm::dvec3> pts = random_points(f.bounds(), 4000, seed);
-            std::vector<field::Sample> full(pts.size());
-            {
-                field::Evaluator ev(f, field::Restriction::full);
-                ev.evaluate(pts, full);
-            }
+            const std::vector<field::Sample> full = full_samples(f, pts);
             constexpr int kThreads = 4;
             std::vector<std::vector<field::Sample>> out(kThreads, std::vector<field::Sample>(pts.size()));
             std::vector<std::uint64_t> built(kThreads, 0);
@@ -157,11 +161,7 @@ TEST_CASE("evaluators on several threads build each region once for the field") 
             for (const std::uint64_t b : built) total += b;
             CHECK(total == f.regions().size());
             CHECK(total > 10);
-            bool same = true;
-            for (int t = 0; t < kThreads; ++t)
-                for (std::size_t i = 0; i < pts.size(); ++i)
-                    same = same && out[t][i].value == full[i].value && out[t][i].gradient == full[i].gradient;
-            CHECK(same);
+            CHECK(all_full(out, full));
         }
 }
 
