@@ -144,12 +144,7 @@ bool TracedIndex::near_line(FeatureKind kind, const glm::dvec3& p, double radius
     // A segment that passes within radius of p starts within radius plus
     // the longest segment of it.
     return any_within(kind, p, radius, radius + longest_, direction, on, std::numeric_limits<double>::infinity(),
-                      [&](const Entry& e) {
-        const glm::dvec3 ab = e.next - e.position;
-        const double l2 = glm::dot(ab, ab);
-        const double t = l2 > 0.0 ? std::clamp(glm::dot(p - e.position, ab) / l2, 0.0, 1.0) : 0.0;
-        return glm::length(e.position + t * ab - p);
-    });
+                      [&](const Entry& e) { return distance_to_segment(p, e.position, e.next); });
 }
 
 std::string_view to_string(Action a) {

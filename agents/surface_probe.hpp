@@ -61,6 +61,14 @@ inline std::optional<glm::dvec3> least_step(const glm::dvec3& g1, double r1, con
     return ((bb * r1 - ab * r2) / det) * g1 + ((aa * r2 - ab * r1) / det) * g2;
 }
 
+/// The distance from x to the segment from a to b.
+inline double distance_to_segment(const glm::dvec3& x, const glm::dvec3& a, const glm::dvec3& b) {
+    const glm::dvec3 ab = b - a;
+    const double l2 = glm::dot(ab, ab);
+    const double t = l2 > 0.0 ? std::clamp(glm::dot(x - a, ab) / l2, 0.0, 1.0) : 0.0;
+    return glm::length(a + t * ab - x);
+}
+
 /// v / |v|, or zero for a vanishing v.
 inline glm::dvec3 unit_or_zero(const glm::dvec3& v) {
     const double l = glm::length(v);

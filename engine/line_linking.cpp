@@ -16,13 +16,6 @@ namespace {
 /// with, to tell two stretches of one line that overlap.
 constexpr std::size_t kOverlapSegments = 8;
 
-double distance_to_segment(const glm::dvec3& x, const glm::dvec3& a, const glm::dvec3& b) {
-    const glm::dvec3 ab = b - a;
-    const double l2 = glm::dot(ab, ab);
-    const double t = l2 > 0.0 ? std::clamp(glm::dot(x - a, ab) / l2, 0.0, 1.0) : 0.0;
-    return glm::length(x - (a + t * ab));
-}
-
 }  // namespace
 
 std::uint64_t cell_key(const glm::dvec3& p, double cell, int di, int dj, int dk) {
@@ -141,7 +134,7 @@ void link_end_points(std::vector<FeatureLine>& lines, double radius) {
         const std::size_t m = std::min(q.size() - 1, kOverlapSegments);
         auto at = [&](std::size_t k) -> const glm::dvec3& { return e.back ? q[q.size() - 1 - k] : q[k]; };
         for (std::size_t k = 0; k < m; ++k)
-            if (distance_to_segment(p, at(k), at(k + 1)) <= reach) return true;
+            if (agents::distance_to_segment(p, at(k), at(k + 1)) <= reach) return true;
         return false;
     };
     // Candidate pairs through a grid of cells `radius` wide.

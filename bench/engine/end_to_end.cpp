@@ -215,14 +215,14 @@ int main(int argc, char** argv) {
             for (std::size_t n = 0; n < counts.size(); ++n)
                 arenas[n]->execute([&] { floor[n] = std::min(floor[n], evaluate_along(f, on, count, jitter)); });
         for (std::size_t n = 0; n < counts.size(); ++n) {
+            const double eff = floor[0] / (counts[n] * floor[n]);
+            const double serial = counts[n] > 1 ? karp_flatt(floor[0], floor[n], counts[n]) : 0.0;
             char serial_text[16] = "-";
-            if (counts[n] > 1) std::snprintf(serial_text, sizeof serial_text, "%.3f", karp_flatt(floor[0], floor[n], counts[n]));
+            if (counts[n] > 1) std::snprintf(serial_text, sizeof serial_text, "%.3f", serial);
             std::printf("%-11s %7d %9.3f %12zu %9s %12s %6s %10.2f %7s  (field only)\n", "", counts[n], floor[n],
-                        count, "-", "-", "-", floor[0] / (counts[n] * floor[n]), serial_text);
-            if (out) out << c.name << "_field_only," << counts[n] << ',' << floor[n] << ',' << count << ",,,,"
-                         << floor[0] / (counts[n] * floor[n]) << ','
-                         << (counts[n] > 1 ? std::to_string(karp_flatt(floor[0], floor[n], counts[n])) : std::string())
-                         << '\n';
+                        count, "-", "-", "-", eff, serial_text);
+            if (out) out << c.name << "_field_only," << counts[n] << ',' << floor[n] << ',' << count << ",,,," << eff
+                         << ',' << (counts[n] > 1 ? std::to_string(serial) : std::string()) << '\n';
         }
     }
     return 0;
