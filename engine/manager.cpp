@@ -270,6 +270,10 @@ private:
         blackboard::polygonise(field_, board_, po);
         charge(RunStage::polygonise);
         spdlog::debug("manager: polygonised in {:.3f} s, {} field evaluations", stage_time(), evaluations_.total());
+        // The rough mesh is made: its BVH is built beside the polygon
+        // processing, which leaves a thread idle at times (it reads the
+        // voxels' triangles, which nothing changes from now on).
+        occluder_build_.run([this] { occluders_ = mesh_occluders(board_, field_.embree_config()); });
         ts_ = trace_settings(opt_, voxel_, field_, agents::PolygonProcessingOptions{}.flat_curvature_scale);
         if (should_stop()) return;  // stopped while polygonising: no rough lines, no tracing
         progress(0.1, "polygon processing");
@@ -711,9 +715,9 @@ private:
     }
 
     // The rough mesh's triangles in a BVH, for the visibility test's ray
-    // casts (built at its first use).
+    // casts (its build begun once the mesh was made).
     const field::TriangleBvh& occluders() {
-        if (!occluders_) occluders_ = mesh_occluders(board_, field_.embree_config());
+        occluder_build_.wait();
         return *occluders_;
     }
 
@@ -801,6 +805,7 @@ private:
     std::vector<VoxelKey> changed_;  // the voxels the last commit changed, sorted
     blackboard::PriorityScratch priority_scratch_;
     std::unique_ptr<field::TriangleBvh> occluders_;
+    tbb::task_group occluder_build_;  // builds occluders_ (after the members it reads)
     tbb::enumerable_thread_specific<std::unique_ptr<field::Evaluator>> evaluators_;
     // The run's hidden-line test (the visibility stage's, the marches
     // ahead's and the illustration's), and the marches ahead: last, for
