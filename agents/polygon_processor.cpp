@@ -344,16 +344,25 @@ RoughFeatures process_polygons(const field::Field& field, Blackboard& board, con
     // The smooth bends and the shallow creases first, from the Hessians the
     // polygoniser took at the vertices: the smooth bends' edges are not
     // searched by any role, the shallow creases' are as if they were wide.
+    // An edge inside a voxel is a side of two of its triangles: each is
+    // classified once (the voxel's edges, sorted and made unique).
+    tbb::enumerable_thread_specific<std::vector<std::pair<std::uint32_t, std::uint32_t>>> edge_lists;
     tbb::parallel_for(std::size_t{0}, keys.size(), [&](std::size_t i) {
+        std::vector<std::pair<std::uint32_t, std::uint32_t>>& edges = edge_lists.local();
         board.read(keys[i], [&](const Voxel& v) {
             if (v.vertex_hessians.size() != v.vertices.size()) return;
+            edges.clear();
             for (const blackboard::Triangle& t : v.triangles)
                 for (int e = 0; e < 3; ++e) {
                     std::uint32_t a = t.v[e], b = t.v[(e + 1) % 3];
                     if (v.vertex_edges[b] < v.vertex_edges[a]) std::swap(a, b);  // as the scans order it
-                    discontinuities.classify(v.vertices[a], v.vertex_hessians[a], v.vertices[b],
-                                             v.vertex_hessians[b], context);
+                    edges.emplace_back(a, b);
                 }
+            std::sort(edges.begin(), edges.end());
+            edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+            for (const auto& [a, b] : edges)
+                discontinuities.classify(v.vertices[a], v.vertex_hessians[a], v.vertices[b], v.vertex_hessians[b],
+                                         context);
         });
     });
     // The first team: one smarticle per registered role, all scanning at once.
