@@ -358,7 +358,7 @@ private:
                                [this](FeatureKind k) { return noticed_past_end(k); }};
         const std::size_t left = opt_.max_tasks - stats().tasks;
         std::vector<Task> batch = choose_batch(tasks_, traced_, rules, left);
-        const std::size_t affordable = batch.empty() && explorer_ ? explorers_affordable() : 0;
+        const std::size_t affordable = batch.empty() && explorer_ && !exploration_barren_ ? explorers_affordable() : 0;
         exploring_ = affordable > 0;
         if (exploring_)
             for (const VoxelKey& k : under_sampled(board_, keys_, explored_, std::min({opt_.batch, left, affordable}))) {
@@ -502,11 +502,28 @@ private:
                                          past_end.value_or(std::numeric_limits<double>::infinity())) &&
                            !barren_.near(fp.kind, fp.position, 0.1 * voxel_);
             });
+            std::size_t added = 0;
             for (std::size_t q = 0; q < committed.points.size(); ++q)
                 if (fresh[q])
-                    if (const BehaviourInfo* b = behaviours_.tracer_for(committed.points[q].kind))
+                    if (const BehaviourInfo* b = behaviours_.tracer_for(committed.points[q].kind)) {
                         tasks_.add(*b, committed.points[q].position, 0.0, committed.points[q].parts,
                                    noticed_covered_radius(committed.points[q]));
+                        ++added;
+                    }
+            // Explorers go to the most promising voxels no path sampled
+            // first: where two batches of them in a row noticed nothing to
+            // trace, the voxels left promise less, and exploration ends.
+            // (One such batch is not enough: on a ball with small bumps the
+            // batch after a barren one still found bumps' creases.)
+            if (exploring_) {
+                constexpr int kBarrenBatches = 2;
+                barren_batches_ = added == 0 ? barren_batches_ + 1 : 0;
+                if (barren_batches_ >= kBarrenBatches) {
+                    exploration_barren_ = true;
+                    spdlog::debug("manager: exploration ends: {} batches of explorers in a row noticed nothing to trace",
+                                  kBarrenBatches);
+                }
+            }
         }
         board_work.wait();
         stats().tasks += batch.size();
@@ -774,6 +791,8 @@ private:
     std::uint64_t charged_evals_ = 0;
     clock::time_point charged_at_ = t0_;
     bool exploring_ = false;  // the current batch is exploration
+    int barren_batches_ = 0;           // batches of explorers in a row that noticed nothing to trace
+    bool exploration_barren_ = false;  // ... enough of them: no more explorers
     struct MetEnd {
         const BehaviourInfo* behaviour;
         glm::dvec3 end, outward;

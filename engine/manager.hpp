@@ -53,7 +53,8 @@ struct EngineOptions {
     /// Exploration's budget: a fraction of what the run spent on everything
     /// else; each batch of explorers is as large as what is left of it pays
     /// for (at least one explorer), so that a model with nothing left to
-    /// find pays little.
+    /// find pays little. Exploration also ends where two batches of
+    /// explorers in a row noticed nothing to trace.
     double explore_budget = 0.25;
     /// Tasks of an iteration that trace one kind share its lines: each stops
     /// where it reaches another's stretch, so every stretch is traced once

@@ -796,6 +796,47 @@ TEST_CASE("exploration finds creases the rough polygonisation missed") {
     CHECK(total_with >= total_without + 4);  // measured: 33 of 48 against 28
 }
 
+TEST_CASE("exploration ends after two batches of explorers in a row notice nothing to trace") {
+    // Unions of balls whose outlines the rough polygonisation all finds: with
+    // a budget that never runs out, explorers would go to every voxel no path
+    // sampled, batch after batch. The batches that noticed something to
+    // trace are followed by more; two in a row that noticed nothing end it.
+    for (const unsigned seed : {3u, 17u, 29u}) {
+        field::Model m = test::sphere_cluster(12, seed, 1.5, 1.0);
+        const field::Field f(m);
+        m.camera = field::default_camera(f.bounds());
+        engine::EngineOptions opt;
+        opt.explore_budget = 1e9;
+        opt.batch = 32;
+        const engine::RunResult r = engine::run(m, f, opt);
+        // Explorer batches in order, and whether a task of another behaviour
+        // (a line a batch's explorers noticed) ran between one and the next.
+        std::vector<std::size_t> batches;
+        std::vector<char> traced_after;
+        for (const engine::TaskRecord& t : r.tasks) {
+            if (t.behaviour == "explore") {
+                if (batches.empty() || batches.back() != t.iteration) {
+                    batches.push_back(t.iteration);
+                    traced_after.push_back(0);
+                }
+            } else if (!batches.empty()) {
+                traced_after.back() = 1;
+            }
+        }
+        CAPTURE(seed, batches.size());
+        REQUIRE(batches.size() >= 2);
+        // The last two noticed nothing (no task followed them) ...
+        CHECK(!traced_after[batches.size() - 1]);
+        CHECK(!traced_after[batches.size() - 2]);
+        // ... and no two before them in a row did.
+        for (std::size_t q = 0; q + 2 < batches.size(); ++q) CHECK((traced_after[q] || traced_after[q + 1]));
+        // So the end came before the voxels to explore did: each batch
+        // but the last two noticed something.
+        const auto noticing = static_cast<std::size_t>(std::count(traced_after.begin(), traced_after.end(), 1));
+        CHECK(batches.size() <= noticing + 2);
+    }
+}
+
 TEST_CASE("a run links the traced pieces that continue each other") {
     // Two open lines of one kind whose ends lie within 1e-3 of the diagonal
     // and head away from each other along one curve (within 25° of straight
