@@ -256,28 +256,64 @@ private:
             assert(it != all.crossings.end() && it->edge == e);
             return static_cast<std::size_t>(it - all.crossings.begin());
         };
-        std::vector<std::vector<std::size_t>> adj(all.crossings.size());
         std::sort(all.segments.begin(), all.segments.end(), [](const Segment& x, const Segment& y) {
             return std::tie(x.a, x.b) < std::tie(y.a, y.b);
         });
+        // The links between crossings, each pair once, in the order the
+        // sorted segments first join them ...
+        struct Link {
+            std::uint32_t a, b;
+        };
+        std::vector<Link> links;
+        links.reserve(all.segments.size());
         for (const Segment& s : all.segments) {
-            const std::size_t a = index(s.a), b = index(s.b);
-            if (a == b) continue;
-            if (std::find(adj[a].begin(), adj[a].end(), b) == adj[a].end()) {
-                adj[a].push_back(b);
-                adj[b].push_back(a);
+            const auto a = static_cast<std::uint32_t>(index(s.a)), b = static_cast<std::uint32_t>(index(s.b));
+            if (a != b) links.push_back({a, b});
+        }
+        {
+            std::vector<std::uint32_t> by_pair(links.size());
+            for (std::uint32_t q = 0; q < by_pair.size(); ++q) by_pair[q] = q;
+            auto pair_of = [&](std::uint32_t q) {
+                return std::pair{std::min(links[q].a, links[q].b), std::max(links[q].a, links[q].b)};
+            };
+            std::sort(by_pair.begin(), by_pair.end(), [&](std::uint32_t x, std::uint32_t y) {
+                return std::pair{pair_of(x), x} < std::pair{pair_of(y), y};
+            });
+            std::vector<char> first(links.size(), 0);
+            for (std::size_t q = 0; q < by_pair.size(); ++q)
+                first[by_pair[q]] = q == 0 || pair_of(by_pair[q]) != pair_of(by_pair[q - 1]);
+            std::size_t kept = 0;
+            for (std::size_t q = 0; q < links.size(); ++q)
+                if (first[q]) links[kept++] = links[q];
+            links.resize(kept);
+        }
+        // ... as each crossing's neighbours, side by side (from[i] to
+        // from[i + 1]) in that order, each with whether a walk took it.
+        const std::size_t n = all.crossings.size();
+        std::vector<std::size_t> from(n + 1, 0);
+        for (const Link& l : links) {
+            ++from[l.a + 1];
+            ++from[l.b + 1];
+        }
+        for (std::size_t i = 0; i < n; ++i) from[i + 1] += from[i];
+        std::vector<std::uint32_t> next_of(from[n]);
+        {
+            std::vector<std::size_t> fill(from.begin(), from.end() - 1);
+            for (const Link& l : links) {
+                next_of[fill[l.a]++] = l.b;
+                next_of[fill[l.b]++] = l.a;
             }
         }
+        std::vector<char> used(next_of.size(), 0);
+        auto degree = [&](std::size_t i) { return from[i + 1] - from[i]; };
+        auto mark = [&](std::size_t a, std::size_t b) {
+            for (std::size_t k = from[a]; k < from[a + 1]; ++k)
+                if (next_of[k] == b) used[k] = 1;
+            for (std::size_t k = from[b]; k < from[b + 1]; ++k)
+                if (next_of[k] == a) used[k] = 1;
+        };
         // Walk the graph: open chains from their ends first (and from
         // junctions), then the loops that remain.
-        std::vector<std::vector<bool>> used(adj.size());
-        for (std::size_t i = 0; i < adj.size(); ++i) used[i].assign(adj[i].size(), false);
-        auto mark = [&](std::size_t a, std::size_t b) {
-            for (std::size_t k = 0; k < adj[a].size(); ++k)
-                if (adj[a][k] == b) used[a][k] = true;
-            for (std::size_t k = 0; k < adj[b].size(); ++k)
-                if (adj[b][k] == a) used[b][k] = true;
-        };
         std::vector<FeatureLine> lines;
         auto walk = [&](std::size_t start, std::size_t first) {
             FeatureLine line;
@@ -293,11 +329,11 @@ private:
                     line.points.pop_back();
                     break;
                 }
-                if (adj[cur].size() != 2) break;  // an end or a junction
-                const std::size_t next = adj[cur][0] == prev ? adj[cur][1] : adj[cur][0];
+                if (degree(cur) != 2) break;  // an end or a junction
+                const std::size_t next = next_of[from[cur]] == prev ? next_of[from[cur] + 1] : next_of[from[cur]];
                 bool free = false;
-                for (std::size_t k = 0; k < adj[cur].size(); ++k)
-                    if (adj[cur][k] == next && !used[cur][k]) free = true;
+                for (std::size_t k = from[cur]; k < from[cur + 1]; ++k)
+                    if (next_of[k] == next && !used[k]) free = true;
                 if (!free) break;
                 mark(cur, next);
                 prev = cur;
@@ -305,16 +341,16 @@ private:
             }
             lines.push_back(std::move(line));
         };
-        for (std::size_t i = 0; i < adj.size(); ++i)
-            if (adj[i].size() != 2)
-                for (std::size_t k = 0; k < adj[i].size(); ++k)
-                    if (!used[i][k]) walk(i, adj[i][k]);
-        for (std::size_t i = 0; i < adj.size(); ++i)
-            for (std::size_t k = 0; k < adj[i].size(); ++k)
-                if (!used[i][k]) walk(i, adj[i][k]);
+        for (std::size_t i = 0; i < n; ++i)
+            if (degree(i) != 2)
+                for (std::size_t k = from[i]; k < from[i + 1]; ++k)
+                    if (!used[k]) walk(i, next_of[k]);
+        for (std::size_t i = 0; i < n; ++i)
+            for (std::size_t k = from[i]; k < from[i + 1]; ++k)
+                if (!used[k]) walk(i, next_of[k]);
         // Isolated crossings (no neighbour chained): single-point lines.
-        for (std::size_t i = 0; i < adj.size(); ++i)
-            if (adj[i].empty()) lines.push_back({kind_, blackboard::Stage::rough, false, {all.crossings[i].position}});
+        for (std::size_t i = 0; i < n; ++i)
+            if (degree(i) == 0) lines.push_back({kind_, blackboard::Stage::rough, false, {all.crossings[i].position}});
         return lines;
     }
 

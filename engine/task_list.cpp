@@ -42,6 +42,7 @@ double TaskList::refined_scale(const agents::BehaviourInfo& behaviour, const glm
 void TaskList::add_small_features(std::span<const agents::BehaviourInfo* const> refined,
                                   const agents::BehaviourInfo& behaviour, std::span<const glm::dvec3> points,
                                   std::span<const double> radii, std::span<const double> scales) {
+    if (points.empty()) return;  // no refinement, nothing listed
     // Every refinement first: each candidate listed before takes those
     // that reach it (refine_around's for_each_around, turned round: the
     // candidate looks for the refinements, one candidate per thread) ...
