@@ -10,9 +10,8 @@
 #include <array>
 #include <cmath>
 #include <memory>
+#include <optional>
 #include <stdexcept>
-#include <unordered_map>
-#include <unordered_set>
 
 namespace smarticles::blackboard {
 
@@ -44,6 +43,87 @@ struct Crossing {
     glm::dmat3 hessian{0.0};
 };
 
+// Keys and their places in an array (0, 1, 2, … in the order they were
+// added), in one open-addressed table: no allocation per key, as a node of a
+// std::unordered_map takes. Read by any number of threads while nothing is
+// added.
+template <class K, class Hash>
+class FlatIndex {
+public:
+    /// The key's place; none if it was not added.
+    [[nodiscard]] std::optional<std::uint32_t> find(const K& k) const {
+        if (slots_.empty()) return std::nullopt;
+        for (std::size_t h = slot_of(k);; h = (h + 1) & mask_) {
+            const std::uint32_t s = slots_[h];
+            if (s == kEmpty) return std::nullopt;
+            if (keys_[s] == k) return s;
+        }
+    }
+    [[nodiscard]] bool contains(const K& k) const { return find(k).has_value(); }
+    /// ... which must be there.
+    [[nodiscard]] std::uint32_t at(const K& k) const {
+        if (const std::optional<std::uint32_t> s = find(k)) return *s;
+        throw std::logic_error("polygonisation: a corner or an edge was not sampled");
+    }
+    /// Adds a key not added before, at the next place.
+    void add(const K& k) {
+        if (2 * (keys_.size() + 1) > slots_.size()) grow();
+        keys_.push_back(k);
+        place(static_cast<std::uint32_t>(keys_.size() - 1));
+    }
+    [[nodiscard]] std::size_t size() const { return keys_.size(); }
+
+private:
+    static constexpr std::uint32_t kEmpty = ~std::uint32_t{0};
+    [[nodiscard]] std::size_t slot_of(const K& k) const {
+        std::uint64_t h = Hash{}(k);  // finished (murmur3's mixer): the low bits pick the slot
+        h = (h ^ (h >> 33)) * 0xff51afd7ed558ccdull;
+        h = (h ^ (h >> 33)) * 0xc4ceb9fe1a85ec53ull;
+        return static_cast<std::size_t>(h ^ (h >> 33)) & mask_;
+    }
+    void place(std::uint32_t s) {
+        std::size_t h = slot_of(keys_[s]);
+        while (slots_[h] != kEmpty) h = (h + 1) & mask_;
+        slots_[h] = s;
+    }
+    void grow() {
+        slots_.assign(std::max<std::size_t>(64, 2 * slots_.size()), kEmpty);
+        mask_ = slots_.size() - 1;
+        for (std::uint32_t s = 0; s < keys_.size(); ++s) place(s);
+    }
+    std::vector<K> keys_;
+    std::vector<std::uint32_t> slots_;
+    std::size_t mask_ = 0;
+};
+
+struct GridPointHash {
+    std::size_t operator()(GridPoint g) const { return static_cast<std::size_t>(g); }
+};
+
+// What a parallel loop over blocks of a list found, block by block, joined
+// in the list's order: the same for any thread count.
+template <class T, class Fn>
+std::vector<T> collect_in_blocks(std::size_t n, Fn&& fn) {
+    constexpr std::size_t kBlock = 256;
+    std::vector<std::vector<T>> found((n + kBlock - 1) / kBlock);
+    tbb::parallel_for(std::size_t{0}, found.size(), [&](std::size_t b) {
+        for (std::size_t i = b * kBlock, end = std::min(n, i + kBlock); i < end; ++i) fn(i, found[b]);
+    });
+    std::vector<T> out;
+    for (const std::vector<T>& f : found) out.insert(out.end(), f.begin(), f.end());
+    return out;
+}
+
+// Sorted and unique, then without the keys `index` has: in parallel.
+template <class T, class Index>
+std::vector<T> new_keys(std::vector<T> v, const Index& index) {
+    tbb::parallel_sort(v.begin(), v.end());
+    v.erase(std::unique(v.begin(), v.end()), v.end());
+    return collect_in_blocks<T>(v.size(), [&](std::size_t i, std::vector<T>& out) {
+        if (!index.contains(v[i])) out.push_back(v[i]);
+    });
+}
+
 class Run {
 public:
     Run(const field::Field& f, Blackboard& b, const PolygoniserOptions& o) : field_(f), board_(b), opt_(o) {}
@@ -51,12 +131,12 @@ public:
     PolygonisationStats go() {
         std::vector<VoxelKey> frontier = seeds();
         stats_.seeds = frontier.size();
-        visited_.insert(frontier.begin(), frontier.end());
+        for (const VoxelKey& k : frontier) visited_.add(k);
         while (!frontier.empty() && !(opt_.stop && opt_.stop())) {
             ++stats_.rounds;
             frontier = round(frontier);
         }
-        stats_.vertices = edges_.size();
+        stats_.vertices = crossings_.size();
         evs_.clear();  // every evaluator's count is in counter_ once it is gone
         stats_.field_evaluations = counter_.total();
         if (opt_.counter) opt_.counter->add(stats_.field_evaluations);
@@ -127,27 +207,27 @@ private:
     }
 
     void sample_corners(const std::vector<VoxelKey>& voxels) {
-        std::vector<GridPoint> need;
-        for (const VoxelKey& v : voxels)
-            for (int c = 0; c < 8; ++c) {
-                const GridPoint g = corner_point(v, c);
-                if (!corners_.count(g)) need.push_back(g);
-            }
-        tbb::parallel_sort(need.begin(), need.end());
-        need.erase(std::unique(need.begin(), need.end()), need.end());
-        std::vector<Corner> values(need.size());
+        std::vector<GridPoint> corners(8 * voxels.size());
+        tbb::parallel_for(std::size_t{0}, voxels.size(), [&](std::size_t v) {
+            for (int c = 0; c < 8; ++c) corners[8 * v + static_cast<std::size_t>(c)] = corner_point(voxels[v], c);
+        });
+        const std::vector<GridPoint> need = new_keys(std::move(corners), corner_index_);
+        const std::size_t first = corners_.size();
+        corners_.resize(first + need.size());
         tbb::parallel_for(std::size_t{0}, need.size(), [&](std::size_t i) {
             const field::Sample s = local_evaluator(evs_, field_, counter_).sample(point_of(need[i]));
-            values[i] = {s.value, s.gradient};
+            corners_[first + i] = {s.value, s.gradient};
         });
-        for (std::size_t i = 0; i < need.size(); ++i) corners_.emplace(need[i], values[i]);
+        for (const GridPoint g : need) corner_index_.add(g);
     }
+    const Corner& corner(GridPoint g) const { return corners_[corner_index_.at(g)]; }
+    const Crossing& edge_crossing(const GridEdge& e) const { return crossings_[edge_index_.at(e)]; }
 
     // The crossing on an edge, always computed from its lower end point so
     // that it does not depend on which voxel asks.
     Crossing crossing(field::Evaluator& ev, const GridEdge& e) const {
-        const Corner& ca = corners_.at(e.a);
-        const Corner& cb = corners_.at(e.b);
+        const Corner& ca = corner(e.a);
+        const Corner& cb = corner(e.b);
         const glm::dvec3 pa = point_of(e.a), pb = point_of(e.b), edge = pb - pa;
         const double iso = field_.iso();
         double ga = ca.value - iso, gb = cb.value - iso;
@@ -226,28 +306,35 @@ private:
 
     std::vector<VoxelKey> round(const std::vector<VoxelKey>& frontier) {
         sample_corners(frontier);
-        // Surface voxels of this round, and their crossing edges.
-        std::vector<VoxelKey> surface;
-        std::vector<GridEdge> need;
-        for (const VoxelKey& v : frontier) {
-            std::array<bool, 8> in{};
+        // Surface voxels of this round (their corners straddle iso), and
+        // their crossing edges, found in parallel.
+        auto straddles = [&](const VoxelKey& v, std::array<bool, 8>& in) {
             int n_in = 0;
-            for (int c = 0; c < 8; ++c) n_in += in[c] = inside(corners_.at(corner_point(v, c)).value);
-            if (n_in == 0 || n_in == 8) continue;
-            surface.push_back(v);
-            for_crossing_edges(v, in, [&](const GridEdge& e) {
-                if (!edges_.count(e)) need.push_back(e);
+            for (int c = 0; c < 8; ++c) n_in += in[c] = inside(corner(corner_point(v, c)).value);
+            return n_in > 0 && n_in < 8;
+        };
+        const std::vector<VoxelKey> surface =
+            collect_in_blocks<VoxelKey>(frontier.size(), [&](std::size_t i, std::vector<VoxelKey>& out) {
+                std::array<bool, 8> in{};
+                if (straddles(frontier[i], in)) out.push_back(frontier[i]);
             });
-        }
         if (stats_.voxels + surface.size() > opt_.max_voxels)
             throw std::length_error("polygonisation: more than " + std::to_string(opt_.max_voxels) +
                                     " surface voxels (the voxel limit)");
-        tbb::parallel_sort(need.begin(), need.end());
-        need.erase(std::unique(need.begin(), need.end()), need.end());
-        std::vector<Crossing> crossings(need.size());
-        tbb::parallel_for(std::size_t{0}, need.size(),
-                          [&](std::size_t i) { crossings[i] = crossing(local_evaluator(evs_, field_, counter_), need[i]); });
-        for (std::size_t i = 0; i < need.size(); ++i) edges_.emplace(need[i], crossings[i]);
+        const std::vector<GridEdge> need = new_keys(
+            collect_in_blocks<GridEdge>(surface.size(),
+                                        [&](std::size_t i, std::vector<GridEdge>& out) {
+                                            std::array<bool, 8> in{};
+                                            straddles(surface[i], in);
+                                            for_crossing_edges(surface[i], in, [&](const GridEdge& e) { out.push_back(e); });
+                                        }),
+            edge_index_);
+        const std::size_t first = crossings_.size();
+        crossings_.resize(first + need.size());
+        tbb::parallel_for(std::size_t{0}, need.size(), [&](std::size_t i) {
+            crossings_[first + i] = crossing(local_evaluator(evs_, field_, counter_), need[i]);
+        });
+        for (const GridEdge& e : need) edge_index_.add(e);
 
         // Build and insert the voxels concurrently; collect the neighbours
         // across faces whose corners straddle iso.
@@ -288,12 +375,9 @@ private:
         stats_.voxels += surface.size();
         for (auto t : triangles) stats_.triangles += t;
         std::vector<VoxelKey> all;
-        for (auto& n : next)
-            for (const VoxelKey& k : n)
-                if (!visited_.count(k)) all.push_back(k);
-        tbb::parallel_sort(all.begin(), all.end());
-        all.erase(std::unique(all.begin(), all.end()), all.end());
-        visited_.insert(all.begin(), all.end());
+        for (auto& n : next) all.insert(all.end(), n.begin(), n.end());
+        all = new_keys(std::move(all), visited_);
+        for (const VoxelKey& k : all) visited_.add(k);
         return all;
     }
 
@@ -301,7 +385,7 @@ private:
         std::array<bool, 8> in{};
         for (int c = 0; c < 8; ++c) {
             const GridPoint g = corner_point(v, c);
-            const Corner& k = corners_.at(g);
+            const Corner& k = corner(g);
             SamplePoint& s = out.corners[c];
             s.position = point_of(g);
             s.value = k.value;
@@ -315,7 +399,7 @@ private:
             const GridEdge e = grid_edge(corner_point(v, ca), corner_point(v, cb));
             for (std::uint32_t i = 0; i < out.vertex_edges.size(); ++i)
                 if (out.vertex_edges[i] == e) return i;
-            const Crossing& x = edges_.at(e);
+            const Crossing& x = edge_crossing(e);
             const SamplePoint& s = x.sample;
             out.vertices.push_back(s);
             if (opt_.curvature) out.vertex_hessians.push_back(x.hessian);
@@ -358,9 +442,11 @@ private:
     const PolygoniserOptions& opt_;
     PolygonisationStats stats_;
     field::EvaluationCounter counter_;  // this polygonisation's evaluations
-    std::unordered_set<VoxelKey, VoxelKeyHash> visited_;
-    std::unordered_map<GridPoint, Corner> corners_;
-    std::unordered_map<GridEdge, Crossing, GridEdgeHash> edges_;
+    FlatIndex<VoxelKey, VoxelKeyHash> visited_;
+    FlatIndex<GridPoint, GridPointHash> corner_index_;  // places in corners_
+    std::vector<Corner> corners_;
+    FlatIndex<GridEdge, GridEdgeHash> edge_index_;  // places in crossings_
+    std::vector<Crossing> crossings_;
     Evaluators evs_;
 };
 
