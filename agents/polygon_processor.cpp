@@ -9,9 +9,6 @@
 #include <tbb/parallel_invoke.h>
 
 #include <algorithm>
-#include <chrono>
-#include <cstdio>
-#include <cstdlib>
 #include <atomic>
 #include <cassert>
 #include <cmath>
@@ -168,9 +165,7 @@ public:
     /// The stop predicate ended the last scan early.
     bool stopped = false;
 
-    double t_scan = 0, t_chain = 0;
     std::vector<FeatureLine> scan(const std::vector<VoxelKey>& keys) {
-        auto S0 = std::chrono::steady_clock::now();
         tbb::enumerable_thread_specific<Found> found;
         std::atomic<bool> stop{false};
         // Blocks of at most kStopBlock voxels, the stop predicate asked
@@ -202,8 +197,6 @@ public:
             },
             tbb::simple_partitioner());
         stopped = stop.load(std::memory_order_relaxed);
-        auto S1 = std::chrono::steady_clock::now();
-        t_scan = 1e3*std::chrono::duration<double>(S1-S0).count();
         Found all;
         for (Found& f : found) {
             all.crossings.insert(all.crossings.end(), f.crossings.begin(), f.crossings.end());
@@ -217,9 +210,7 @@ public:
                             all.crossings.end());
         points.clear();
         for (const Crossing& c : all.crossings) points.push_back(c.position);
-        auto ch = chain(all);
-        t_chain = 1e3*std::chrono::duration<double>(std::chrono::steady_clock::now()-S1).count();
-        return ch;
+        return chain(all);
     }
 
 private:
@@ -391,8 +382,6 @@ RoughFeatures process_polygons(const field::Field& field, Blackboard& board, con
     context.shallow_creases = options.shallow_creases;
     EdgeDiscontinuities discontinuities;
     context.discontinuities = &discontinuities;
-    auto T0 = std::chrono::steady_clock::now();
-    auto ms = [](auto a, auto b) { return 1e3*std::chrono::duration<double>(b-a).count(); };
     // The smooth bends and the shallow creases first, from the Hessians the
     // polygoniser took at the vertices: the smooth bends' edges are not
     // searched by any role, the shallow creases' are as if they were wide.
@@ -417,7 +406,6 @@ RoughFeatures process_polygons(const field::Field& field, Blackboard& board, con
                                          context);
         });
     });
-    auto T1 = std::chrono::steady_clock::now();
     // The first team: one smarticle per registered role, all scanning at once.
     std::vector<std::unique_ptr<Role>> roles;
     for (const BehaviourInfo* info : registry.polygon_roles())
@@ -425,7 +413,6 @@ RoughFeatures process_polygons(const field::Field& field, Blackboard& board, con
     std::vector<std::vector<FeatureLine>> found(roles.size());
     tbb::parallel_for(std::size_t{0}, roles.size(), [&](std::size_t r) { found[r] = roles[r]->scan(keys); },
                       tbb::simple_partitioner());
-    auto T2 = std::chrono::steady_clock::now();
     RoughFeatures out;
     for (std::size_t r = 0; r < roles.size(); ++r) {
         out.stopped = out.stopped || roles[r]->stopped;
@@ -449,7 +436,6 @@ RoughFeatures process_polygons(const field::Field& field, Blackboard& board, con
         v.feature_points.push_back(fp);
         ++v.tallies.feature_points;
     });
-    if (std::getenv("SMDBG")) { std::fprintf(stderr, "pp: classify %.2f roles %.2f reports %.2f |", ms(T0,T1), ms(T1,T2), ms(T2, std::chrono::steady_clock::now())); for (auto& r : roles) std::fprintf(stderr, " scan %.2f chain %.2f", r->t_scan, r->t_chain); std::fprintf(stderr, "\n"); }
     return out;
 }
 

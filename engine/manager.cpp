@@ -21,8 +21,6 @@
 #include <tbb/task_group.h>
 
 #include <algorithm>
-#include <cstdio>
-#include <cstdlib>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -102,17 +100,12 @@ public:
         initialise_blackboard();  // §3.6.4: rough polygonisation, polygon processing, priorities
         list_tasks();             // §3.5.3: the prioritised task list
         charge(RunStage::polygon_processing);
-        { const auto A0 = clock::now(); look_ahead(); if (std::getenv("SMDBG")) std::fprintf(stderr, "look_ahead %.2f ms\n", 1e3*since(A0)); }
+        look_ahead();
         while (stats().tasks < opt_.max_tasks && !should_stop()) {  // §3.4: system iterations
-            const auto T0 = clock::now();
             std::vector<Task> batch = choose();
             if (batch.empty()) break;
-            const auto T1 = clock::now();
             std::vector<TaskResult> results = run_batch(batch);
-            const auto T2 = clock::now();
             commit(batch, results);  // §3.6.3, with §3.5's priorities
-            const auto T3 = clock::now();
-            if (std::getenv("SMDBG")) std::fprintf(stderr, "it %zu n %zu expl %d choose %.2f run %.2f commit %.2f ms\n", (size_t)stats().iterations, batch.size(), (int)exploring_, 1e3*std::chrono::duration<double>(T1-T0).count(),1e3*std::chrono::duration<double>(T2-T1).count(),1e3*std::chrono::duration<double>(T3-T2).count());
             progress(0.15 + 0.7 * static_cast<double>(tasks_.done()) /
                                 static_cast<double>(std::max<std::size_t>(1, tasks_.size())),
                      "tracing");
@@ -289,17 +282,13 @@ private:
         ppo.counter = &evaluations_;
         ppo.behaviours = &behaviours_;
         ppo.stop = [this] { return result_.partial || stop_requested() != nullptr; };
-        const auto P0 = clock::now();
         rough_ = agents::process_polygons(field_, board_, model_.camera, ppo);
-        const auto P1 = clock::now();
         keys_ = board_.keys();
         // ψᵈ: the local level of detail, normalised (every voxel the run's LOD).
         tbb::parallel_for(std::size_t{0}, keys_.size(), [&](std::size_t i) {
             board_.update_existing(keys_[i], [&](blackboard::Voxel& v) { v.lod = opt_.lod / 10.0; });
         });
-        const auto P2 = clock::now();
         blackboard::update_priorities(board_, keys_, opt_.neighbourhood);
-        if (std::getenv("SMDBG")) std::fprintf(stderr, "init: process %.2f keys+lod %.2f prio %.2f ms\n", 1e3*std::chrono::duration<double>(P1-P0).count(), 1e3*std::chrono::duration<double>(P2-P1).count(), 1e3*since(P2));
         spdlog::debug("manager: {} voxels, {} rough lines in {:.3f} s, {} field evaluations", keys_.size(),
                       rough_.lines.size(), stage_time(), evaluations_.total());
     }
@@ -307,13 +296,11 @@ private:
     // The host's tasks and, in automatic mode, every rough point with the
     // behaviour that traces its kind.
     void list_tasks() {
-        const auto L0 = clock::now();
         for (std::size_t i = 0; i < opt_.tasks.size(); ++i) tasks_.add(*user_behaviours_[i], opt_.tasks[i].seed);
         if (opt_.automatic)
             for (const FeatureLine& l : rough_.lines)
                 if (const BehaviourInfo* b = behaviours_.tracer_for(l.kind))
                     for (const glm::dvec3& p : l.points) tasks_.add(*b, p);
-        const auto L1 = clock::now();
         // Primitives too thin for the voxels: seeds from their skeletons.
         if (opt_.automatic && opt_.primitive_seeds)
             if (const BehaviourInfo* b = behaviours_.tracer_for(FeatureKind::silhouette)) {
@@ -325,7 +312,6 @@ private:
                 add_small_feature_seeds(*b, seeds.points, seeds.scales);
                 spdlog::debug("manager: {} seeds from {} small primitives", seeds.points.size(), seeds.primitives);
             }
-        const auto L2 = clock::now();
         // Creases where operands meet in less than the voxels resolve.
         if (opt_.automatic && opt_.crease_seeds)
             if (const BehaviourInfo* b = behaviours_.tracer_for(FeatureKind::crease)) {
@@ -338,11 +324,9 @@ private:
                 add_small_feature_seeds(*b, seeds.points, seeds.scales);
                 spdlog::debug("manager: {} crease seeds from {} operand pairs", seeds.points.size(), seeds.pairs);
             }
-        const auto L3 = clock::now();
         explorer_ = opt_.automatic && opt_.explore ? behaviours_.find("explore") : nullptr;
         explored_.assign(keys_.size(), 0);
         for (std::size_t i = 0; i < keys_.size(); ++i) key_index_[keys_[i]] = i;
-        if (std::getenv("SMDBG")) std::fprintf(stderr, "list: rough %.2f prim %.2f crease %.2f keys %.2f ms (%zu tasks)\n", 1e3*std::chrono::duration<double>(L1-L0).count(), 1e3*std::chrono::duration<double>(L2-L1).count(), 1e3*std::chrono::duration<double>(L3-L2).count(), 1e3*since(L3), tasks_.size());
     }
 
     // Seeds on features smaller than the voxels, each with its feature's
@@ -741,9 +725,6 @@ private:
     // Hidden lines found while the tracing leaves threads idle: the rough
     // lines now, each traced line as it is committed (VisibilityAhead).
     void look_ahead() {
-        const auto O0 = clock::now();
-        occluders();
-        if (std::getenv("SMDBG")) std::fprintf(stderr, "occluders %.2f ms (%zu tris) ", 1e3*since(O0), occluders().size());
         visibility_ = std::make_unique<Visibility>(field_, model_.camera, 0.2 * voxel_, &occluders());
         ahead_ = std::make_unique<VisibilityAhead>(*visibility_, field_, run_threads(), [this] { return interrupted(); });
         for (const FeatureLine& l : rough_.lines) ahead_->add(l.points);
