@@ -12,7 +12,6 @@
 #include <iterator>
 #include <limits>
 #include <optional>
-#include <unordered_map>
 #include <utility>
 
 namespace smarticles::engine {
@@ -355,54 +354,111 @@ private:
 
 // The images of the segments of the lines that may hide a line's stretch
 // (silhouettes and creases: the outlines of the surface as the eye sees
-// it), in a grid of the image.
+// it), in a grid of the image's cells. Each line's segments are found in
+// parallel; then, in a counting sort, every cell's segments lie side by side
+// in the order of the lines and their segments, with no list per cell. The
+// grid spans the image and half of it again on every side; a segment with a
+// cell beyond (a point far off the image) is also listed apart, and a query
+// there visits that list.
 class ImageSegments {
 public:
     struct Segment {
         glm::dvec3 a, b;  // (x, y, depth)
         std::uint32_t line, index;
     };
-    ImageSegments(const Projector& project, std::span<blackboard::FeatureLine* const> lines, double cell)
+    ImageSegments(const Projector& project, const field::Camera& camera,
+                  std::span<blackboard::FeatureLine* const> lines, double cell)
         : cell_(cell) {
-        for (std::uint32_t i = 0; i < lines.size(); ++i) {
+        std::vector<std::vector<Segment>> of_line(lines.size());
+        tbb::parallel_for(std::size_t{0}, lines.size(), [&](std::size_t i) {
             const blackboard::FeatureLine& l = *lines[i];
-            if (l.kind != blackboard::FeatureKind::silhouette && l.kind != blackboard::FeatureKind::crease) continue;
+            if (l.kind != blackboard::FeatureKind::silhouette && l.kind != blackboard::FeatureKind::crease) return;
             const std::size_t n = l.points.size();
             const std::size_t segments = n < 2 ? 0 : l.closed ? n : n - 1;
             for (std::size_t s = 0; s < segments; ++s) {
                 const auto pa = project(l.points[s]), pb = project(l.points[(s + 1) % n]);
-                if (!pa || !pb) continue;
-                const auto id = static_cast<std::uint32_t>(segments_.size());
-                segments_.push_back({*pa, *pb, i, static_cast<std::uint32_t>(s)});
-                for_cells(*pa, *pb, [&](std::uint64_t key) { grid_[key].push_back(id); });
+                if (pa && pb) of_line[i].push_back({*pa, *pb, static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(s)});
             }
+        });
+        std::size_t total = 0;
+        for (const std::vector<Segment>& v : of_line) total += v.size();
+        segments_.reserve(total);
+        for (const std::vector<Segment>& v : of_line) segments_.insert(segments_.end(), v.begin(), v.end());
+        // The image's pixels are centred on the view (x within ±width / 2).
+        const auto half_w = static_cast<std::int64_t>(std::ceil(camera.width / cell_)),
+                   half_h = static_cast<std::int64_t>(std::ceil(camera.height / cell_));
+        grid_ = {-half_w, half_w, -half_h, half_h};
+        const std::int64_t w = grid_.x1 - grid_.x0 + 1;
+        // Each cell's count, then where its segments end; placed from the
+        // last segment back, each cell's come out in order.
+        starts_.assign(static_cast<std::size_t>(w * (grid_.y1 - grid_.y0 + 1)) + 1, 0);
+        for (std::uint32_t id = 0; id < segments_.size(); ++id) {
+            const CellBox box = cells_of(segments_[id].a, segments_[id].b);
+            bool beyond = false;
+            box.each([&](std::int64_t x, std::int64_t y) {
+                if (in_grid(x, y)) ++starts_[index(x, y) + 1];
+                else beyond = true;
+            });
+            if (beyond) beyond_.push_back({id, box});
         }
+        for (std::size_t c = 1; c < starts_.size(); ++c) starts_[c] += starts_[c - 1];
+        ids_.resize(starts_.back());
+        for (std::uint32_t id = static_cast<std::uint32_t>(segments_.size()); id-- > 0;)
+            cells_of(segments_[id].a, segments_[id].b).each([&](std::int64_t x, std::int64_t y) {
+                if (in_grid(x, y)) ids_[--starts_[index(x, y) + 1]] = id;
+            });
+        // starts_[c + 1] is now where cell c's segments begin: shift back.
+        starts_.erase(starts_.begin());
+        starts_.push_back(static_cast<std::uint32_t>(ids_.size()));
     }
-    /// f(segment) for each segment whose cells the box of (a, b) meets
-    /// (a segment may come more than once).
+    /// f(segment) for each segment whose cells the box of (a, b) meets, cell
+    /// by cell, row by row (a segment may come more than once).
     template <class F>
     void near(const glm::dvec3& a, const glm::dvec3& b, F&& f) const {
-        for_cells(a, b, [&](std::uint64_t key) {
-            if (auto it = grid_.find(key); it != grid_.end())
-                for (const std::uint32_t id : it->second) f(segments_[id]);
+        cells_of(a, b).each([&](std::int64_t x, std::int64_t y) {
+            if (in_grid(x, y)) {
+                const std::size_t c = index(x, y);
+                for (std::uint32_t q = starts_[c]; q < starts_[c + 1]; ++q) f(segments_[ids_[q]]);
+                return;
+            }
+            for (const auto& [id, box] : beyond_)
+                if (box.contains(x, y)) f(segments_[id]);
         });
     }
 
 private:
-    template <class F>
-    void for_cells(const glm::dvec3& a, const glm::dvec3& b, F&& f) const {
+    /// Cells x0..x1 by y0..y1 (none where x0 > x1).
+    struct CellBox {
+        std::int64_t x0 = 1, x1 = 0, y0 = 1, y1 = 0;
+        [[nodiscard]] bool contains(std::int64_t x, std::int64_t y) const {
+            return x >= x0 && x <= x1 && y >= y0 && y <= y1;
+        }
+        template <class F>
+        void each(F&& f) const {  // row by row
+            for (std::int64_t y = y0; y <= y1; ++y)
+                for (std::int64_t x = x0; x <= x1; ++x) f(x, y);
+        }
+    };
+    /// The cells of a segment's box; none for a segment across the whole
+    /// image (not an outline's).
+    [[nodiscard]] CellBox cells_of(const glm::dvec3& a, const glm::dvec3& b) const {
         constexpr double kLimit = 1 << 20;  // cells beyond are clamped: far off the image
         auto cell = [&](double v) { return static_cast<std::int64_t>(std::floor(std::clamp(v / cell_, -kLimit, kLimit))); };
-        const std::int64_t x0 = cell(std::min(a.x, b.x)), x1 = cell(std::max(a.x, b.x));
-        const std::int64_t y0 = cell(std::min(a.y, b.y)), y1 = cell(std::max(a.y, b.y));
-        if ((x1 - x0 + 1) * (y1 - y0 + 1) > 4096) return;  // a segment across the whole image: not an outline's
-        for (std::int64_t y = y0; y <= y1; ++y)
-            for (std::int64_t x = x0; x <= x1; ++x)
-                f((static_cast<std::uint64_t>(x + (1 << 21)) << 32) | static_cast<std::uint64_t>(y + (1 << 21)));
+        const CellBox box{cell(std::min(a.x, b.x)), cell(std::max(a.x, b.x)), cell(std::min(a.y, b.y)),
+                          cell(std::max(a.y, b.y))};
+        if ((box.x1 - box.x0 + 1) * (box.y1 - box.y0 + 1) > 4096) return {};
+        return box;
+    }
+    [[nodiscard]] bool in_grid(std::int64_t x, std::int64_t y) const { return grid_.contains(x, y); }
+    [[nodiscard]] std::size_t index(std::int64_t x, std::int64_t y) const {
+        return static_cast<std::size_t>((y - grid_.y0) * (grid_.x1 - grid_.x0 + 1) + (x - grid_.x0));
     }
     double cell_;
     std::vector<Segment> segments_;
-    std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> grid_;
+    CellBox grid_;                       ///< the cells of the grid
+    std::vector<std::uint32_t> starts_;  ///< grid cell c's segments: ids_[starts_[c]] to ids_[starts_[c + 1]]
+    std::vector<std::uint32_t> ids_;     ///< each grid cell's segments, in order
+    std::vector<std::pair<std::uint32_t, CellBox>> beyond_;  ///< the segments with a cell beyond the grid, in order, and their cells
 };
 
 // Where the lines through two segments' images meet: (t along the first,
@@ -431,7 +487,7 @@ std::size_t refine_visibility_changes(const Visibility& visibility, const field:
                                       const std::function<field::Evaluator&()>& evaluator, const FeatureSnap& snap,
                                       int bisections, const std::function<bool()>& stop, RefineStats* stats) {
     const Projector project(camera);
-    const ImageSegments outlines(project, lines, 8.0);
+    const ImageSegments outlines(project, camera, lines, 8.0);
     std::vector<std::vector<std::pair<std::size_t, glm::dvec3>>> found(lines.size());  // after point s, the change's point
     std::vector<std::array<std::size_t, 2>> how(lines.size(), {0, 0});                 // from outlines, by bisection
     tbb::parallel_for(std::size_t{0}, lines.size(), [&](std::size_t i) {

@@ -1078,8 +1078,9 @@ TEST_CASE("refine_visibility_changes finds where a silhouette goes behind anothe
             std::size_t evaluations = 0;
             engine::RefineStats how;
             double worst = 0.0;  // the inserted points' distance to the junctions, over their segments
+            std::vector<glm::dvec3> points;  // b's line after it
         };
-        auto refine = [&](bool with_outline) {
+        auto refine = [&](bool with_outline, const field::Camera& camera) {
             FeatureLine la{FeatureKind::silhouette, Stage::traced, true, silhouette(ca, 48)};
             FeatureLine lb{FeatureKind::silhouette, Stage::traced, true, silhouette(cb, 48)};
             field::Evaluator ev(f, field::Restriction::full);
@@ -1096,7 +1097,8 @@ TEST_CASE("refine_visibility_changes finds where a silhouette goes behind anothe
             Run run;
             const std::uint64_t e0 = ev.evaluations();
             const std::size_t added = engine::refine_visibility_changes(
-                visibility, m.camera, lines, flags, [&]() -> field::Evaluator& { return ev; }, snap, 5, nullptr, &run.how);
+                visibility, camera, lines, flags, [&]() -> field::Evaluator& { return ev; }, snap, 5, nullptr, &run.how);
+            run.points = lb.points;
             run.evaluations = ev.evaluations() - e0;
             CHECK(added == 2);
             CHECK(lb.points.size() == before.size() + 2);
@@ -1110,7 +1112,7 @@ TEST_CASE("refine_visibility_changes finds where a silhouette goes behind anothe
             }
             return run;
         };
-        const Run outlined = refine(true), bisected = refine(false);
+        const Run outlined = refine(true, m.camera), bisected = refine(false, m.camera);
         CAPTURE(outlined.evaluations, bisected.evaluations, outlined.worst, bisected.worst);
         CHECK(outlined.how.from_outlines == 2);
         CHECK(outlined.how.by_bisection == 0);
@@ -1118,6 +1120,16 @@ TEST_CASE("refine_visibility_changes finds where a silhouette goes behind anothe
         CHECK(outlined.worst <= 1.0 / 16.0);
         CHECK(bisected.worst <= 1.0 / 16.0);
         CHECK(outlined.evaluations < bisected.evaluations);
+        // The outlines' cells are a grid over the image (and half of it
+        // again round it); a segment with cells beyond is listed apart. An
+        // image one pixel wide (the same projection: its scale is the
+        // height's) puts a's outline beyond the grid: the same points.
+        field::Camera narrow = m.camera;
+        narrow.width = 1;
+        const Run beyond = refine(true, narrow);
+        CHECK(beyond.how.from_outlines == 2);
+        CHECK(beyond.points == outlined.points);
+        CHECK(beyond.evaluations == outlined.evaluations);
     }
 }
 
