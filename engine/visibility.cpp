@@ -384,10 +384,22 @@ public:
         for (const std::vector<Segment>& v : of_line) total += v.size();
         segments_.reserve(total);
         for (const std::vector<Segment>& v : of_line) segments_.insert(segments_.end(), v.begin(), v.end());
-        // The image's pixels are centred on the view (x within ±width / 2).
+        // The image's pixels are centred on the view (x within ±width / 2);
+        // the grid stops where the segments do, for an image much larger
+        // than the model.
         const auto half_w = static_cast<std::int64_t>(std::ceil(camera.width / cell_)),
                    half_h = static_cast<std::int64_t>(std::ceil(camera.height / cell_));
-        grid_ = {-half_w, half_w, -half_h, half_h};
+        constexpr std::int64_t kMost = std::numeric_limits<std::int64_t>::max(), kLeast = std::numeric_limits<std::int64_t>::min();
+        CellBox spanned{kMost, kLeast, kMost, kLeast};
+        for (const Segment& g : segments_) {
+            const CellBox box = cells_of(g.a, g.b);
+            if (box.empty()) continue;
+            spanned = {std::min(spanned.x0, box.x0), std::max(spanned.x1, box.x1), std::min(spanned.y0, box.y0),
+                       std::max(spanned.y1, box.y1)};
+        }
+        grid_ = {std::max(-half_w, spanned.x0), std::min(half_w, spanned.x1), std::max(-half_h, spanned.y0),
+                 std::min(half_h, spanned.y1)};
+        if (grid_.empty()) grid_ = {};  // no cell: every segment beyond
         const std::int64_t w = grid_.x1 - grid_.x0 + 1;
         // Each cell's count, then where its segments end; placed from the
         // last segment back, each cell's come out in order.
@@ -427,9 +439,10 @@ public:
     }
 
 private:
-    /// Cells x0..x1 by y0..y1 (none where x0 > x1).
+    /// Cells x0..x1 by y0..y1 (none where x0 > x1 or y0 > y1).
     struct CellBox {
         std::int64_t x0 = 1, x1 = 0, y0 = 1, y1 = 0;
+        [[nodiscard]] bool empty() const { return x0 > x1 || y0 > y1; }
         [[nodiscard]] bool contains(std::int64_t x, std::int64_t y) const {
             return x >= x0 && x <= x1 && y >= y0 && y <= y1;
         }
