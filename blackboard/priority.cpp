@@ -203,22 +203,41 @@ Cell maxima_inputs(const Voxel& v) {
     return {corner_workload(v.corners_inside), v.priority.theta, static_cast<double>(v.tallies.samples)};
 }
 
-// The terms of every voxel whose cell `chosen` marks, from its cell's
-// maxima (θ, an input of its own, is kept).
+// A voxel's terms from its cube's maxima (θ, an input of its own, is kept).
+void set_terms(Voxel& v, const Cell& maxima) {
+    NeighbourhoodMaxima m;
+    m.psi_c = maxima.psi_c;
+    m.theta = maxima.theta;
+    m.samples = maxima.samples;
+    const double theta = v.priority.theta;
+    v.priority = compute_priority(workload_input(v), m);
+    v.priority.theta = theta;
+}
+
+// The terms of every voxel whose cell `chosen` marks, from its cell's maxima.
 void write_terms(Blackboard& board, const DenseGrid& g, const std::vector<char>& chosen, const std::vector<Cell>& maxima) {
     tbb::parallel_for(std::uint32_t{0}, board.shard_count(), [&](std::uint32_t shard) {
         board.update_shard(shard, [&](Voxel& v) {
             if (!g.contains(v.key)) return;
             const std::size_t c = g.at(v.key);
-            if (!chosen[c]) return;
-            NeighbourhoodMaxima m;
-            m.psi_c = maxima[c].psi_c;
-            m.theta = maxima[c].theta;
-            m.samples = maxima[c].samples;
-            const double theta = v.priority.theta;
-            v.priority = compute_priority(workload_input(v), m);
-            v.priority.theta = theta;
+            if (chosen[c]) set_terms(v, maxima[c]);
         });
+    });
+}
+
+// The same for the voxels of the marked cells only, found cell by cell
+// (where few are marked, fewer than scanning every voxel of the board).
+void write_marked_terms(Blackboard& board, const DenseGrid& g, const std::vector<char>& marks,
+                        const std::vector<Cell>& maxima) {
+    std::vector<std::uint32_t> cells;
+    for (std::size_t c = 0; c < marks.size(); ++c)
+        if (marks[c]) cells.push_back(static_cast<std::uint32_t>(c));
+    const std::int64_t d0 = g.dims[0], d1 = g.dims[1];
+    tbb::parallel_for(std::size_t{0}, cells.size(), [&](std::size_t q) {
+        const auto c = static_cast<std::int64_t>(cells[q]);
+        const VoxelKey k{g.lo.i + static_cast<std::int32_t>(c % d0), g.lo.j + static_cast<std::int32_t>((c / d0) % d1),
+                         g.lo.k + static_cast<std::int32_t>(c / (d0 * d1))};
+        board.update_existing(k, [&](Voxel& v) { set_terms(v, maxima[cells[q]]); });
     });
 }
 
@@ -316,8 +335,12 @@ bool update_held(Blackboard& board, std::span<const VoxelKey> changed, int n, Pr
         if (now[q]) h.inputs[g.at(changed[q])] = *now[q];
     // Each k-slab of the grid raises its own cells, from every changed cube
     // that meets it: no cell is written by two threads, and a maximum does
-    // not depend on the order.
+    // not depend on the order. A voxel's terms depend on its own inputs and
+    // its cube's maxima only: the voxels that take new ones are the changed
+    // ones and those whose maxima rose (all of the cubes' where the held
+    // maxima were built again).
     s.marks.assign(g.cells(), 0);
+    for (const VoxelKey& k : changed) s.marks[g.at(k)] = 1;
     const std::int64_t d0 = g.dims[0], d1 = g.dims[1];
     tbb::parallel_for(std::int64_t{0}, g.dims[2], [&](std::int64_t kz) {
         const std::int64_t z = g.lo.k + kz;
@@ -329,13 +352,22 @@ bool update_held(Blackboard& board, std::span<const VoxelKey> changed, int n, Pr
                 const std::size_t row = static_cast<std::size_t>((kz * d1 + (y - g.lo.j)) * d0);
                 for (std::int64_t xi = k.i - n; xi <= k.i + n; ++xi) {
                     const std::size_t c = row + static_cast<std::size_t>(xi - g.lo.i);
-                    s.marks[c] = 1;
-                    if (x) h.maxima[c] = max(h.maxima[c], *x);
+                    if (!x) {
+                        s.marks[c] = 1;
+                        continue;
+                    }
+                    const Cell raised = max(h.maxima[c], *x);
+                    if (raised.psi_c != h.maxima[c].psi_c || raised.theta != h.maxima[c].theta ||
+                        raised.samples != h.maxima[c].samples) {
+                        h.maxima[c] = raised;
+                        s.marks[c] = 1;
+                    }
                 }
             }
         }
     });
-    write_terms(board, g, s.marks, h.maxima);
+
+    write_marked_terms(board, g, s.marks, h.maxima);
     return true;
 }
 
