@@ -511,17 +511,17 @@ private:
                         ++added;
                     }
             // Explorers go to the most promising voxels no path sampled
-            // first: where two batches of them in a row noticed nothing to
-            // trace, the voxels left promise less, and exploration ends.
-            // (One such batch is not enough: on a ball with small bumps the
-            // batch after a barren one still found bumps' creases.)
+            // first: where batches of them in a row (two by default) noticed
+            // nothing to trace, the voxels left promise less, and
+            // exploration ends. (One such batch is not enough: on a ball with
+            // small bumps the batch after a barren one still found bumps'
+            // creases.)
             if (exploring_) {
-                constexpr int kBarrenBatches = 2;
                 barren_batches_ = added == 0 ? barren_batches_ + 1 : 0;
-                if (barren_batches_ >= kBarrenBatches) {
+                if (opt_.explore_barren_batches > 0 && barren_batches_ >= opt_.explore_barren_batches) {
                     exploration_barren_ = true;
                     spdlog::debug("manager: exploration ends: {} batches of explorers in a row noticed nothing to trace",
-                                  kBarrenBatches);
+                                  barren_batches_);
                 }
             }
         }
@@ -791,7 +791,7 @@ private:
     std::uint64_t charged_evals_ = 0;
     clock::time_point charged_at_ = t0_;
     bool exploring_ = false;  // the current batch is exploration
-    int barren_batches_ = 0;           // batches of explorers in a row that noticed nothing to trace
+    std::size_t barren_batches_ = 0;   // batches of explorers in a row that noticed nothing to trace
     bool exploration_barren_ = false;  // ... enough of them: no more explorers
     struct MetEnd {
         const BehaviourInfo* behaviour;

@@ -53,9 +53,11 @@ struct EngineOptions {
     /// Exploration's budget: a fraction of what the run spent on everything
     /// else; each batch of explorers is as large as what is left of it pays
     /// for (at least one explorer), so that a model with nothing left to
-    /// find pays little. Exploration also ends where two batches of
-    /// explorers in a row noticed nothing to trace.
+    /// find pays little.
     double explore_budget = 0.25;
+    /// Exploration also ends where this many batches of explorers in a row
+    /// noticed nothing to trace (0: only the budget ends it).
+    std::size_t explore_barren_batches = 2;
     /// Tasks of an iteration that trace one kind share its lines: each stops
     /// where it reaches another's stretch, so every stretch is traced once
     /// (false: each traces its feature until it loops or ends).

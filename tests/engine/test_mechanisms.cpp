@@ -834,6 +834,15 @@ TEST_CASE("exploration ends after two batches of explorers in a row notice nothi
         // but the last two noticed something.
         const auto noticing = static_cast<std::size_t>(std::count(traced_after.begin(), traced_after.end(), 1));
         CHECK(batches.size() <= noticing + 2);
+        // Without the rule, only the voxels left (or the budget) end it:
+        // more barren batches follow.
+        opt.explore_barren_batches = 0;
+        const engine::RunResult all = engine::run(m, f, opt);
+        std::size_t explorers = 0, explorers_all = 0;
+        for (const engine::TaskRecord& t : r.tasks) explorers += t.behaviour == "explore";
+        for (const engine::TaskRecord& t : all.tasks) explorers_all += t.behaviour == "explore";
+        CAPTURE(explorers, explorers_all);
+        CHECK(explorers_all > explorers + 2 * opt.batch);
     }
 }
 
