@@ -357,8 +357,7 @@ bool update_held(Blackboard& board, std::span<const VoxelKey> changed, int n, Pr
                         continue;
                     }
                     const Cell raised = max(h.maxima[c], *x);
-                    if (raised.psi_c != h.maxima[c].psi_c || raised.theta != h.maxima[c].theta ||
-                        raised.samples != h.maxima[c].samples) {
+                    if (raised != h.maxima[c]) {
                         h.maxima[c] = raised;
                         s.marks[c] = 1;
                     }

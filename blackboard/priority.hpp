@@ -68,6 +68,7 @@ struct PriorityScratch {
     /// A grid cell's neighbourhood maxima (zero where no voxel is).
     struct Cell {
         double psi_c = 0.0, theta = 0.0, samples = 0.0;
+        friend bool operator==(const Cell&, const Cell&) = default;
     };
     std::vector<Cell> cells, pass;
     std::vector<char> marks, marks_pass;

@@ -358,7 +358,7 @@ private:
                                [this](FeatureKind k) { return noticed_past_end(k); }};
         const std::size_t left = opt_.max_tasks - stats().tasks;
         std::vector<Task> batch = choose_batch(tasks_, traced_, rules, left);
-        const std::size_t affordable = batch.empty() && explorer_ && !exploration_barren_ ? explorers_affordable() : 0;
+        const std::size_t affordable = batch.empty() && explorer_ && !exploration_barren() ? explorers_affordable() : 0;
         exploring_ = affordable > 0;
         if (exploring_)
             for (const VoxelKey& k : under_sampled(board_, keys_, explored_, std::min({opt_.batch, left, affordable}))) {
@@ -518,11 +518,9 @@ private:
             // creases.)
             if (exploring_) {
                 barren_batches_ = added == 0 ? barren_batches_ + 1 : 0;
-                if (opt_.explore_barren_batches > 0 && barren_batches_ >= opt_.explore_barren_batches) {
-                    exploration_barren_ = true;
+                if (exploration_barren())
                     spdlog::debug("manager: exploration ends: {} batches of explorers in a row noticed nothing to trace",
                                   barren_batches_);
-                }
             }
         }
         board_work.wait();
@@ -791,8 +789,11 @@ private:
     std::uint64_t charged_evals_ = 0;
     clock::time_point charged_at_ = t0_;
     bool exploring_ = false;  // the current batch is exploration
-    std::size_t barren_batches_ = 0;   // batches of explorers in a row that noticed nothing to trace
-    bool exploration_barren_ = false;  // ... enough of them: no more explorers
+    std::size_t barren_batches_ = 0;  // batches of explorers in a row that noticed nothing to trace
+    /// Enough of them (EngineOptions::explore_barren_batches): no more explorers.
+    bool exploration_barren() const {
+        return opt_.explore_barren_batches > 0 && barren_batches_ >= opt_.explore_barren_batches;
+    }
     struct MetEnd {
         const BehaviourInfo* behaviour;
         glm::dvec3 end, outward;
